@@ -206,11 +206,11 @@ def _add_actuators(spec: mujoco.MjSpec, config: RobotConfig) -> None:
         act.set_to_position(kp=p.kp, kv=p.kd)
         act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         act.forcerange = [-p.torque, p.torque]
-        lo, hi = joint.range if joint.limited != mujoco.mjtLimited.mjLIMITED_FALSE else (-np.pi, np.pi)
-        if hi <= lo:
-            lo, hi = -np.pi, np.pi
-        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-        act.ctrlrange = [lo, hi]
+        if joint.limited == mujoco.mjtLimited.mjLIMITED_FALSE:
+            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            act.ctrlrange = [-np.pi, np.pi]
+        else:
+            act.inheritrange = 1.0  # ctrlrange = joint range, in the file's angle unit
 
 
 def _set_collision(spec: mujoco.MjSpec, config: RobotConfig) -> tuple[str, str]:
@@ -255,11 +255,11 @@ def _add_sites_and_sensors(spec: mujoco.MjSpec, config: RobotConfig) -> None:
     sensor("torso_gyro", S.mjSENS_GYRO, O.mjOBJ_SITE, "imu")
     sensor("torso_linvel", S.mjSENS_VELOCIMETER, O.mjOBJ_SITE, "imu")
     sensor("torso_pos", S.mjSENS_FRAMEPOS, O.mjOBJ_SITE, "imu")
-    for side in ("left", "right"):
-        sensor(f"foot_{side}_pos", S.mjSENS_FRAMEPOS, O.mjOBJ_SITE, f"foot_{side}")
-        sensor(f"foot_{side}_quat", S.mjSENS_FRAMEQUAT, O.mjOBJ_SITE, f"foot_{side}")
-        sensor(f"foot_{side}_linvel", S.mjSENS_FRAMELINVEL, O.mjOBJ_SITE, f"foot_{side}")
-        sensor(f"hand_{side}_pos", S.mjSENS_FRAMEPOS, O.mjOBJ_SITE, f"hand_{side}")
+    # left and right sensors of a kind are adjacent, so a pair reads as one (N, 2, k) view
+    for kind, what, objtype in [("pos", S.mjSENS_FRAMEPOS, "foot"), ("quat", S.mjSENS_FRAMEQUAT, "foot"),
+                                ("linvel", S.mjSENS_FRAMELINVEL, "foot"), ("pos", S.mjSENS_FRAMEPOS, "hand")]:
+        for side in ("left", "right"):
+            sensor(f"{objtype}_{side}_{kind}", what, O.mjOBJ_SITE, f"{objtype}_{side}")
     # contact counts with the floor ("found", data bit 0): per foot and for the whole robot
     for foot, side in zip(config.feet, ("left", "right")):
         sensor(f"foot_{side}_contacts", S.mjSENS_CONTACT, O.mjOBJ_BODY, foot,

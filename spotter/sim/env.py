@@ -1,0 +1,244 @@
+"""The batched environment: rsl-rl-lib 5.x's VecEnv contract over `BatchSim`.
+
+One control step: actions -> joint targets (home + scale * a, clipped to the joint range, moved at most the
+servo speed per step) and optional assist forces -> physics substeps on all cores -> one state snapshot ->
+reward terms, terminations, resets, observations. Everything is (num_envs, ...) array code; no Python loop
+runs over environments.
+
+Observation groups: `policy` holds what a real robot measures (gyro, roll/pitch, joint positions and
+velocities, last action, command); `critic` adds privileged state (base velocity, height, contacts, foot
+heights, assist forces).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Protocol
+
+import numpy as np
+import torch
+from tensordict import TensorDict
+
+from spotter.robots import Robot
+from spotter.sim.physics import BatchSim
+from spotter.sim.state import SimState, StateReader
+from spotter.skills.base import TaskConfig
+from spotter.skills.rewards import TERMS, RewardContext, RobotScale
+
+
+@dataclass
+class EnvConfig:
+    num_envs: int = 64
+    nthread: int = 0  # 0: all cores
+    seed: int = 0
+    action_clip: float = 5.0  # policy outputs are clipped to +-this before scaling
+    max_joint_velocity: float = 200.0  # [rad/s] beyond this a simulation counts as diverged
+    obs_scales: dict = field(default_factory=lambda: {"gyro": 0.25, "joint_vel": 0.05})
+
+
+class Assistant(Protocol):
+    """The assistive force model (see `spotter.assist`): extra action dims -> world forces at two points."""
+
+    num_actions: int
+
+    def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:  # (N, 2, 3) [N]
+        ...
+
+
+class SpotterEnv:
+    """N copies of one robot learning one skill. Implements rsl_rl.env.VecEnv (duck-typed)."""
+
+    def __init__(self, robot: Robot, task: TaskConfig, cfg: EnvConfig | None = None,
+                 assistant: Assistant | None = None, device: str = "cpu"):
+        self.robot, self.task, self.env_cfg = robot, task, cfg or EnvConfig()
+        self.cfg = {"robot": robot.name, "task": task.name, "env": asdict(self.env_cfg)}
+        self.device = device
+        self.num_envs = self.env_cfg.num_envs
+        self.assistant = assistant
+        self.num_joint_actions = robot.nu
+        self.num_actions = robot.nu + (assistant.num_actions if assistant else 0)
+        self.dt = robot.control_dt
+        self.substeps = robot.config.substeps
+        self.max_episode_length = int(round(task.episode_length_s / self.dt))
+        self.sim = BatchSim(robot, self.num_envs, nthread=self.env_cfg.nthread)
+        self.reader = StateReader(robot)
+        self.rng = np.random.default_rng(self.env_cfg.seed)
+        self.scale = RobotScale(weight=robot.weight, leg_length=robot.base_height, height=robot.height,
+                                base_height=robot.base_height)
+        self.command_scale = task.command_scale()
+        self.reward_terms = {k: t for k, t in task.rewards.items()}
+        n, nu = self.num_envs, robot.nu
+        self.home = robot.home_joint_pos
+        self.lo, self.hi = robot.joint_range[:, 0], robot.joint_range[:, 1]
+        self.max_target_step = robot.velocity_limit * self.dt  # servo speed limit per control step [rad]
+        self.target = np.tile(self.home, (n, 1))
+        self.prev_target = self.target.copy()
+        self.last_action = np.zeros((n, self.num_joint_actions))  # joint part only: what a deployed policy sees
+        self.command = np.zeros((n, len(task.command_names)))
+        self.assist_force = np.zeros((n, 2, 3))
+        self.episode_step = np.zeros(n, dtype=np.int64)
+        self.episode_sums = {k: np.zeros(n) for k in self.reward_terms}
+        self.prev_foot_contact = np.zeros((n, 2), dtype=bool)
+        self.diverged_count = np.zeros(n, dtype=np.int64)  # per environment, since construction
+        self.home_torso_z = _torso_height_at_home(robot)
+        self.episode_length_buf = torch.zeros(n, dtype=torch.long)
+        self.state: SimState
+        self._reset_envs(np.arange(n))
+        self.state = self._read()
+        self._obs = self._observations()
+
+    # ----- the VecEnv contract -----
+    def get_observations(self) -> TensorDict:
+        return self._obs
+
+    def reset(self) -> tuple[TensorDict, dict]:
+        self._reset_envs(np.arange(self.num_envs))
+        self.state = self._read()
+        self._obs = self._observations()
+        return self._obs, {}
+
+    def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
+        a = np.clip(actions.detach().cpu().numpy().astype(np.float64), -self.env_cfg.action_clip,
+                    self.env_cfg.action_clip)
+        a = np.nan_to_num(a)
+        self.prev_target = self.target
+        self.target = self._joint_targets(a[:, :self.num_joint_actions])
+        self.sim.ctrl[:] = self.target
+        if self.assistant is not None:
+            self.assist_force = self.assistant.forces(a[:, self.num_joint_actions:], self)
+        self.last_action = a[:, :self.num_joint_actions]
+        self.prev_foot_contact = self.state.foot_contact
+        diverged = self.sim.step(self.substeps)
+        self.state = self._read()
+        diverged |= np.abs(self.state.joint_vel).max(axis=1) > self.env_cfg.max_joint_velocity
+        self.episode_step += 1
+
+        reward, terms = self._rewards()
+        reward[diverged] = 0.0
+        fallen = self._fallen(self.state) & ~diverged
+        time_out = (self.episode_step >= self.max_episode_length) & ~fallen & ~diverged
+        done = fallen | time_out | diverged
+        log = self._episode_log(done, fallen, diverged, terms)
+        self.diverged_count += diverged
+        ids = np.flatnonzero(done)
+        if len(ids):
+            self._reset_envs(ids)
+            self.state = self._read()
+        self._resample_due_commands()
+        self.episode_length_buf = torch.from_numpy(self.episode_step.copy())
+        self._obs = self._observations()
+        extras = {"time_outs": torch.from_numpy(time_out), "log": log,
+                  "fallen": fallen, "diverged": diverged}
+        return (self._obs, torch.from_numpy(reward.astype(np.float32)),
+                torch.from_numpy(done.astype(np.int64)), extras)
+
+    # ----- pieces -----
+    def _joint_targets(self, a: np.ndarray) -> np.ndarray:
+        desired = np.clip(self.home + self.task.action_scale * a, self.lo, self.hi)
+        # servo speed limit: the set-point moves at most v_max * dt per control step
+        return self.prev_target + np.clip(desired - self.prev_target, -self.max_target_step, self.max_target_step)
+
+    def _read(self) -> SimState:
+        return self.reader.read(self.sim.sensordata, self.sim.qpos, self.sim.qvel, self.sim.actuator_force)
+
+    def _fallen(self, s: SimState) -> np.ndarray:
+        low = s.torso_pos[:, 2] < self.task.fall_height * self.home_torso_z
+        tilted = s.up_z < self.task.fall_up_z
+        return low | tilted | s.nonfoot_contact
+
+    def _rewards(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        ctx = RewardContext(state=self.state, prev_foot_contact=self.prev_foot_contact, target=self.target,
+                            prev_target=self.prev_target, command=self.command, command_scale=self.command_scale,
+                            assist_force=self.assist_force, scale=self.scale, dt=self.dt)
+        total = np.zeros(self.num_envs)
+        terms = {}
+        for name, term in self.reward_terms.items():
+            if term.weight == 0.0:
+                continue
+            value = term.weight * TERMS[term.func](ctx, **term.params) * self.dt
+            terms[name] = value
+            total += value
+            self.episode_sums[name] += value
+        return total, terms
+
+    def _episode_log(self, done: np.ndarray, fallen: np.ndarray, diverged: np.ndarray,
+                     terms: dict[str, np.ndarray]) -> dict[str, float]:
+        log: dict[str, float] = {"Env/diverged_total": float(self.diverged_count.sum() + diverged.sum())}
+        if done.any():
+            seconds = self.task.episode_length_s
+            for name in self.reward_terms:
+                log[f"Episode_Reward/{name}"] = float(self.episode_sums[name][done].mean() / seconds)
+            log["Episode/length_s"] = float(self.episode_step[done].mean() * self.dt)
+            log["Episode/fall_rate"] = float(fallen[done].mean())
+        return log
+
+    def _reset_envs(self, ids: np.ndarray) -> None:
+        self.sim.reset_home(ids)
+        self.sim.forward(ids)
+        self.target[ids] = self.home
+        self.prev_target[ids] = self.home
+        self.last_action[ids] = 0.0
+        self.assist_force[ids] = 0.0
+        self.sim.xfrc_applied[ids] = 0.0
+        self.episode_step[ids] = 0
+        for v in self.episode_sums.values():
+            v[ids] = 0.0
+        self._sample_commands(ids)
+
+    def _sample_commands(self, ids: np.ndarray) -> None:
+        low, high = np.asarray(self.task.command_low), np.asarray(self.task.command_high)
+        cmd = self.rng.uniform(low, high, size=(len(ids), len(low)))
+        standing = self.rng.random(len(ids)) < self.task.standing_fraction
+        cmd[standing] = 0.0
+        self.command[ids] = cmd
+
+    def set_command(self, command: np.ndarray) -> None:
+        """Fix every environment's command (evaluation); resampling still happens unless the range is fixed."""
+        self.command[:] = command
+
+    def _resample_due_commands(self) -> None:
+        every = int(round(self.task.command_resample_s / self.dt))
+        due = np.flatnonzero((self.episode_step > 0) & (self.episode_step % every == 0))
+        if len(due):
+            self._sample_commands(due)
+
+    def _observations(self) -> TensorDict:
+        s, sc = self.state, self.env_cfg.obs_scales
+        policy = np.concatenate([
+            s.gyro * sc["gyro"],
+            s.euler[:, :2],
+            s.joint_pos - self.home,
+            s.joint_vel * sc["joint_vel"],
+            self.last_action,
+            self.command / self.command_scale,
+        ], axis=1)
+        leg = self.scale.leg_length
+        critic = np.concatenate([
+            policy,
+            s.torso_linvel / leg,
+            (s.torso_pos[:, 2:3] - self.home_torso_z) / leg,
+            s.foot_contact.astype(float),
+            s.foot_pos[:, :, 2] / leg,
+            self.assist_force.reshape(self.num_envs, 6) / self.scale.weight,
+        ], axis=1)
+        return TensorDict({"policy": torch.from_numpy(policy.astype(np.float32)),
+                           "critic": torch.from_numpy(critic.astype(np.float32))}, batch_size=[self.num_envs])
+
+    def observation_layout(self) -> list[tuple[str, int, float]]:
+        """(name, size, scale) of each block of the policy observation, in order (for export)."""
+        sc, nu = self.env_cfg.obs_scales, self.robot.nu
+        return [("gyro", 3, sc["gyro"]), ("roll_pitch", 2, 1.0), ("joint_pos_minus_home", nu, 1.0),
+                ("joint_vel", nu, sc["joint_vel"]), ("last_action", nu, 1.0),
+                ("command_over_range", len(self.task.command_names), 1.0)]
+
+    def close(self) -> None:
+        pass
+
+
+def _torso_height_at_home(robot: Robot) -> float:
+    import mujoco
+
+    data = mujoco.MjData(robot.model)
+    mujoco.mj_resetDataKeyframe(robot.model, data, 0)
+    mujoco.mj_kinematics(robot.model, data)
+    return float(data.xpos[robot.torso_body][2])

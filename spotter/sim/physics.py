@@ -1,0 +1,62 @@
+"""N simulations of one robot stepped together on all cores (MuJoCo's `mujoco.batch`), with divergence guards.
+
+The state rows live in one (N, nstate) array; qpos, qvel, ctrl and xfrc_applied are live views of it, so
+resets and actions are array writes. Results are bit-identical at any thread count.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from mujoco import batch as mjbatch
+
+from spotter.robots import Robot
+
+# MuJoCo resets a simulation by itself on these (NaN/Inf/huge values); each rise of a counter is a divergence
+_DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                        mujoco.mjtWarning.mjWARN_BADQACC)
+
+
+class BatchSim:
+    def __init__(self, robot: Robot, num_envs: int, nthread: int = 0, model: mujoco.MjModel | None = None):
+        self.robot = robot
+        self.model = model if model is not None else robot.model
+        self.num_envs = num_envs
+        self.batch = mjbatch.Batch(self.model, num_envs, nthread=nthread)
+        b = self.batch
+        self.qpos, self.qvel, self.ctrl, self.xfrc_applied = b.qpos, b.qvel, b.ctrl, b.xfrc_applied
+        # derived outputs, bound before the first call so they are filled from then on
+        self.sensordata = b.bind("sensordata")
+        self.actuator_force = b.bind("actuator_force")
+        self._home_key = np.zeros(num_envs, dtype=np.int32)
+        self._warn_index = np.array([int(w) for w in _DIVERGENCE_WARNINGS])
+        self._warn_last = self._warning_counts()
+
+    def _warning_counts(self) -> np.ndarray:
+        return self.batch.warning[:, self._warn_index, 0].sum(axis=1)
+
+    def reset_home(self, ids: np.ndarray | None = None) -> None:
+        """Reset the given simulations to the robot's home keyframe (soles on the floor)."""
+        n = self.num_envs if ids is None else len(ids)
+        if n:
+            self.batch.reset(ids, keyframe=self._home_key[:n], stage=mujoco.mjtStage.mjSTAGE_NONE)
+
+    def forward(self, ids: np.ndarray | None = None) -> None:
+        """Refresh position- and velocity-dependent outputs (sensors) after writing the state."""
+        if ids is None or len(ids):
+            self.batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
+
+    def step(self, substeps: int) -> np.ndarray:
+        """Advance every simulation; return a bool mask of the ones that diverged (MuJoCo reset them, or their
+        state is not finite, or a joint moves faster than any robot can)."""
+        failed = np.zeros(self.num_envs, dtype=bool)
+        try:
+            self.batch.step(nstep=substeps, stage=mujoco.mjtStage.mjSTAGE_VEL)
+        except mjbatch.SimulationError as err:
+            failed[err.ids] = True
+        counts = self._warning_counts()
+        failed |= counts != self._warn_last
+        self._warn_last = counts
+        state_ok = np.isfinite(self.qpos).all(axis=1) & np.isfinite(self.qvel).all(axis=1)
+        failed |= ~state_ok
+        return failed

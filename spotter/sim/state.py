@@ -1,0 +1,162 @@
+"""What the environment knows about every simulation after a step, as (num_envs, ...) arrays.
+
+Read once per control step from the batch's sensor outputs; reward terms, terminations and observations all
+read this one snapshot, so nothing is computed twice.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+
+import numpy as np
+
+from spotter.robots import Robot
+
+
+def quat_to_euler(q: np.ndarray) -> np.ndarray:
+    """(N, 4) w-x-y-z quaternions to (N, 3) roll, pitch, yaw [rad]."""
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.stack([roll, pitch, yaw], axis=1)
+
+
+def quat_z_axis(q: np.ndarray) -> np.ndarray:
+    """The body z axis in world coordinates for (..., 4) quaternions."""
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=-1)
+
+
+def rotate_to_heading(v: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """World-frame (N, 3) vectors in the yaw-only heading frame (x forward, y left, z up)."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.stack([c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1], v[:, 2]], axis=1)
+
+
+class SimState:
+    """A snapshot after one control step; each quantity is computed on first use from copies of the raw rows.
+
+    torso_pos (N, 3) world [m]; torso_quat (N, 4); euler (N, 3) roll, pitch, yaw [rad]; gyro (N, 3) torso
+    frame [rad/s]; torso_linvel (N, 3) torso frame [m/s]; base_linvel_heading (N, 3) root velocity in the
+    heading frame [m/s]; yaw_rate (N,) [rad/s]; up_z (N,) torso z axis' world z (1 upright); foot_pos,
+    foot_up, foot_linvel (N, 2, 3) sole sites in world; foot_contact (N, 2) bool; nonfoot_contact (N,) bool;
+    hand_pos (N, 2, 3); com_pos, com_vel (N, 3); joint_pos, joint_vel, torque (N, nu) [rad, rad/s, N m].
+    """
+
+    def __init__(self, reader: "StateReader", sensordata: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
+                 torque: np.ndarray):
+        self._r = reader
+        self.sd, self.qpos, self.qvel = sensordata.copy(), qpos.copy(), qvel.copy()
+        self.torque = torque.copy()
+
+    def _pair(self, span: slice) -> np.ndarray:
+        return self.sd[:, span].reshape(self.sd.shape[0], 2, -1)
+
+    @cached_property
+    def torso_pos(self) -> np.ndarray:
+        return self.sd[:, self._r.torso_pos]
+
+    @cached_property
+    def torso_quat(self) -> np.ndarray:
+        return self.sd[:, self._r.torso_quat]
+
+    @cached_property
+    def euler(self) -> np.ndarray:
+        return quat_to_euler(self.torso_quat)
+
+    @cached_property
+    def gyro(self) -> np.ndarray:
+        return self.sd[:, self._r.gyro]
+
+    @cached_property
+    def torso_linvel(self) -> np.ndarray:
+        return self.sd[:, self._r.torso_linvel]
+
+    @cached_property
+    def base_linvel_heading(self) -> np.ndarray:
+        return rotate_to_heading(self.qvel[:, 0:3], self.euler[:, 2])
+
+    @cached_property
+    def yaw_rate(self) -> np.ndarray:
+        return _root_yaw_rate(self.qpos[:, 3:7], self.qvel[:, 3:6])
+
+    @cached_property
+    def up_z(self) -> np.ndarray:
+        return quat_z_axis(self.torso_quat)[:, 2]
+
+    @cached_property
+    def foot_pos(self) -> np.ndarray:
+        return self._pair(self._r.foot_pos)
+
+    @cached_property
+    def foot_up(self) -> np.ndarray:
+        return quat_z_axis(self._pair(self._r.foot_quat))
+
+    @cached_property
+    def foot_linvel(self) -> np.ndarray:
+        return self._pair(self._r.foot_linvel)
+
+    @cached_property
+    def _contact_counts(self) -> np.ndarray:
+        return self._pair(self._r.foot_contacts)[:, :, 0]
+
+    @cached_property
+    def foot_contact(self) -> np.ndarray:
+        return self._contact_counts > 0
+
+    @cached_property
+    def nonfoot_contact(self) -> np.ndarray:
+        return self.sd[:, self._r.robot_contacts][:, 0] > self._contact_counts.sum(axis=1)
+
+    @cached_property
+    def hand_pos(self) -> np.ndarray:
+        return self._pair(self._r.hand_pos)
+
+    @cached_property
+    def com_pos(self) -> np.ndarray:
+        return self.sd[:, self._r.com_pos]
+
+    @cached_property
+    def com_vel(self) -> np.ndarray:
+        return self.sd[:, self._r.com_vel]
+
+    @cached_property
+    def joint_pos(self) -> np.ndarray:
+        return self.qpos[:, self._r.robot.qpos_adr]
+
+    @cached_property
+    def joint_vel(self) -> np.ndarray:
+        return self.qvel[:, self._r.robot.dof_adr]
+
+
+class StateReader:
+    """Slices of `sensordata` and state rows for one robot, resolved once."""
+
+    def __init__(self, robot: Robot):
+        s = robot.sensor
+        self.robot = robot
+        self.torso_quat, self.gyro, self.torso_linvel, self.torso_pos = (
+            s("torso_quat"), s("torso_gyro"), s("torso_linvel"), s("torso_pos"))
+        self.foot_pos, self.foot_quat, self.foot_linvel, self.foot_contacts, self.hand_pos = (
+            _adjacent(s(f"{part}_left_{kind}"), s(f"{part}_right_{kind}"))
+            for part, kind in [("foot", "pos"), ("foot", "quat"), ("foot", "linvel"), ("foot", "contacts"),
+                               ("hand", "pos")])
+        self.robot_contacts = s("robot_contacts")
+        self.com_pos, self.com_vel = s("com_pos"), s("com_linvel")
+
+    def read(self, sensordata: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, torque: np.ndarray) -> SimState:
+        return SimState(self, sensordata, qpos, qvel, torque)
+
+
+def _adjacent(left: slice, right: slice) -> slice:
+    assert left.stop == right.start, "left/right sensors must be adjacent"
+    return slice(left.start, right.stop)
+
+
+def _root_yaw_rate(quat: np.ndarray, local_angvel: np.ndarray) -> np.ndarray:
+    """World z component of the root's angular velocity (MuJoCo's free-joint qvel is in the body frame)."""
+    w, x, y, z = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
+    # third row of the rotation matrix
+    r20, r21, r22 = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+    return r20 * local_angvel[:, 0] + r21 * local_angvel[:, 1] + r22 * local_angvel[:, 2]

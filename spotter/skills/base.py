@@ -1,0 +1,40 @@
+"""A skill is data: its commands, reward terms with weights, episode length and fall conditions."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from spotter.skills.rewards import TERMS
+
+
+@dataclass
+class RewardTerm:
+    func: str  # a name in `spotter.skills.rewards.TERMS`
+    weight: float  # k_* (negative for penalties), per second of episode: the env multiplies by dt
+    params: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.func not in TERMS:
+            raise ValueError(f"unknown reward term {self.func!r}; terms: {', '.join(TERMS)}")
+
+
+@dataclass
+class TaskConfig:
+    name: str
+    command_names: tuple[str, ...]
+    command_low: tuple[float, ...]
+    command_high: tuple[float, ...]
+    rewards: dict[str, RewardTerm]
+    episode_length_s: float = 20.0
+    command_resample_s: float = 10.0
+    action_scale: float = 0.5  # [rad] joint target offset from home per unit action
+    fall_height: float = 0.6  # torso below this fraction of its home height ends the episode
+    fall_up_z: float = 0.5  # torso z axis below this world-z component (60 deg tilt) ends the episode
+    standing_fraction: float = 0.1  # share of episodes with a zero command
+
+    def command_scale(self) -> np.ndarray:
+        """Width of each command's range, at least a small floor so a fixed command still has a kernel."""
+        span = np.asarray(self.command_high) - np.asarray(self.command_low)
+        return np.maximum(np.abs(span), 0.05)

@@ -1,0 +1,107 @@
+"""Reward terms: the seed's eq. 1-9, each a plain function `f(ctx, **params) -> (num_envs,)`.
+
+The weight k_* lives in the task config (negative for penalties); the environment sums weight * term and
+logs each term separately as `Episode_Reward/<name>`. Quantities are normalised by the robot's size
+(`ctx.scale`) so that one set of weights serves a 1.7 kg and a 174 kg robot.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from spotter.sim.state import SimState
+
+
+@dataclass(frozen=True)
+class RobotScale:
+    weight: float  # m g [N]
+    leg_length: float  # hip to sole in the home pose [m]
+    height: float  # standing height [m]
+    base_height: float  # root height in the home pose [m]
+
+
+@dataclass
+class RewardContext:
+    """Everything a term may read: the state now, the previous step's, actions, commands and assist forces."""
+
+    state: SimState
+    prev_foot_contact: np.ndarray  # (N, 2) bool
+    target: np.ndarray  # (N, nu) joint targets sent this step [rad]
+    prev_target: np.ndarray  # (N, nu)
+    command: np.ndarray  # (N, ncmd)
+    command_scale: np.ndarray  # (ncmd,) width of each command's range, for the kernels
+    assist_force: np.ndarray  # (N, 2, 3) world-frame assist forces applied this step [N]
+    scale: RobotScale
+    dt: float  # control period [s]
+
+
+# eq. 1: command tracking k_cmd * exp(-k_e_cmd * |delta s_cmd|^2), each error in units of its command range
+def command_tracking(ctx: RewardContext, kernel: float = 4.0) -> np.ndarray:
+    s = ctx.state
+    measured = np.stack([s.base_linvel_heading[:, 0], s.base_linvel_heading[:, 1], s.yaw_rate], axis=1)
+    err = (measured - ctx.command[:, :3]) / ctx.command_scale[:3]
+    return np.exp(-kernel * np.sum(err * err, axis=1))
+
+
+# eq. 2: action smoothness |theta_d - theta_d_prev| [rad]
+def action_smoothness(ctx: RewardContext) -> np.ndarray:
+    return np.linalg.norm(ctx.target - ctx.prev_target, axis=1)
+
+
+# eq. 3: energy |tau . qdot| [W], per unit of m g times leg length per second (dimensionless)
+def energy(ctx: RewardContext) -> np.ndarray:
+    s = ctx.state
+    power = np.abs(np.sum(s.torque * s.joint_vel, axis=1))
+    return power / (ctx.scale.weight * ctx.scale.leg_length)
+
+
+# eq. 4: foot parallel to the ground during contact, exp(-k |zeta_f|^2) summed over feet in contact
+def foot_parallel(ctx: RewardContext, kernel: float = 20.0) -> np.ndarray:
+    s = ctx.state
+    tilt = np.arccos(np.clip(s.foot_up[:, :, 2], -1.0, 1.0))  # zeta_f [rad]
+    return np.sum(np.exp(-kernel * tilt * tilt) * s.foot_contact, axis=1)
+
+
+# eq. 5: contact switching |f_c - f_c_prev| (binary contact vector)
+def contact_switch(ctx: RewardContext) -> np.ndarray:
+    return np.sum(ctx.state.foot_contact != ctx.prev_foot_contact, axis=1).astype(float)
+
+
+# eq. 6: tangential foot velocity during contact, |v_l^tan| + |v_r^tan|, in leg lengths per second
+def foot_slip(ctx: RewardContext) -> np.ndarray:
+    s = ctx.state
+    v_tan = np.linalg.norm(s.foot_linvel[:, :, :2], axis=2) * s.foot_contact
+    return np.sum(v_tan, axis=1) / ctx.scale.leg_length
+
+
+# eq. 7: torso angular velocity |omega| [rad/s]; rotation jumps leave out the commanded yaw motion
+def torso_angular_velocity(ctx: RewardContext, exclude_yaw: bool = False) -> np.ndarray:
+    w = ctx.state.gyro
+    if exclude_yaw:
+        w = w[:, :2]
+    return np.linalg.norm(w, axis=1)
+
+
+# eq. 8: foot clearance sum_i exp(-k |f_d_i - h_d|^2) over feet in the air (a foot on the floor is not
+# "dragging"; paying both feet always would pay hopping); h_d as a fraction of leg length
+def foot_clearance(ctx: RewardContext, height: float = 0.08, kernel: float = 400.0) -> np.ndarray:
+    s = ctx.state
+    h = s.foot_pos[:, :, 2] / ctx.scale.leg_length
+    return np.sum(np.exp(-kernel * (h - height) ** 2) * ~s.foot_contact, axis=1)
+
+
+# eq. 9: assistance (|F_T[0:3]| + |F_T[3:6]|) / (m g)
+def assistance(ctx: RewardContext) -> np.ndarray:
+    return np.linalg.norm(ctx.assist_force, axis=2).sum(axis=1) / ctx.scale.weight
+
+
+# not in the seed: a constant per step alive. Reason: every seed term but eq. 1 is a penalty or small, so
+# without it ending the episode early by falling is the cheapest policy.
+def alive(ctx: RewardContext) -> np.ndarray:
+    return np.ones(ctx.state.joint_pos.shape[0])
+
+
+TERMS = {f.__name__: f for f in (command_tracking, action_smoothness, energy, foot_parallel, contact_switch,
+                                  foot_slip, torso_angular_velocity, foot_clearance, assistance, alive)}

@@ -1,0 +1,42 @@
+"""walk: track a commanded base velocity (vx, vy, yaw rate), reference-free (no clock, no gait reward)."""
+
+from __future__ import annotations
+
+from spotter.robots import Robot
+from spotter.skills.base import RewardTerm, TaskConfig
+
+# forward speed range per robot [m/s]: jaxon and atlas cover the seed's 0.2 m/s; kxr's is scaled to its legs
+# (0.18 m of leg; JSK's kxr walked near 0.3 m/s)
+MAX_FORWARD_SPEED = {"kxr": 0.2, "jaxon": 0.3, "atlas": 0.3}
+DEFAULT_FORWARD_PER_LEG = 1.0  # [1/s]: max forward speed = leg length per second for other robots
+
+
+def walk_task(robot: Robot) -> TaskConfig:
+    leg = leg_length(robot)
+    vmax = MAX_FORWARD_SPEED.get(robot.name, DEFAULT_FORWARD_PER_LEG * leg)
+    return TaskConfig(
+        name="walk",
+        command_names=("vx", "vy", "wz"),
+        command_low=(-0.25 * vmax, -0.25 * vmax, -0.5),
+        command_high=(vmax, 0.25 * vmax, 0.5),
+        rewards={
+            "command_tracking": RewardTerm("command_tracking", 2.0, {"kernel": 4.0}),
+            "action_smoothness": RewardTerm("action_smoothness", -0.05),
+            "energy": RewardTerm("energy", -0.02),
+            "foot_parallel": RewardTerm("foot_parallel", 0.2),
+            "contact_switch": RewardTerm("contact_switch", -0.1),
+            "foot_slip": RewardTerm("foot_slip", -0.1),
+            "torso_angular_velocity": RewardTerm("torso_angular_velocity", -0.05),
+            "foot_clearance": RewardTerm("foot_clearance", 0.3, {"height": 0.1, "kernel": 400.0}),
+            "assistance": RewardTerm("assistance", 0.0),  # k_T: set by the assist curriculum
+            "alive": RewardTerm("alive", 0.5),
+        },
+        episode_length_s=20.0,
+        command_resample_s=10.0,
+        action_scale=0.5,
+    )
+
+
+def leg_length(robot: Robot) -> float:
+    """Root height in the home pose: hip-to-sole length plus the small pelvis offset [m]."""
+    return robot.base_height
