@@ -17,6 +17,7 @@ from typing import Protocol
 
 import numpy as np
 import torch
+from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 from spotter.robots import Robot
@@ -45,8 +46,8 @@ class Assistant(Protocol):
         ...
 
 
-class SpotterEnv:
-    """N copies of one robot learning one skill. Implements rsl_rl.env.VecEnv (duck-typed)."""
+class SpotterEnv(VecEnv):
+    """N copies of one robot learning one skill, as an rsl_rl.env.VecEnv."""
 
     def __init__(self, robot: Robot, task: TaskConfig, cfg: EnvConfig | None = None,
                  assistant: Assistant | None = None, device: str = "cpu"):
@@ -66,6 +67,8 @@ class SpotterEnv:
         self.scale = RobotScale(weight=robot.weight, leg_length=robot.base_height, height=robot.height,
                                 base_height=robot.base_height)
         self.command_scale = task.command_scale()
+        self._command_low = np.asarray(task.command_low, dtype=float)
+        self._command_span = np.asarray(task.command_high, dtype=float) - self._command_low
         self.reward_terms = {k: t for k, t in task.rewards.items()}
         n, nu = self.num_envs, robot.nu
         self.home = robot.home_joint_pos
@@ -98,9 +101,9 @@ class SpotterEnv:
         return self._obs, {}
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
-        a = np.clip(actions.detach().cpu().numpy().astype(np.float64), -self.env_cfg.action_clip,
-                    self.env_cfg.action_clip)
-        a = np.nan_to_num(a)
+        a = actions.detach().cpu().numpy().astype(np.float64)
+        a[~np.isfinite(a)] = 0.0  # a NaN action (a diverged policy) holds the home pose
+        np.clip(a, -self.env_cfg.action_clip, self.env_cfg.action_clip, out=a)
         self.prev_target = self.target
         self.target = self._joint_targets(a[:, :self.num_joint_actions])
         self.sim.ctrl[:] = self.target
@@ -186,10 +189,9 @@ class SpotterEnv:
         self._sample_commands(ids)
 
     def _sample_commands(self, ids: np.ndarray) -> None:
-        low, high = np.asarray(self.task.command_low), np.asarray(self.task.command_high)
-        cmd = self.rng.uniform(low, high, size=(len(ids), len(low)))
-        standing = self.rng.random(len(ids)) < self.task.standing_fraction
-        cmd[standing] = 0.0
+        draws = self.rng.random((len(ids), self.command.shape[1] + 1))
+        cmd = self._command_low + draws[:, 1:] * self._command_span
+        cmd *= (draws[:, :1] >= self.task.standing_fraction)  # a share of episodes stands still
         self.command[ids] = cmd
 
     def set_command(self, command: np.ndarray) -> None:

@@ -28,7 +28,9 @@ class BatchSim:
         # derived outputs, bound before the first call so they are filled from then on
         self.sensordata = b.bind("sensordata")
         self.actuator_force = b.bind("actuator_force")
-        self._home_key = np.zeros(num_envs, dtype=np.int32)
+        b.reset(keyframe=np.zeros(num_envs, dtype=np.int32))
+        # a reset is a copy of this row (mj_resetData clears the whole MjData arena: far slower)
+        self.home_state = b.state[0].copy()
         self._warn_index = np.array([int(w) for w in _DIVERGENCE_WARNINGS])
         self._warn_last = self._warning_counts()
 
@@ -36,10 +38,11 @@ class BatchSim:
         return self.batch.warning[:, self._warn_index, 0].sum(axis=1)
 
     def reset_home(self, ids: np.ndarray | None = None) -> None:
-        """Reset the given simulations to the robot's home keyframe (soles on the floor)."""
-        n = self.num_envs if ids is None else len(ids)
-        if n:
-            self.batch.reset(ids, keyframe=self._home_key[:n], stage=mujoco.mjtStage.mjSTAGE_NONE)
+        """Reset the given simulations to the robot's home keyframe (soles on the floor, time 0, no forces)."""
+        if ids is None:
+            self.batch.state[:] = self.home_state
+        else:
+            self.batch.state[ids] = self.home_state
 
     def forward(self, ids: np.ndarray | None = None) -> None:
         """Refresh position- and velocity-dependent outputs (sensors) after writing the state."""

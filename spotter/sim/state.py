@@ -94,6 +94,13 @@ class SimState:
         return quat_z_axis(self._pair(self._r.foot_quat))
 
     @cached_property
+    def foot_tilt(self) -> np.ndarray:
+        """(N, 2) angle between each sole's normal and world z [rad]."""
+        q = self._pair(self._r.foot_quat)
+        cos = 1.0 - 2.0 * (q[:, :, 1] ** 2 + q[:, :, 2] ** 2)
+        return np.arccos(np.clip(cos, -1.0, 1.0))
+
+    @cached_property
     def foot_linvel(self) -> np.ndarray:
         return self._pair(self._r.foot_linvel)
 

@@ -37,6 +37,10 @@ class RewardContext:
     dt: float  # control period [s]
 
 
+def _norm(x: np.ndarray, axis: int) -> np.ndarray:
+    return np.sqrt(np.einsum("...i,...i->...", x, x)) if axis == x.ndim - 1 else np.linalg.norm(x, axis=axis)
+
+
 # eq. 1: command tracking k_cmd * exp(-k_e_cmd * |delta s_cmd|^2), each error in units of its command range
 def command_tracking(ctx: RewardContext, kernel: float = 4.0) -> np.ndarray:
     s = ctx.state
@@ -47,7 +51,7 @@ def command_tracking(ctx: RewardContext, kernel: float = 4.0) -> np.ndarray:
 
 # eq. 2: action smoothness |theta_d - theta_d_prev| [rad]
 def action_smoothness(ctx: RewardContext) -> np.ndarray:
-    return np.linalg.norm(ctx.target - ctx.prev_target, axis=1)
+    return _norm(ctx.target - ctx.prev_target, axis=1)
 
 
 # eq. 3: energy |tau . qdot| [W], per unit of m g times leg length per second (dimensionless)
@@ -60,7 +64,7 @@ def energy(ctx: RewardContext) -> np.ndarray:
 # eq. 4: foot parallel to the ground during contact, exp(-k |zeta_f|^2) summed over feet in contact
 def foot_parallel(ctx: RewardContext, kernel: float = 20.0) -> np.ndarray:
     s = ctx.state
-    tilt = np.arccos(np.clip(s.foot_up[:, :, 2], -1.0, 1.0))  # zeta_f [rad]
+    tilt = s.foot_tilt  # zeta_f [rad]
     return np.sum(np.exp(-kernel * tilt * tilt) * s.foot_contact, axis=1)
 
 
@@ -72,7 +76,7 @@ def contact_switch(ctx: RewardContext) -> np.ndarray:
 # eq. 6: tangential foot velocity during contact, |v_l^tan| + |v_r^tan|, in leg lengths per second
 def foot_slip(ctx: RewardContext) -> np.ndarray:
     s = ctx.state
-    v_tan = np.linalg.norm(s.foot_linvel[:, :, :2], axis=2) * s.foot_contact
+    v_tan = _norm(s.foot_linvel[:, :, :2], axis=2) * s.foot_contact
     return np.sum(v_tan, axis=1) / ctx.scale.leg_length
 
 
@@ -81,7 +85,7 @@ def torso_angular_velocity(ctx: RewardContext, exclude_yaw: bool = False) -> np.
     w = ctx.state.gyro
     if exclude_yaw:
         w = w[:, :2]
-    return np.linalg.norm(w, axis=1)
+    return _norm(w, axis=1)
 
 
 # eq. 8: foot clearance sum_i exp(-k |f_d_i - h_d|^2) over feet in the air (a foot on the floor is not
@@ -94,7 +98,7 @@ def foot_clearance(ctx: RewardContext, height: float = 0.08, kernel: float = 400
 
 # eq. 9: assistance (|F_T[0:3]| + |F_T[3:6]|) / (m g)
 def assistance(ctx: RewardContext) -> np.ndarray:
-    return np.linalg.norm(ctx.assist_force, axis=2).sum(axis=1) / ctx.scale.weight
+    return _norm(ctx.assist_force, axis=2).sum(axis=1) / ctx.scale.weight
 
 
 # not in the seed: a constant per step alive. Reason: every seed term but eq. 1 is a penalty or small, so

@@ -1,0 +1,114 @@
+"""`spotter bench`: the physics ceiling against the full environment, per robot, on the machine at hand.
+
+env_sps: `SpotterEnv.step` with random actions (falls and resets included), control steps per second summed
+over environments. ceiling_sps: the same model stepped by `mujoco.batch` alone on all cores, at the same
+substeps, from the very states and joint targets the environment produced (recorded in an untimed pass and
+replayed), with no observation, reward or reset logic: the difference is the environment's own cost.
+standing_sps: the same N robots stepped alone in their home pose, for reference.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import torch
+
+from spotter.robots import load_robot
+from spotter.sim.env import EnvConfig, SpotterEnv
+from spotter.sim.physics import BatchSim
+from spotter.skills import make_task
+
+
+@dataclass
+class BenchResult:
+    robot: str
+    num_envs: int
+    ceiling_sps: float
+    env_sps: float
+    standing_sps: float
+
+    @property
+    def ratio(self) -> float:
+        return self.env_sps / self.ceiling_sps
+
+    def as_dict(self) -> dict:
+        return {"robot": self.robot, "num_envs": self.num_envs, "ceiling_sps": round(self.ceiling_sps, 1),
+                "env_sps": round(self.env_sps, 1), "ratio": round(self.ratio, 3),
+                "standing_sps": round(self.standing_sps, 1)}
+
+
+def _timed_loop(step, seconds: float, warmup: int = 5) -> float:
+    """Calls per second of `step` over about `seconds` of wall time."""
+    for _ in range(warmup):
+        step()
+    calls, start = 0, time.perf_counter()
+    while True:
+        step()
+        calls += 1
+        elapsed = time.perf_counter() - start
+        if elapsed >= seconds:
+            return calls / elapsed
+
+
+def bench_robot(name: str, num_envs: int = 64, seconds: float = 3.0, nthread: int = 0, skill: str = "walk",
+                env_cfg_overrides: dict | None = None, seed: int = 0, replay_steps: int = 200, warmup_steps: int = 250) -> BenchResult:
+    robot = load_robot(name)
+    substeps = robot.config.substeps
+    cfg = EnvConfig(num_envs=num_envs, nthread=nthread, seed=seed, **(env_cfg_overrides or {}))
+    env = SpotterEnv(robot, make_task(skill, robot), cfg)
+    gen = torch.Generator().manual_seed(seed)
+    actions = [0.3 * torch.randn(num_envs, env.num_actions, generator=gen) for _ in range(64)]
+    counter = iter(range(10**12))
+
+    def env_step() -> None:
+        env.step(actions[next(counter) % len(actions)])
+
+    for _ in range(warmup_steps):  # past the synchronised first falls, into a steady mix of episodes
+        env_step()
+    # untimed pass: record the state rows (state, targets, applied forces) the physics starts each step from
+    recorded: list[np.ndarray] = []
+    physics_step = env.sim.step
+
+    def recording_step(n: int) -> np.ndarray:
+        recorded.append(env.sim.batch.state.copy())
+        return physics_step(n)
+
+    env.sim.step = recording_step  # type: ignore[method-assign]
+    for _ in range(replay_steps):
+        env_step()
+    env.sim.step = physics_step  # type: ignore[method-assign]
+    env_rate = _timed_loop(env_step, seconds) * num_envs
+
+    replay = BatchSim(robot, num_envs, nthread=nthread)
+    rows = iter(range(10**12))
+
+    def replay_step() -> None:
+        replay.batch.state[:] = recorded[next(rows) % len(recorded)]
+        replay.batch.step(nstep=substeps, stage=mujoco.mjtStage.mjSTAGE_VEL)
+
+    ceiling = _timed_loop(replay_step, seconds) * num_envs
+    replay.reset_home()
+    replay.ctrl[:] = robot.home_joint_pos
+    standing = _timed_loop(lambda: replay.batch.step(nstep=substeps), seconds) * num_envs
+    return BenchResult(name, num_envs, ceiling, env_rate, standing)
+
+
+def format_table(results: list[BenchResult]) -> str:
+    lines = [f"{'robot':<8} {'envs':>5} {'ceiling steps/s':>16} {'env steps/s':>12} {'ratio':>6} {'standing steps/s':>17}"]
+    for r in results:
+        lines.append(f"{r.robot:<8} {r.num_envs:>5} {r.ceiling_sps:>16,.0f} {r.env_sps:>12,.0f} {r.ratio:>6.2f} "
+                     f"{r.standing_sps:>17,.0f}")
+    return "\n".join(lines)
+
+
+def machine_summary() -> str:
+    import os
+    import platform
+
+    import mujoco
+
+    return (f"{platform.node()} {platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, "
+            f"MuJoCo {mujoco.__version__}, NumPy {np.__version__}")

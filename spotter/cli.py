@@ -1,0 +1,155 @@
+"""The `spotter` command. Every subcommand has --help; a user error prints one line and exits with code 2."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from spotter.errors import SpotterError
+
+
+def _add_robot_args(p: argparse.ArgumentParser, positional: bool = True) -> None:
+    if positional:
+        p.add_argument("robot", help="built-in robot name (kxr, jaxon, atlas) or a path to an MJCF/URDF file")
+    p.add_argument("--lock-joint", action="append", default=[], metavar="NAME",
+                   help="weld this joint at its home angle (repeatable); the seed's asymmetric robot: l_knee")
+    p.add_argument("--robot-config", metavar="JSON", help="names and gains for an imported robot (see README)")
+
+
+def _load(args: argparse.Namespace, name: str | None = None):
+    from spotter.robots import load_robot
+
+    return load_robot(name or args.robot, lock=args.lock_joint, config_path=args.robot_config)
+
+
+# ----- robots -----
+def cmd_robots_list(args: argparse.Namespace) -> int:
+    from spotter.robots import BUILTIN, load_builtin
+
+    print(f"{'name':<8} {'mass kg':>8} {'height m':>9} {'dof':>4}")
+    for name in BUILTIN:
+        r = load_builtin(name)
+        print(f"{name:<8} {r.mass:>8.2f} {r.height:>9.3f} {r.nu:>4}")
+    return 0
+
+
+def cmd_robots_show(args: argparse.Namespace) -> int:
+    robot = _load(args)
+    info = robot.summary()
+    if args.json:
+        print(json.dumps(info, indent=2))
+        return 0
+    print(f"{info['name']}: {info['mass_kg']:.2f} kg, standing height {info['height_m']:.3f} m, {info['dof']} DoF, "
+          f"physics dt {info['timestep_s']} s x {info['substeps']} = control dt {info['control_dt_s']:.3f} s")
+    print(f"torso {info['torso']}, pelvis {info['pelvis']}, feet {', '.join(info['feet'])}, "
+          f"hands {', '.join(info['hands'])}")
+    if info["locked_joints"]:
+        print(f"locked joints: {', '.join(info['locked_joints'])}")
+    print(f"{'joint':<20} {'min rad':>8} {'max rad':>8} {'torque Nm':>10} {'vel rad/s':>10} {'kp':>8} {'kd':>7} "
+          f"{'home rad':>9}")
+    for j in info["joints"]:
+        print(f"{j['name']:<20} {j['range_rad'][0]:>8.3f} {j['range_rad'][1]:>8.3f} {j['torque_nm']:>10.3f} "
+              f"{j['velocity_rad_s']:>10.2f} {j['kp']:>8.1f} {j['kd']:>7.2f} {j['home_rad']:>9.3f}")
+    for note in info["notes"]:
+        print(f"note: {note}")
+    return 0
+
+
+def cmd_robots_render(args: argparse.Namespace) -> int:
+    import mujoco
+
+    from spotter.render import render_frame, save_png
+
+    robot = _load(args)
+    out = Path(args.out or f"{robot.name}.png")
+    data = mujoco.MjData(robot.model)
+    mujoco.mj_resetDataKeyframe(robot.model, data, 0)
+    mujoco.mj_forward(robot.model, data)
+    image = render_frame(robot.model, data, robot.height, args.width, args.height)
+    save_png(image, out)
+    print(f"wrote {out} ({args.width}x{args.height})")
+    return 0
+
+
+def cmd_robots_xml(args: argparse.Namespace) -> int:
+    robot = _load(args)
+    xml = robot.to_xml()
+    if args.out:
+        Path(args.out).write_text(xml)
+        print(f"wrote {args.out}")
+    else:
+        sys.stdout.write(xml)
+    return 0
+
+
+# ----- bench -----
+def cmd_bench(args: argparse.Namespace) -> int:
+    from spotter.bench import bench_robot, format_table, machine_summary
+
+    robots = [r for r in args.robots.split(",") if r]
+    if args.num_envs < 1:
+        raise SpotterError(f"--num-envs must be at least 1, got {args.num_envs}")
+    results = [bench_robot(r, args.num_envs, args.seconds, args.threads) for r in robots]
+    if args.json:
+        print(json.dumps([r.as_dict() for r in results], indent=2))
+    else:
+        print(machine_summary())
+        print(format_table(results))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="spotter", description="Reference-free bipedal motor skills with "
+                                     "learned assistive force curricula (MuJoCo + rsl-rl).")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    robots = sub.add_parser("robots", help="list, inspect, render or export the robots")
+    rsub = robots.add_subparsers(dest="robots_command", required=True, metavar="ACTION")
+    p = rsub.add_parser("list", help="the built-in robots with mass, height and DoF")
+    p.set_defaults(func=cmd_robots_list)
+    p = rsub.add_parser("show", help="mass, standing height, DoF, joint table with limits, home pose")
+    _add_robot_args(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_robots_show)
+    p = rsub.add_parser("render", help="write a PNG of the robot standing in its home pose (offscreen)")
+    _add_robot_args(p)
+    p.add_argument("--out", help="PNG path (default NAME.png)")
+    p.add_argument("--width", type=int, default=640)
+    p.add_argument("--height", type=int, default=480)
+    p.set_defaults(func=cmd_robots_render)
+    p = rsub.add_parser("xml", help="print (or --out) the generated MJCF of a robot")
+    _add_robot_args(p)
+    p.add_argument("--out", help="file to write instead of printing")
+    p.set_defaults(func=cmd_robots_xml)
+
+    p = sub.add_parser("bench", help="physics ceiling vs full environment throughput, per robot")
+    p.add_argument("--robots", default="kxr,jaxon,atlas", help="comma-separated robot names")
+    p.add_argument("--num-envs", type=int, default=64)
+    p.add_argument("--seconds", type=float, default=3.0, help="wall time per measurement")
+    p.add_argument("--threads", type=int, default=0, help="simulation threads (0: all cores)")
+    p.add_argument("--json", action="store_true", help="print one JSON object per robot")
+    p.set_defaults(func=cmd_bench)
+
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except SpotterError as err:
+        print(f"spotter: error: {err}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # output piped into head and the like
+        sys.stderr.close()
+        return 0
+    except KeyboardInterrupt:
+        print("spotter: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
