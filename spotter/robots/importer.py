@@ -98,15 +98,17 @@ def _mjcf_limits(spec: mujoco.MjSpec) -> dict[str, tuple[float, float]]:
     """Torque limits from existing actuators (force range times gear) or joint actuator force ranges."""
     out: dict[str, tuple[float, float]] = {}
     for act in spec.actuators:
-        if act.trntype == mujoco.mjtTrn.mjTRN_JOINT and act.forcelimited != mujoco.mjtLimited.mjLIMITED_FALSE:
-            torque = max(abs(act.forcerange[0]), abs(act.forcerange[1])) * abs(act.gear[0])
-            if torque > 0:
-                out[act.target] = (torque, 0.0)
-        elif act.trntype == mujoco.mjtTrn.mjTRN_JOINT and act.ctrllimited != mujoco.mjtLimited.mjLIMITED_FALSE \
+        if act.trntype != mujoco.mjtTrn.mjTRN_JOINT:
+            continue
+        gear = abs(act.gear[0])
+        torque = 0.0
+        if act.forcelimited != mujoco.mjtLimited.mjLIMITED_FALSE:
+            torque = max(abs(act.forcerange[0]), abs(act.forcerange[1])) * gear
+        if torque == 0.0 and act.ctrllimited != mujoco.mjtLimited.mjLIMITED_FALSE \
                 and act.gaintype == mujoco.mjtGain.mjGAIN_FIXED and act.biastype == mujoco.mjtBias.mjBIAS_NONE:
-            torque = max(abs(act.ctrlrange[0]), abs(act.ctrlrange[1])) * abs(act.gear[0]) * abs(act.gainprm[0])
-            if torque > 0:
-                out[act.target] = (torque, 0.0)
+            torque = max(abs(act.ctrlrange[0]), abs(act.ctrlrange[1])) * gear * abs(act.gainprm[0])  # a motor
+        if torque > 0:
+            out[act.target] = (torque, 0.0)
     for joint in spec.joints:
         if joint.name not in out and joint.actfrclimited == mujoco.mjtLimited.mjLIMITED_TRUE:
             out[joint.name] = (max(abs(joint.actfrcrange[0]), abs(joint.actfrcrange[1])), 0.0)

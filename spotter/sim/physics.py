@@ -12,10 +12,6 @@ from mujoco import batch as mjbatch
 
 from spotter.robots import Robot
 
-# MuJoCo resets a simulation by itself on these (NaN/Inf/huge values); each rise of a counter is a divergence
-_DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                        mujoco.mjtWarning.mjWARN_BADQACC)
-
 
 class BatchSim:
     def __init__(self, robot: Robot, num_envs: int, nthread: int = 0, model: mujoco.MjModel | None = None):
@@ -31,11 +27,7 @@ class BatchSim:
         b.reset(keyframe=np.zeros(num_envs, dtype=np.int32))
         # a reset is a copy of this row (mj_resetData clears the whole MjData arena: far slower)
         self.home_state = b.state[0].copy()
-        self._warn_index = np.array([int(w) for w in _DIVERGENCE_WARNINGS])
-        self._warn_last = self._warning_counts()
-
-    def _warning_counts(self) -> np.ndarray:
-        return self.batch.warning[:, self._warn_index, 0].sum(axis=1)
+        self.time = b.time  # (N,) simulated time since each simulation's reset [s]
 
     def reset_home(self, ids: np.ndarray | None = None) -> None:
         """Reset the given simulations to the robot's home keyframe (soles on the floor, time 0, no forces)."""
@@ -53,13 +45,13 @@ class BatchSim:
         """Advance every simulation; return a bool mask of the ones that diverged (MuJoCo reset them, or their
         state is not finite, or a joint moves faster than any robot can)."""
         failed = np.zeros(self.num_envs, dtype=bool)
+        expected = self.time + substeps * self.model.opt.timestep
         try:
             self.batch.step(nstep=substeps, stage=mujoco.mjtStage.mjSTAGE_VEL)
         except mjbatch.SimulationError as err:
             failed[err.ids] = True
-        counts = self._warning_counts()
-        failed |= counts != self._warn_last
-        self._warn_last = counts
+        # on NaN/Inf/huge qpos, qvel or qacc MuJoCo resets a simulation to the model defaults: its clock restarts
+        failed |= self.time < expected - 0.5 * self.model.opt.timestep
         state_ok = np.isfinite(self.qpos).all(axis=1) & np.isfinite(self.qvel).all(axis=1)
         failed |= ~state_ok
         return failed

@@ -1,0 +1,75 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from spotter.cli import build_parser, main
+
+
+def _subcommand_paths(parser, prefix=()):
+    for action in parser._actions:
+        if action.__class__.__name__ == "_SubParsersAction":
+            for name, sub in action.choices.items():
+                yield prefix + (name,)
+                yield from _subcommand_paths(sub, prefix + (name,))
+
+
+def test_every_subcommand_has_help(capsys):
+    paths = list(_subcommand_paths(build_parser()))
+    assert ("robots", "show") in paths and ("bench",) in paths
+    for path in [()] + paths:
+        with pytest.raises(SystemExit) as exc:
+            main(list(path) + ["--help"])
+        assert exc.value.code == 0
+        assert "usage:" in capsys.readouterr().out
+
+
+def test_robots_show_json(capsys):
+    assert main(["robots", "show", "atlas", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert {"name", "mass_kg", "height_m", "dof", "joints"} <= set(info)
+    assert 171 <= info["mass_kg"] <= 177 and info["dof"] == 30 == len(info["joints"])
+    assert {"name", "range_rad", "torque_nm", "velocity_rad_s", "home_rad"} <= set(info["joints"][0])
+
+
+def test_robots_list_and_lock(capsys):
+    assert main(["robots", "list"]) == 0
+    out = capsys.readouterr().out
+    assert "kxr" in out and "jaxon" in out and "atlas" in out
+    assert main(["robots", "show", "kxr", "--lock-joint", "l_knee", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["dof"] == 29 and info["locked_joints"] == ["l_knee"]
+
+
+def test_bad_values_exit_2(capsys):
+    assert main(["robots", "show", "nobody"]) == 2
+    assert main(["robots", "show", "kxr", "--lock-joint", "nope"]) == 2
+    assert main(["bench", "--num-envs", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("spotter: error:") == 3 and "Traceback" not in err
+
+
+def test_bench_json_keys(capsys):
+    assert main(["bench", "--robots", "kxr", "--num-envs", "4", "--seconds", "0.2", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert rows[0]["robot"] == "kxr" and rows[0]["num_envs"] == 4
+    assert {"ceiling_sps", "env_sps", "ratio"} <= set(rows[0]) and rows[0]["env_sps"] > 0
+
+
+def test_console_script_runs():
+    out = subprocess.run([sys.executable, "-m", "spotter.cli", "robots", "list"], capture_output=True, text=True)
+    assert out.returncode == 0 and "atlas" in out.stdout
+
+
+def test_render_png(tmp_path):
+    pytest.importorskip("PIL")
+    from PIL import Image
+
+    path = tmp_path / "kxr.png"
+    code = main(["robots", "render", "kxr", "--out", str(path), "--width", "160", "--height", "120"])
+    assert code == 0
+    image = Image.open(path)
+    assert image.size == (160, 120)
+    assert len(np.unique(np.asarray(image).reshape(-1, 3), axis=0)) > 10  # not a blank frame

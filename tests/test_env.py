@@ -1,0 +1,97 @@
+import numpy as np
+import pytest
+import torch
+
+from spotter.sim.env import EnvConfig, SpotterEnv
+from spotter.skills import make_task
+
+
+def make_env(robot, num_envs=8, seed=0):
+    return SpotterEnv(robot, make_task("walk", robot), EnvConfig(num_envs=num_envs, seed=seed))
+
+
+@pytest.mark.parametrize("name", ["kxr", "jaxon", "atlas"])
+def test_contract_shapes_dtypes_finite(robots, name):
+    env = make_env(robots[name], num_envs=4)
+    obs = env.get_observations()
+    assert set(obs.keys()) == {"policy", "critic"}
+    n_policy = sum(size for _, size, _ in env.observation_layout())
+    assert obs["policy"].shape == (4, n_policy) and obs["policy"].dtype == torch.float32
+    assert obs["critic"].shape[1] > n_policy
+    for _ in range(25):
+        obs, rew, done, extras = env.step(0.5 * torch.randn(4, env.num_actions))
+        assert rew.shape == (4,) and rew.dtype == torch.float32
+        assert done.shape == (4,) and extras["time_outs"].shape == (4,)
+        assert torch.isfinite(obs["policy"]).all() and torch.isfinite(obs["critic"]).all()
+        assert torch.isfinite(rew).all()
+    assert env.episode_length_buf.shape == (4,)
+    assert env.max_episode_length == int(round(20.0 / env.dt))
+
+
+def test_same_seed_same_trajectory(robots):
+    def rollout(seed):
+        env = make_env(robots["kxr"], num_envs=6, seed=seed)
+        gen = torch.Generator().manual_seed(1)
+        out = []
+        for _ in range(40):
+            obs, rew, done, _ = env.step(torch.randn(6, env.num_actions, generator=gen))
+            out.append(np.concatenate([obs["critic"].numpy().ravel(), rew.numpy(), done.numpy()]))
+        return np.stack(out)
+
+    a, b, c = rollout(3), rollout(3), rollout(4)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)  # the seed draws the commands
+
+
+def test_injected_nan_resets_only_that_env_and_counts(robots):
+    env = make_env(robots["kxr"], num_envs=4)
+    zero = torch.zeros(4, env.num_actions)
+    for _ in range(5):
+        env.step(zero)
+    before = env.sim.qpos.copy()
+    env.sim.qvel[2, 0] = np.nan
+    obs, rew, done, extras = env.step(zero)
+    assert extras["diverged"].tolist() == [False, False, True, False]
+    assert done[2] == 1 and rew[2] == 0.0
+    assert env.diverged_count.tolist() == [0, 0, 1, 0]
+    assert env.episode_step[2] == 0 and env.episode_step[0] == 6
+    np.testing.assert_allclose(env.sim.qpos[2], robots["kxr"].qpos_home)  # back home
+    assert not np.allclose(env.sim.qpos[0], before[0]) or np.isfinite(env.sim.qpos[0]).all()
+    assert torch.isfinite(obs["policy"]).all()
+    assert extras["log"]["Env/diverged_total"] == 1.0
+
+
+def test_exploding_velocity_counts_as_divergence(robots):
+    env = make_env(robots["kxr"], num_envs=3)
+    env.sim.qvel[1, env.robot.dof_adr[0]] = 1e4  # finite but impossible
+    _, _, done, extras = env.step(torch.zeros(3, env.num_actions))
+    assert bool(extras["diverged"][1]) and done[1] == 1 and env.diverged_count[1] == 1
+
+
+def test_fall_terminates_and_logs_terms(robots):
+    env = make_env(robots["kxr"], num_envs=4)
+    env.sim.qpos[:, 2] = 0.05  # torso on the floor
+    _, _, done, extras = env.step(torch.zeros(4, env.num_actions))
+    assert done.all() and extras["fallen"].all() and not extras["time_outs"].any()
+    log = extras["log"]
+    assert log["Episode/fall_rate"] == 1.0
+    assert {"Episode_Reward/command_tracking", "Episode_Reward/energy", "Episode_Reward/alive"} <= set(log)
+
+
+def test_servo_speed_limit_and_joint_range(robots):
+    env = make_env(robots["kxr"], num_envs=2)
+    env.step(torch.full((2, env.num_actions), 5.0))
+    step = np.abs(env.target - env.home)
+    assert np.all(step <= env.robot.velocity_limit * env.dt + 1e-12)
+    assert np.all(env.target <= env.hi + 1e-12) and np.all(env.target >= env.lo - 1e-12)
+
+
+def test_gymnasium_registration():
+    import gymnasium as gym
+
+    env = gym.make("spotter.sim.gym_env:Spotter/kxr-walk-v0")
+    obs, info = env.reset(seed=0)
+    assert obs.shape == env.observation_space.shape and "critic" in info
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample() * 0.0)
+    assert np.isfinite(obs).all() and isinstance(reward, float)
+    env.close()

@@ -1,0 +1,98 @@
+import json
+
+import mujoco
+import pytest
+
+from spotter.cli import main
+from spotter.errors import SpotterError
+from spotter.robots import load_robot
+
+from conftest import ATLAS_URDF
+
+TINY_BIPED = """
+<mujoco model="tiny">
+  <compiler angle="degree"/>
+  <worldbody>
+    <body name="base_link" pos="0 0 0.5">
+      <geom type="box" size="0.08 0.1 0.06" mass="3"/>
+      <body name="left_thigh" pos="0 0.06 -0.06">
+        <joint name="left_hip" axis="0 1 0" range="-90 90"/>
+        <geom type="capsule" fromto="0 0 0 0 0 -0.2" size="0.02" mass="0.5"/>
+        <body name="left_foot" pos="0 0 -0.2">
+          <joint name="left_knee" axis="0 1 0" range="0 120"/>
+          <geom type="capsule" fromto="0 0 0 0 0 -0.18" size="0.02" mass="0.3"/>
+          <geom type="box" pos="0.02 0 -0.19" size="0.05 0.03 0.01" mass="0.1"/>
+        </body>
+      </body>
+      <body name="right_thigh" pos="0 -0.06 -0.06">
+        <joint name="right_hip" axis="0 1 0" range="-90 90"/>
+        <geom type="capsule" fromto="0 0 0 0 0 -0.2" size="0.02" mass="0.5"/>
+        <body name="right_foot" pos="0 0 -0.2">
+          <joint name="right_knee" axis="0 1 0" range="0 120"/>
+          <geom type="capsule" fromto="0 0 0 0 0 -0.18" size="0.02" mass="0.3"/>
+          <geom type="box" pos="0.02 0 -0.19" size="0.05 0.03 0.01" mass="0.1"/>
+        </body>
+      </body>
+      <body name="left_hand" pos="0 0.12 0.05"><geom type="sphere" size="0.02" mass="0.1"/></body>
+      <body name="right_hand" pos="0 -0.12 0.05"><geom type="sphere" size="0.02" mass="0.1"/></body>
+    </body>
+  </worldbody>
+  <actuator><motor joint="left_hip" gear="10" ctrlrange="-1 1" ctrllimited="true"/></actuator>
+</mujoco>
+"""
+
+
+def test_shared_atlas_urdf_loads_and_says_what_was_dropped():
+    r = load_robot(str(ATLAS_URDF))
+    assert 170.0 < r.mass < 175.0
+    assert r.nu == 29  # 30 revolute joints, neck_ry dropped
+    notes = " ".join(r.notes)
+    assert "neck_ry" in notes and "'head'" in notes
+    assert "visual" in notes and "mesh" in notes
+    assert r.model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE  # a floating base was added
+    assert r.config.feet == ("l_foot", "r_foot") and r.config.torso == "utorso"
+    hpy = r.joint_names.index("l_leg_hpy")
+    assert r.torque_limit[hpy] == pytest.approx(840.0)
+
+
+def test_mjcf_import_adds_floating_base_and_infers_names(tmp_path):
+    path = tmp_path / "tiny.xml"
+    path.write_text(TINY_BIPED)
+    r = load_robot(str(path))
+    assert r.nu == 4 and r.model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
+    assert r.config.feet == ("left_foot", "right_foot") and r.config.hands == ("left_hand", "right_hand")
+    assert set(r.config.leg_joints) == {"left_hip", "left_knee", "right_hip", "right_knee"}
+    # degrees in the file became radians in the actuator range; torque from the motor's gear x ctrlrange
+    assert r.joint_range[r.joint_names.index("left_knee"), 1] == pytest.approx(2.0944, abs=1e-3)
+    assert r.torque_limit[r.joint_names.index("left_hip")] == pytest.approx(10.0)
+
+
+def test_config_names_and_unknown_body(tmp_path):
+    path = tmp_path / "tiny.xml"
+    path.write_text(TINY_BIPED)
+    cfg = tmp_path / "cfg.json"
+    cfg.write_text(json.dumps({"torso": "base_link", "feet": ["left_foot", "right_foot"],
+                               "actuators": {"knee": {"kp": 7.0, "torque": 3.0}}}))
+    r = load_robot(str(path), config_path=str(cfg))
+    assert r.kp[r.joint_names.index("left_knee")] == 7.0
+    cfg.write_text(json.dumps({"feet": ["left_foot", "no_such_body"]}))
+    with pytest.raises(SpotterError, match="no_such_body"):
+        load_robot(str(path), config_path=str(cfg))
+
+
+@pytest.mark.parametrize("content, message", [
+    (None, "not found"),
+    ("<mujoco><worldbody>", "malformed XML"),
+    ("<robot name='x'><link name='a'/></robot>", "foot"),
+    ("<html/>", "neither MJCF"),
+])
+def test_bad_files_give_one_line_errors(tmp_path, capsys, content, message):
+    path = tmp_path / "bad.xml"
+    if content is not None:
+        path.write_text(content)
+    with pytest.raises(SpotterError, match=message):
+        load_robot(str(path))
+    code = main(["robots", "show", str(path)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.startswith("spotter: error:") and err.count("\n") == 1 and "Traceback" not in err
