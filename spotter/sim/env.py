@@ -12,14 +12,14 @@ heights, assist forces).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
-from typing import Protocol
-
+import re
+from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 import torch
 from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
+from spotter.assist import ASSISTANTS, AssistConfig
 from spotter.robots import Robot
 from spotter.sim.physics import BatchSim
 from spotter.sim.state import SimState, StateReader
@@ -37,31 +37,26 @@ class EnvConfig:
     obs_scales: dict = field(default_factory=lambda: {"gyro": 0.25, "joint_vel": 0.05})
 
 
-class Assistant(Protocol):
-    """The assistive force model (see `spotter.assist`): extra action dims -> world forces at two points."""
-
-    num_actions: int
-
-    def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:  # (N, 2, 3) [N]
-        ...
-
-
 class SpotterEnv(VecEnv):
     """N copies of one robot learning one skill, as an rsl_rl.env.VecEnv."""
 
     def __init__(self, robot: Robot, task: TaskConfig, cfg: EnvConfig | None = None,
-                 assistant: Assistant | None = None, device: str = "cpu"):
+                 assist: AssistConfig | None = None, device: str = "cpu"):
         self.robot, self.task, self.env_cfg = robot, task, cfg or EnvConfig()
         self.cfg = {"robot": robot.name, "task": task.name, "env": asdict(self.env_cfg)}
         self.device = device
         self.num_envs = self.env_cfg.num_envs
-        self.assistant = assistant
-        self.num_joint_actions = robot.nu
-        self.num_actions = robot.nu + (assistant.num_actions if assistant else 0)
+        self.assist_cfg = assist or AssistConfig(mode="none")
+        assistant_class = ASSISTANTS[self.assist_cfg.mode]
+        self.action_index = _action_index(robot, task.action_joints)  # joints the policy drives
+        self.num_joint_actions = len(self.action_index)
+        self.num_actions = self.num_joint_actions + assistant_class.num_actions
         self.dt = robot.control_dt
         self.substeps = robot.config.substeps
         self.max_episode_length = int(round(task.episode_length_s / self.dt))
         self.sim = BatchSim(robot, self.num_envs, nthread=self.env_cfg.nthread)
+        self.home_torso_z = _torso_height_at_home(robot)
+        self.assistant = assistant_class(self.assist_cfg, self)
         self.reader = StateReader(robot)
         self.rng = np.random.default_rng(self.env_cfg.seed)
         self.scale = RobotScale(weight=robot.weight, leg_length=robot.base_height, height=robot.height,
@@ -69,7 +64,7 @@ class SpotterEnv(VecEnv):
         self.command_scale = task.command_scale()
         self._command_low = np.asarray(task.command_low, dtype=float)
         self._command_span = np.asarray(task.command_high, dtype=float) - self._command_low
-        self.reward_terms = {k: t for k, t in task.rewards.items()}
+        self.reward_terms = {k: replace(t, params=dict(t.params)) for k, t in task.rewards.items()}
         n, nu = self.num_envs, robot.nu
         self.home = robot.home_joint_pos
         self.lo, self.hi = robot.joint_range[:, 0], robot.joint_range[:, 1]
@@ -83,7 +78,6 @@ class SpotterEnv(VecEnv):
         self.episode_sums = {k: np.zeros(n) for k in self.reward_terms}
         self.prev_foot_contact = np.zeros((n, 2), dtype=bool)
         self.diverged_count = np.zeros(n, dtype=np.int64)  # per environment, since construction
-        self.home_torso_z = _torso_height_at_home(robot)
         self.episode_length_buf = torch.zeros(n, dtype=torch.long)
         self.state: SimState
         self._reset_envs(np.arange(n))
@@ -107,8 +101,7 @@ class SpotterEnv(VecEnv):
         self.prev_target = self.target
         self.target = self._joint_targets(a[:, :self.num_joint_actions])
         self.sim.ctrl[:] = self.target
-        if self.assistant is not None:
-            self.assist_force = self.assistant.forces(a[:, self.num_joint_actions:], self)
+        self.assist_force = self.assistant.forces(a[:, self.num_joint_actions:], self)
         self.last_action = a[:, :self.num_joint_actions]
         self.prev_foot_contact = self.state.foot_contact
         diverged = self.sim.step(self.substeps)
@@ -137,7 +130,9 @@ class SpotterEnv(VecEnv):
 
     # ----- pieces -----
     def _joint_targets(self, a: np.ndarray) -> np.ndarray:
-        desired = np.clip(self.home + self.task.action_scale * a, self.lo, self.hi)
+        desired = np.tile(self.home, (self.num_envs, 1))
+        desired[:, self.action_index] += self.task.action_scale * a
+        np.clip(desired, self.lo, self.hi, out=desired)
         # servo speed limit: the set-point moves at most v_max * dt per control step
         return self.prev_target + np.clip(desired - self.prev_target, -self.max_target_step, self.max_target_step)
 
@@ -194,9 +189,13 @@ class SpotterEnv(VecEnv):
         cmd *= (draws[:, :1] >= self.task.standing_fraction)  # a share of episodes stands still
         self.command[ids] = cmd
 
-    def set_command(self, command: np.ndarray) -> None:
-        """Fix every environment's command (evaluation); resampling still happens unless the range is fixed."""
-        self.command[:] = command
+    def apply_curriculum(self, level: float, unassisted_share: float, penalty: float) -> None:
+        """Set the assistance cap, which environments get help (the first share of them does not), and k_T."""
+        st = self.assistant.state
+        st.level = level
+        st.assisted[:] = np.arange(self.num_envs) >= int(round(unassisted_share * self.num_envs))
+        if "assistance" in self.reward_terms:
+            self.reward_terms["assistance"].weight = -abs(penalty)
 
     def _resample_due_commands(self) -> None:
         every = int(round(self.task.command_resample_s / self.dt))
@@ -222,6 +221,7 @@ class SpotterEnv(VecEnv):
             s.foot_contact.astype(float),
             s.foot_pos[:, :, 2] / leg,
             self.assist_force.reshape(self.num_envs, 6) / self.scale.weight,
+            (self.assistant.state.level * self.assistant.state.assisted)[:, None],
         ], axis=1)
         return TensorDict({"policy": torch.from_numpy(policy.astype(np.float32)),
                            "critic": torch.from_numpy(critic.astype(np.float32))}, batch_size=[self.num_envs])
@@ -230,11 +230,20 @@ class SpotterEnv(VecEnv):
         """(name, size, scale) of each block of the policy observation, in order (for export)."""
         sc, nu = self.env_cfg.obs_scales, self.robot.nu
         return [("gyro", 3, sc["gyro"]), ("roll_pitch", 2, 1.0), ("joint_pos_minus_home", nu, 1.0),
-                ("joint_vel", nu, sc["joint_vel"]), ("last_action", nu, 1.0),
+                ("joint_vel", nu, sc["joint_vel"]), ("last_action", self.num_joint_actions, 1.0),
                 ("command_over_range", len(self.task.command_names), 1.0)]
 
     def close(self) -> None:
         pass
+
+
+def _action_index(robot: Robot, patterns: tuple[str, ...] | None) -> np.ndarray:
+    if patterns is None:
+        return np.arange(robot.nu)
+    index = [i for i, name in enumerate(robot.joint_names) if any(re.search(p, name) for p in patterns)]
+    if not index:
+        raise ValueError(f"no joint of {robot.name} matches the task's action joints {patterns}")
+    return np.array(index)
 
 
 def _torso_height_at_home(robot: Robot) -> float:

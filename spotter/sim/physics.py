@@ -24,6 +24,8 @@ class BatchSim:
         # derived outputs, bound before the first call so they are filled from then on
         self.sensordata = b.bind("sensordata")
         self.actuator_force = b.bind("actuator_force")
+        self.site_xpos = b.bind("site_xpos")  # for forces applied at points
+        self.xipos = b.bind("xipos")  # body centres of mass
         b.reset(keyframe=np.zeros(num_envs, dtype=np.int32))
         # a reset is a copy of this row (mj_resetData clears the whole MjData arena: far slower)
         self.home_state = b.state[0].copy()

@@ -33,6 +33,8 @@ class TaskConfig:
     fall_height: float = 0.6  # torso below this fraction of its home height ends the episode
     fall_up_z: float = 0.5  # torso z axis below this world-z component (60 deg tilt) ends the episode
     standing_fraction: float = 0.1  # share of episodes with a zero command
+    # regexes of the joints the policy drives; the others hold their home angle (None: all joints)
+    action_joints: tuple[str, ...] | None = None
 
     def command_scale(self) -> np.ndarray:
         """Width of each command's range, at least a small floor so a fixed command still has a kernel."""

@@ -8,6 +8,7 @@ from spotter.skills.base import RewardTerm, TaskConfig
 # forward speed range per robot [m/s]: jaxon and atlas cover the seed's 0.2 m/s; kxr's is scaled to its legs
 # (0.18 m of leg; JSK's kxr walked near 0.3 m/s)
 MAX_FORWARD_SPEED = {"kxr": 0.2, "jaxon": 0.3, "atlas": 0.3}
+LOCOMOTION_JOINTS = (r"hip|knee|ankle|_leg_", r"shoulder_pitch|shoulder_roll|arm_shx|arm_ely|elbow|arm_elx")
 DEFAULT_FORWARD_PER_LEG = 1.0  # [1/s]: max forward speed = leg length per second for other robots
 
 
@@ -34,6 +35,8 @@ def walk_task(robot: Robot) -> TaskConfig:
         episode_length_s=20.0,
         command_resample_s=10.0,
         action_scale=0.5,
+        # legs and arm swing; neck, wrists and grippers hold still (fewer outputs, faster learning)
+        action_joints=LOCOMOTION_JOINTS,
     )
 
 

@@ -1,0 +1,140 @@
+"""The assistive force: a spotter holding the robot up while it learns (METHOD.md section 1).
+
+`LearnedAssistant`: 6 extra policy outputs become two world-frame forces at the two assist points,
+F_i = level * beta * m g * tanh(a_i), applied every physics substep of the control step through
+`xfrc_applied` (as a force at the point: the torque about the body's centre of mass follows).
+`level` in [0, 1] is the curriculum's cap on the force itself; `assisted` picks the environments that get
+help at all (the curriculum hands over by growing the unassisted share). In Stage 3 both are zero, so the
+forces are exactly zero.
+
+`PDAssistant` (the `--assist pd` ablation): no extra outputs; a scheduled, non-learned PD hold of torso height
+and orientation whose gain `level` decays to zero.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from spotter.sim.state import quat_z_axis
+
+if TYPE_CHECKING:
+    from spotter.sim.env import SpotterEnv
+
+
+@dataclass
+class AssistConfig:
+    mode: str = "learned"  # learned | pd | none
+    beta: float = 0.5  # each force is bounded by beta * m g
+    points: str = "shoulders"  # shoulders (the robot's default points) | hands | pelvis_torso
+    # pd mode: lift per point = m g / 2 * gain * height error / (10 % of the home torso height), and a push back
+    # over the hips of m g / 2 * tilt gain * (horizontal part of the torso's z axis)
+    pd_height_gain: float = 1.0
+    pd_tilt_gain: float = 1.0
+    pd_damping: float = 0.2  # [s] velocity feedback, as a time constant
+
+
+class AssistState:
+    """Per-environment assistance switches shared by both assistant kinds."""
+
+    def __init__(self, num_envs: int):
+        self.level = 1.0  # cap on the force as a share of its bound
+        self.assisted = np.ones(num_envs, dtype=bool)
+
+    def gain(self) -> np.ndarray:
+        """(N, 1, 1) factor: level where assisted, 0 elsewhere."""
+        return (self.level * self.assisted)[:, None, None]
+
+
+def assist_points(env: "SpotterEnv", points: str) -> tuple[np.ndarray, np.ndarray]:
+    """Body ids and site ids (two each) of the chosen assist points."""
+    r = env.robot
+    if points == "shoulders":
+        return np.array(r.assist_bodies), np.array(r.assist_sites)
+    if points == "hands":
+        import mujoco
+
+        sites = [mujoco.mj_name2id(r.model, mujoco.mjtObj.mjOBJ_SITE, f"hand_{s}") for s in ("left", "right")]
+        return np.array(r.hand_bodies), np.array(sites)
+    if points == "pelvis_torso":
+        import mujoco
+
+        sites = [mujoco.mj_name2id(r.model, mujoco.mjtObj.mjOBJ_SITE, "imu"),
+                 mujoco.mj_name2id(r.model, mujoco.mjtObj.mjOBJ_SITE, "assist_left")]
+        return np.array([r.torso_body, r.torso_body]), np.array(sites)
+    raise ValueError(f"unknown assist points {points!r}")
+
+
+def apply_point_forces(env: "SpotterEnv", bodies: np.ndarray, sites: np.ndarray, forces: np.ndarray) -> None:
+    """Write (N, 2, 3) world forces acting at the two sites into xfrc_applied (force + moment about the CoM)."""
+    sim = env.sim
+    xfrc = sim.xfrc_applied
+    xfrc[:, bodies] = 0.0
+    arm = sim.site_xpos[:, sites] - sim.xipos[:, bodies]  # (N, 2, 3)
+    moments = np.cross(arm, forces)
+    for k in range(2):  # two points, possibly on one body
+        xfrc[:, bodies[k], :3] += forces[:, k]
+        xfrc[:, bodies[k], 3:] += moments[:, k]
+
+
+class LearnedAssistant:
+    num_actions = 6
+
+    def __init__(self, cfg: AssistConfig, env: "SpotterEnv"):
+        self.cfg = cfg
+        self.state = AssistState(env.num_envs)
+        self.bodies, self.sites = assist_points(env, cfg.points)
+        self.bound = cfg.beta * env.robot.weight  # [N]
+
+    def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
+        f = self.bound * np.tanh(actions.reshape(-1, 2, 3)) * self.state.gain()
+        apply_point_forces(env, self.bodies, self.sites, f)
+        return f
+
+
+class PDAssistant:
+    num_actions = 0
+
+    def __init__(self, cfg: AssistConfig, env: "SpotterEnv"):
+        self.cfg = cfg
+        self.state = AssistState(env.num_envs)
+        self.bodies, self.sites = assist_points(env, cfg.points)
+        self.bound = cfg.beta * env.robot.weight
+        self.weight = env.robot.weight
+        self.z_home = env.home_torso_z
+
+    def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
+        """Each point: lift half the weight times the height error (PD), and push back over the hips by the tilt."""
+        s, c = env.state, self.cfg
+        scale = 0.1 * self.z_home  # [m] height error that asks for the full gain
+        lift = 0.5 * self.weight * (c.pd_height_gain * (self.z_home - s.torso_pos[:, 2])
+                                    - c.pd_damping * env.sim.qvel[:, 2]) / scale
+        up = quat_z_axis(s.torso_quat)  # horizontal part = tilt direction
+        f = np.empty((env.num_envs, 2, 3))
+        f[:, :, 0] = (-0.5 * c.pd_tilt_gain * self.weight * up[:, 0])[:, None]
+        f[:, :, 1] = (-0.5 * c.pd_tilt_gain * self.weight * up[:, 1])[:, None]
+        f[:, :, 2] = np.maximum(lift, 0.0)[:, None]
+        np.clip(f, -self.bound, self.bound, out=f)
+        f *= self.state.gain()
+        apply_point_forces(env, self.bodies, self.sites, f)
+        return f
+
+
+class NoAssistant:
+    """`--assist none`: plain PPO with the same rewards; no extra outputs, no forces."""
+
+    num_actions = 0
+
+    def __init__(self, cfg: AssistConfig, env: "SpotterEnv"):
+        self.cfg = cfg
+        self.state = AssistState(env.num_envs)
+        self.state.level = 0.0
+        self.state.assisted[:] = False
+
+    def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
+        return np.zeros((env.num_envs, 2, 3))
+
+
+ASSISTANTS = {"learned": LearnedAssistant, "pd": PDAssistant, "none": NoAssistant}
