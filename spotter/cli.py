@@ -132,6 +132,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object per robot")
     p.set_defaults(func=cmd_bench)
 
+    from spotter import commands_train
+
+    commands_train.register(sub)
     return parser
 
 

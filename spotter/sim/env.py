@@ -79,6 +79,7 @@ class SpotterEnv(VecEnv):
         self.prev_foot_contact = np.zeros((n, 2), dtype=bool)
         self.diverged_count = np.zeros(n, dtype=np.int64)  # per environment, since construction
         self.episode_length_buf = torch.zeros(n, dtype=torch.long)
+        self.last_terms: dict[str, np.ndarray] = {}
         self.state: SimState
         self._reset_envs(np.arange(n))
         self.state = self._read()
@@ -157,6 +158,7 @@ class SpotterEnv(VecEnv):
             terms[name] = value
             total += value
             self.episode_sums[name] += value
+        self.last_terms = terms
         return total, terms
 
     def _episode_log(self, done: np.ndarray, fallen: np.ndarray, diverged: np.ndarray,

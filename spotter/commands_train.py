@@ -1,0 +1,193 @@
+"""`spotter train`, `spotter eval`, `spotter plot`."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from spotter.errors import SpotterError
+
+
+def _positive(kind):
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        if value <= 0:
+            raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+        return value
+    return parse
+
+
+def _fraction(text: str) -> float:
+    value = float(text)
+    if not 0.0 < value < 1.0:
+        raise argparse.ArgumentTypeError(f"must be between 0 and 1, got {text}")
+    return value
+
+
+def _command(text: str) -> tuple[float, ...]:
+    try:
+        return tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a command is comma-separated numbers, e.g. 0.15,0,0; got {text!r}") from None
+
+
+def _train_config(args: argparse.Namespace):
+    from spotter.robots import load_robot
+    from spotter.skills import make_task
+    from spotter.train.trainer import TrainConfig
+
+    cfg = TrainConfig(robot=args.robot, skill=args.skill, lock_joints=args.lock_joint, seed=args.seed)
+    load_robot(args.robot, lock=args.lock_joint)  # fail early, one line, on a bad robot or joint
+    make_task(args.skill, load_robot(args.robot, lock=args.lock_joint))
+    cfg.env = replace(cfg.env, num_envs=args.num_envs, nthread=args.threads)
+    cfg.curriculum = replace(cfg.curriculum, mode=args.assist, threshold=args.threshold)
+    cfg.assist = replace(cfg.assist, mode=args.assist, points=args.assist_points, beta=args.beta)
+    if args.iterations is None and args.steps is None and args.minutes is None:
+        args.minutes = 30.0
+    cfg.max_iterations = args.iterations
+    cfg.max_env_steps = int(args.steps) if args.steps else None
+    cfg.max_wall_s = args.minutes * 60.0 if args.minutes else None
+    cfg.eval_every = args.eval_every
+    cfg.eval_episodes = args.eval_episodes
+    cfg.eval_command = args.eval_command
+    return cfg
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    from spotter.train.trainer import TrainConfig, Trainer
+
+    if args.resume:
+        run_dir = Path(args.resume)
+        config = run_dir / "config.json"
+        if not config.is_file():
+            raise SpotterError(f"not a run folder (no config.json): {run_dir}")
+        cfg = TrainConfig.from_dict(json.loads(config.read_text()))
+        # a resumed run may get a new budget
+        if args.iterations is not None or args.steps is not None or args.minutes is not None:
+            cfg.max_iterations = args.iterations
+            cfg.max_env_steps = int(args.steps) if args.steps else None
+            cfg.max_wall_s = args.minutes * 60.0 if args.minutes else None
+        trainer = Trainer(cfg, run_dir, resume=True)
+        print(f"resuming {run_dir} at iteration {trainer.iteration}, stage {trainer.curriculum.stage}")
+    else:
+        cfg = _train_config(args)
+        name = args.name or f"{cfg.robot}-{cfg.skill}-{cfg.curriculum.mode}-{time.strftime('%Y%m%d-%H%M%S')}"
+        run_dir = Path(args.runs) / name
+        if run_dir.exists() and any(run_dir.iterdir()):
+            raise SpotterError(f"run folder {run_dir} exists; use --resume {run_dir} or another --name")
+        trainer = Trainer(cfg, run_dir)
+        print(f"run folder: {run_dir}")
+    summary = trainer.train()
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
+    print(json.dumps({k: v for k, v in summary.items() if k != "final_eval"}, default=str))
+    return 0
+
+
+def _load_policy(path_text: str):
+    """A run folder or a checkpoint file -> (policy fn, robot, task, train config, checkpoint infos)."""
+    import torch
+
+    from spotter.robots import load_robot
+    from spotter.skills import make_task
+    from spotter.train.trainer import TrainConfig, build_env, rsl_config
+
+    path = Path(path_text)
+    ckpt = path / "checkpoints" / "latest.pt" if path.is_dir() else path
+    if not ckpt.is_file():
+        raise SpotterError(f"no checkpoint at {ckpt}")
+    try:
+        data = torch.load(ckpt, weights_only=False, map_location="cpu")
+        cfg = TrainConfig.from_dict(data["infos"]["train_config"])
+    except Exception as err:
+        raise SpotterError(f"cannot read checkpoint {ckpt}: {str(err).splitlines()[0]}") from None
+    from rsl_rl.runners import OnPolicyRunner
+
+    robot = load_robot(cfg.robot, lock=cfg.lock_joints)
+    env = build_env(replace(cfg, env=replace(cfg.env, num_envs=1)), robot)
+    runner = OnPolicyRunner(env, rsl_config(cfg), log_dir=None, device="cpu")
+    runner.alg.load(data, None, True)
+    policy = runner.get_inference_policy()
+    return (lambda obs: policy(obs)), robot, make_task(cfg.skill, robot), cfg, data["infos"]
+
+
+def cmd_eval(args: argparse.Namespace) -> int:
+    from spotter.evaluate import evaluate
+    from spotter.train.trainer import default_eval_command, meets_walk_target
+
+    policy, robot, task, cfg, infos = _load_policy(args.run)
+    command = args.command or tuple(infos.get("eval_command") or default_eval_command(cfg.skill, robot))
+    try:
+        result = evaluate(policy, robot, task, command, episodes=args.episodes, duration_s=args.duration,
+                          seed=args.seed)
+    except ValueError as err:
+        raise SpotterError(str(err)) from None
+    result["meets_walk_target"] = meets_walk_target(result)
+    result["checkpoint_iteration"] = infos.get("curriculum", {}).get("state", {}).get("iteration")
+    out = Path(args.out) if args.out else (Path(args.run) / "eval.json" if Path(args.run).is_dir() else None)
+    if out is not None:
+        tmp = out.with_name(out.name + ".tmp")
+        tmp.write_text(json.dumps(result, indent=2))
+        tmp.replace(out)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        rows = [(k, v) for k, v in result.items() if not isinstance(v, (list, dict))]
+        for k, v in rows:
+            print(f"{k:<24} {v:.4f}" if isinstance(v, float) else f"{k:<24} {v}")
+        if out is not None:
+            print(f"wrote {out}")
+    return 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from spotter.plot import plot_run
+
+    for path in plot_run(Path(args.run)):
+        print(f"wrote {path}")
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("train", help="train a skill with PPO (rsl-rl) and the assistive force curriculum")
+    p.add_argument("--robot", default="kxr", help="built-in robot or MJCF/URDF path (default kxr)")
+    p.add_argument("--skill", default="walk", help="skill to learn (default walk)")
+    p.add_argument("--lock-joint", action="append", default=[], metavar="NAME", help="weld a joint (repeatable)")
+    p.add_argument("--assist", choices=["learned", "pd", "none"], default="learned",
+                   help="learned assistive force (default), a scheduled PD hold, or none (plain PPO)")
+    p.add_argument("--assist-points", choices=["shoulders", "hands", "pelvis_torso"], default="shoulders")
+    p.add_argument("--threshold", type=_fraction, default=0.10,
+                   help="Stage-3 switch: each force's batch mean under this share of m g (default 0.10)")
+    p.add_argument("--beta", type=_positive(float), default=0.5, help="each force bounded by beta m g")
+    p.add_argument("--num-envs", type=_positive(int), default=128)
+    p.add_argument("--threads", type=int, default=0, help="simulation threads (0: all cores)")
+    p.add_argument("--iterations", type=_positive(int), help="budget: PPO iterations")
+    p.add_argument("--steps", type=_positive(float), help="budget: environment steps (e.g. 2e7)")
+    p.add_argument("--minutes", type=_positive(float), help="budget: wall time (default 30 when no budget given)")
+    p.add_argument("--eval-every", type=int, default=50, help="iterations between unassisted evaluations (0: off)")
+    p.add_argument("--eval-episodes", type=_positive(int), default=16)
+    p.add_argument("--eval-command", type=_command, help="command for the periodic evaluations, e.g. 0.15,0,0")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--runs", default="runs", help="parent folder of run folders (default runs/)")
+    p.add_argument("--name", help="run folder name (default ROBOT-SKILL-ASSIST-TIMESTAMP)")
+    p.add_argument("--resume", metavar="RUN", help="continue a run folder from its latest checkpoint and stage")
+    p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser("eval", help="evaluate a trained policy, always unassisted; table and JSON")
+    p.add_argument("run", help="run folder or checkpoint file")
+    p.add_argument("--episodes", type=_positive(int), default=32)
+    p.add_argument("--duration", type=_positive(float), default=20.0, help="seconds per episode")
+    p.add_argument("--command", type=_command, help="walk: VX,VY,WZ (default: the run's evaluation command)")
+    p.add_argument("--seed", type=int, default=12345)
+    p.add_argument("--out", help="JSON path (default RUN/eval.json for a run folder)")
+    p.add_argument("--json", action="store_true", help="print the JSON instead of the table")
+    p.set_defaults(func=cmd_eval)
+
+    p = sub.add_parser("plot", help="PNGs of the assistive-force trend and learning curves of a run")
+    p.add_argument("run", help="run folder")
+    p.set_defaults(func=cmd_plot)

@@ -1,0 +1,135 @@
+"""Unassisted evaluation of a policy with each skill's success criteria (always without the assistive force).
+
+Walk: fall rate, mean forward speed (net displacement, not stepping in place) against the command, lateral and
+yaw drift, foot slip, net distance over path length, and the contact pattern (steps per second, single and
+double support). An episode succeeds when the robot does not fall, its forward speed is within
+`speed_tolerance` of the command and it takes steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Callable
+
+import numpy as np
+import torch
+from tensordict import TensorDict
+
+from spotter.assist import AssistConfig
+from spotter.robots import Robot
+from spotter.sim.env import EnvConfig, SpotterEnv
+from spotter.skills import TaskConfig
+
+Policy = Callable[[TensorDict], torch.Tensor]
+MAX_BATCH = 64
+
+
+def fixed_command_task(task: TaskConfig, command: tuple[float, ...]) -> TaskConfig:
+    if len(command) != len(task.command_names):
+        raise ValueError(f"{task.name} takes {len(task.command_names)} command values "
+                         f"({', '.join(task.command_names)}), got {len(command)}")
+    return replace(task, command_low=tuple(command), command_high=tuple(command), standing_fraction=0.0,
+                   command_resample_s=1e9)
+
+
+def evaluate(policy: Policy, robot: Robot, task: TaskConfig, command: tuple[float, ...], episodes: int = 32,
+             duration_s: float = 20.0, seed: int = 12345, speed_tolerance: float = 0.25,
+             env_overrides: dict | None = None) -> dict:
+    """Run `episodes` unassisted episodes of `duration_s` at a fixed command; return the metrics."""
+    fixed = replace(fixed_command_task(task, command), episode_length_s=duration_s + 1.0)
+    per_episode: list[dict[str, np.ndarray]] = []
+    done_episodes = 0
+    while done_episodes < episodes:
+        n = min(MAX_BATCH, episodes - done_episodes)
+        env = SpotterEnv(robot, fixed, EnvConfig(num_envs=n, seed=seed + done_episodes, **(env_overrides or {})),
+                         assist=AssistConfig(mode="none"))
+        per_episode.append(_rollout(policy, env, duration_s))
+        done_episodes += n
+    ep = {k: np.concatenate([b[k] for b in per_episode]) for k in per_episode[0]}
+    return _walk_metrics(ep, command, duration_s, speed_tolerance) | {"skill": task.name, "robot": robot.name,
+                                                                        "episodes": int(episodes),
+                                                                        "duration_s": duration_s}
+
+
+def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np.ndarray]:
+    n, steps, dt = env.num_envs, int(round(duration_s / env.dt)), env.dt
+    alive = np.ones(n, dtype=bool)
+    fall_time = np.full(n, duration_s)
+    start_xy = env.sim.qpos[:, :2].copy()
+    last_xy = start_xy.copy()
+    end_xy = start_xy.copy()
+    path = np.zeros(n)
+    slip_sum, contact_steps = np.zeros(n), np.zeros(n)
+    switches = np.zeros(n)
+    single, double, flight = np.zeros(n), np.zeros(n), np.zeros(n)
+    yaw = np.zeros(n)
+    obs = env.get_observations()
+    with torch.inference_mode():
+        for k in range(steps):
+            actions = policy(obs)[:, :env.num_actions]
+            prev_contact = env.state.foot_contact
+            obs, _, done, extras = env.step(actions)
+            s = env.state  # note: for an env that just ended, this is already its reset state
+            ended = done.numpy().astype(bool) & alive
+            fall_time[ended & extras["fallen"]] = (k + 1) * dt
+            fell_or_diverged = ended & (extras["fallen"] | extras["diverged"])
+            live = alive & ~ended
+            xy = env.sim.qpos[:, :2]
+            path[live] += np.linalg.norm(xy[live] - last_xy[live], axis=1)
+            last_xy[live] = xy[live]
+            end_xy[live] = xy[live]
+            contact = s.foot_contact
+            nc = contact.sum(axis=1)
+            single[live] += nc[live] == 1
+            double[live] += nc[live] == 2
+            flight[live] += nc[live] == 0
+            switches[live] += (contact[live] != prev_contact[live]).sum(axis=1)
+            v_tan = np.linalg.norm(s.foot_linvel[:, :, :2], axis=2) * contact
+            slip_sum[live] += v_tan[live].sum(axis=1)
+            contact_steps[live] += nc[live]
+            yaw[live] = s.euler[live, 2]
+            alive &= ~fell_or_diverged
+            alive &= ~ended
+    survived = fall_time >= duration_s
+    time_up = np.where(survived, duration_s, fall_time)
+    return {"survived": survived, "time": time_up, "dx": end_xy[:, 0] - start_xy[:, 0],
+            "dy": end_xy[:, 1] - start_xy[:, 1], "path": path, "yaw": yaw,
+            "slip": slip_sum / np.maximum(contact_steps, 1), "switches": switches,
+            "single": single / np.maximum(1, time_up / dt), "double": double / np.maximum(1, time_up / dt),
+            "flight": flight / np.maximum(1, time_up / dt)}
+
+
+def _walk_metrics(ep: dict[str, np.ndarray], command: tuple[float, ...], duration_s: float,
+                  tol: float) -> dict:
+    vx_cmd, vy_cmd, wz_cmd = (list(command) + [0.0, 0.0, 0.0])[:3]
+    t = np.maximum(ep["time"], 1e-6)
+    speed = ep["dx"] / t  # net forward speed [m/s]
+    steps_per_s = ep["switches"] / 2.0 / t  # one step = lift-off + touch-down of a foot
+    net = np.hypot(ep["dx"], ep["dy"])
+    ok_speed = np.abs(speed - vx_cmd) <= tol * max(abs(vx_cmd), 1e-3) if vx_cmd != 0 else np.abs(speed) < 0.05
+    stepping = steps_per_s >= 0.5 if vx_cmd != 0 else np.ones_like(speed, dtype=bool)
+    success = ep["survived"] & ok_speed & stepping
+    surv = ep["survived"]
+
+    def mean(x: np.ndarray, mask: np.ndarray | None = None) -> float:
+        x = x if mask is None else x[mask]
+        return float(np.mean(x)) if len(x) else float("nan")
+
+    return {
+        "command": [float(c) for c in command],
+        "fall_rate": float(1.0 - surv.mean()),
+        "success_rate": float(success.mean()),
+        "speed_cmd": float(vx_cmd),
+        "speed_mean": mean(speed, surv) if surv.any() else mean(speed),
+        "speed_mean_all": mean(speed),
+        "speed_error_rel": abs(mean(speed, surv) - vx_cmd) / abs(vx_cmd) if (vx_cmd and surv.any()) else None,
+        "lateral_drift_m_per_s": mean(np.abs(ep["dy"]) / t),
+        "yaw_drift_rad": mean(np.abs(ep["yaw"] - wz_cmd * t)),
+        "foot_slip_m_per_s": mean(ep["slip"]),
+        "net_over_path": mean(net / np.maximum(ep["path"], 1e-6)),
+        "steps_per_s": mean(steps_per_s),
+        "single_support": mean(ep["single"]),
+        "double_support": mean(ep["double"]),
+        "flight": mean(ep["flight"]),
+        "mean_survival_s": mean(ep["time"]),
+    }

@@ -1,0 +1,375 @@
+"""Training: rsl-rl-lib's PPO on the batched environment, with the assistive force curriculum around it.
+
+The loop is rsl-rl's OnPolicyRunner loop (act, step, process_env_step, compute_returns, update) with what a
+curriculum needs between iterations: statistics for the stage logic, a periodic *unassisted* evaluation with
+the skill's success criteria, budgets by iterations, env steps or wall time, atomic checkpoints that carry
+the curriculum state, TensorBoard scalars and a progress line.
+
+Run folder:  config.json  metrics.jsonl (one line per iteration)  evals.jsonl  checkpoints/{latest,model_N}.pt
+             tb/ (TensorBoard)  plots/ (spotter plot)
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from spotter.assist import AssistConfig
+from spotter.assist.curriculum import Curriculum, CurriculumConfig, IterationStats
+from spotter.errors import SpotterError
+from spotter.evaluate import evaluate
+from spotter.robots import Robot, load_robot
+from spotter.sim.env import EnvConfig, SpotterEnv
+from spotter.skills import make_task
+
+
+@dataclass
+class PPOConfig:
+    learning_rate: float = 1e-3
+    num_learning_epochs: int = 5
+    num_mini_batches: int = 4
+    clip_param: float = 0.2
+    gamma: float = 0.99
+    lam: float = 0.95
+    entropy_coef: float = 0.004
+    desired_kl: float = 0.01
+    max_grad_norm: float = 1.0
+    actor_hidden: tuple[int, ...] = (128, 128)
+    critic_hidden: tuple[int, ...] = (256, 128)
+    init_std: float = 0.3
+    assist_init_std: float = 0.1  # exploration noise of the 6 assist outputs: no random shoves at the start
+    num_steps_per_env: int = 24
+
+
+@dataclass
+class TrainConfig:
+    robot: str = "kxr"
+    skill: str = "walk"
+    lock_joints: list[str] = field(default_factory=list)
+    seed: int = 0
+    env: EnvConfig = field(default_factory=lambda: EnvConfig(num_envs=128))
+    assist: AssistConfig = field(default_factory=AssistConfig)
+    curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    max_iterations: int | None = None
+    max_env_steps: int | None = None
+    max_wall_s: float | None = None
+    eval_every: int = 50  # iterations between unassisted evaluations (0: never)
+    eval_episodes: int = 16
+    eval_duration_s: float = 20.0
+    eval_command: tuple[float, ...] | None = None  # None: the skill's default evaluation command
+    checkpoint_every: int = 50
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @staticmethod
+    def from_dict(d: dict) -> "TrainConfig":
+        d = dict(d)
+        d["env"] = EnvConfig(**d["env"])
+        d["assist"] = AssistConfig(**d["assist"])
+        d["curriculum"] = CurriculumConfig(**d["curriculum"])
+        ppo = dict(d["ppo"])
+        ppo["actor_hidden"], ppo["critic_hidden"] = tuple(ppo["actor_hidden"]), tuple(ppo["critic_hidden"])
+        d["ppo"] = PPOConfig(**ppo)
+        if d.get("eval_command") is not None:
+            d["eval_command"] = tuple(d["eval_command"])
+        return TrainConfig(**d)
+
+
+DEFAULT_EVAL_COMMAND = {"walk": lambda robot: (0.15 if robot.name == "kxr" else 0.2, 0.0, 0.0)}
+
+
+def default_eval_command(skill: str, robot: Robot) -> tuple[float, ...]:
+    return DEFAULT_EVAL_COMMAND[skill](robot)
+
+
+def rsl_config(cfg: TrainConfig) -> dict:
+    p = cfg.ppo
+    return {
+        "num_steps_per_env": p.num_steps_per_env,
+        "save_interval": 10**9,  # checkpoints are written by the trainer, atomically
+        "obs_groups": {"actor": ["policy"], "critic": ["critic"]},
+        "algorithm": {"class_name": "PPO", "learning_rate": p.learning_rate,
+                      "num_learning_epochs": p.num_learning_epochs, "num_mini_batches": p.num_mini_batches,
+                      "clip_param": p.clip_param, "gamma": p.gamma, "lam": p.lam, "entropy_coef": p.entropy_coef,
+                      "desired_kl": p.desired_kl, "max_grad_norm": p.max_grad_norm, "schedule": "adaptive"},
+        "actor": {"class_name": "MLPModel", "hidden_dims": list(p.actor_hidden), "activation": "elu",
+                  "obs_normalization": True,
+                  "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": p.init_std}},
+        "critic": {"class_name": "MLPModel", "hidden_dims": list(p.critic_hidden), "activation": "elu",
+                   "obs_normalization": True},
+    }
+
+
+def build_env(cfg: TrainConfig, robot: Robot | None = None) -> SpotterEnv:
+    robot = robot or load_robot(cfg.robot, lock=cfg.lock_joints)
+    assist = AssistConfig(**{**asdict(cfg.assist), "mode": cfg.curriculum.mode})
+    return SpotterEnv(robot, make_task(cfg.skill, robot), EnvConfig(**{**asdict(cfg.env), "seed": cfg.seed}),
+                      assist=assist)
+
+
+class StatsCollector:
+    """Per-iteration statistics for the curriculum: assist usage, falls per group, tracking."""
+
+    def __init__(self, env: SpotterEnv):
+        self.env = env
+        self.force_samples: list[np.ndarray] = []
+        self.steps = {True: 0, False: 0}
+        self.falls = {True: 0, False: 0}
+        self.tracking: list[float] = []
+
+    def add(self, extras: dict, assisted: np.ndarray) -> None:
+        env = self.env
+        if assisted.any():
+            mag = np.linalg.norm(env.assist_force[assisted], axis=2) / env.robot.weight  # (n, 2)
+            self.force_samples.append(mag)
+        fallen = extras["fallen"]
+        for group in (True, False):
+            mask = assisted == group
+            self.steps[group] += int(mask.sum())
+            self.falls[group] += int((fallen & mask).sum())
+        term = env.last_terms.get("command_tracking")
+        weight = env.reward_terms["command_tracking"].weight if "command_tracking" in env.reward_terms else 0.0
+        if term is not None and weight:
+            self.tracking.append(float(term.mean() / (weight * env.dt)))
+
+    def survival(self, group: bool) -> float | None:
+        steps = self.steps[group]
+        if steps == 0:
+            return None
+        episodes = steps * self.env.dt / self.env.task.episode_length_s  # episode-equivalents of time
+        return max(0.0, 1.0 - self.falls[group] / episodes)
+
+    def result(self, statistic: str) -> IterationStats:
+        if self.force_samples:
+            mags = np.concatenate(self.force_samples)
+            stat = mags.mean(axis=0) if statistic == "mean" else np.percentile(mags, 90, axis=0)
+            assist = (float(stat[0]), float(stat[1]))
+        else:
+            assist = (0.0, 0.0)
+        return IterationStats(assist=assist, assisted_survival=self.survival(True) if self.steps[True] else 1.0,
+                              unassisted_survival=self.survival(False),
+                              tracking=float(np.mean(self.tracking)) if self.tracking else 0.0)
+
+
+def _atomic_torch_save(obj: dict, path: Path) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
+
+
+def _fmt_time(seconds: float) -> str:
+    seconds = int(max(0, seconds))
+    return f"{seconds // 3600}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
+
+
+class Trainer:
+    def __init__(self, cfg: TrainConfig, run_dir: Path, resume: bool = False, quiet: bool = False):
+        from rsl_rl.runners import OnPolicyRunner
+        from torch.utils.tensorboard import SummaryWriter
+
+        self.cfg, self.run_dir, self.quiet = cfg, Path(run_dir), quiet
+        torch.manual_seed(cfg.seed)
+        torch.set_num_threads(1)  # the simulation's threads have the cores; small MLPs gain nothing from more
+        np.random.seed(cfg.seed)
+        self.robot = load_robot(cfg.robot, lock=cfg.lock_joints)
+        self.env = build_env(cfg, self.robot)
+        self.curriculum = Curriculum(cfg.curriculum)
+        self.eval_command = cfg.eval_command or default_eval_command(cfg.skill, self.robot)
+        self.ckpt_dir = self.run_dir / "checkpoints"
+        self.ckpt_dir.mkdir(parents=True, exist_ok=True)
+        self.runner = OnPolicyRunner(self.env, rsl_config(cfg), log_dir=None, device="cpu")
+        if self.env.num_actions > self.env.num_joint_actions:
+            std = self.runner.alg.get_policy().distribution.std_param
+            std.data[self.env.num_joint_actions:] = cfg.ppo.assist_init_std
+        self.iteration = 0
+        self.env_steps = 0
+        self.wall_s = 0.0
+        self.first_success: dict | None = None
+        if resume:
+            self._load(self.ckpt_dir / "latest.pt")
+        else:
+            (self.run_dir / "config.json").write_text(json.dumps(cfg.to_dict(), indent=2))
+        self.writer = SummaryWriter(str(self.run_dir / "tb"))
+        self._apply_curriculum()
+
+    # ----- checkpoints -----
+    def save(self, tag: str | None = None) -> Path:
+        data = self.runner.alg.save()
+        data["iter"] = self.iteration
+        data["infos"] = {"curriculum": self.curriculum.state_dict(), "env_steps": self.env_steps,
+                         "wall_s": self.wall_s, "train_config": self.cfg.to_dict(),
+                         "first_success": self.first_success, "rng": self.env.rng.bit_generator.state,
+                         "eval_command": list(self.eval_command), "robot": self.robot.name,
+                         "joint_names": self.robot.joint_names}
+        path = self.ckpt_dir / "latest.pt"
+        _atomic_torch_save(data, path)
+        if tag:
+            _atomic_torch_save(data, self.ckpt_dir / f"model_{tag}.pt")
+        return path
+
+    def _load(self, path: Path) -> None:
+        if not path.is_file():
+            raise SpotterError(f"no checkpoint to resume at {path}")
+        data = torch.load(path, weights_only=False, map_location="cpu")
+        self.runner.alg.load(data, None, True)
+        infos = data["infos"]
+        self.iteration = int(data["iter"])
+        self.curriculum.load_state_dict(infos["curriculum"])
+        self.env_steps, self.wall_s = int(infos["env_steps"]), float(infos["wall_s"])
+        self.first_success = infos.get("first_success")
+        self.env.rng.bit_generator.state = infos["rng"]
+
+    # ----- the loop -----
+    def _apply_curriculum(self) -> None:
+        s = self.curriculum.s
+        self.env.apply_curriculum(s.level, s.unassisted_share, s.penalty)
+
+    def _budget_done(self, start_iteration: int) -> bool:
+        c = self.cfg
+        return ((c.max_iterations is not None and self.iteration >= c.max_iterations)
+                or (c.max_env_steps is not None and self.env_steps >= c.max_env_steps)
+                or (c.max_wall_s is not None and self.wall_s >= c.max_wall_s))
+
+    def _progress_fraction(self) -> float:
+        c, fractions = self.cfg, []
+        if c.max_iterations:
+            fractions.append(self.iteration / c.max_iterations)
+        if c.max_env_steps:
+            fractions.append(self.env_steps / c.max_env_steps)
+        if c.max_wall_s:
+            fractions.append(self.wall_s / c.max_wall_s)
+        return max(fractions) if fractions else 0.0
+
+    def train(self) -> dict:
+        alg, env, cfg = self.runner.alg, self.env, self.cfg
+        steps_per_iter = cfg.ppo.num_steps_per_env * env.num_envs
+        obs = env.get_observations()
+        alg.train_mode()
+        start_iteration = self.iteration
+        metrics_file = open(self.run_dir / "metrics.jsonl", "a")
+        try:
+            while not self._budget_done(start_iteration):
+                t0 = time.perf_counter()
+                stats = StatsCollector(env)
+                logs: dict[str, list[float]] = {}
+                rewards_sum = 0.0
+                with torch.inference_mode():
+                    for _ in range(cfg.ppo.num_steps_per_env):
+                        actions = alg.act(obs)
+                        assisted = env.assistant.state.assisted & (env.assistant.state.level > 0)
+                        obs, rewards, dones, extras = env.step(actions)
+                        alg.process_env_step(obs, rewards, dones, extras)
+                        stats.add(extras, assisted)
+                        rewards_sum += float(rewards.mean())
+                        for k, v in extras["log"].items():
+                            logs.setdefault(k, []).append(v)
+                    alg.compute_returns(obs)
+                collect_s = time.perf_counter() - t0
+                losses = alg.update()
+                iter_s = time.perf_counter() - t0
+                self.iteration += 1
+                self.env_steps += steps_per_iter
+                self.wall_s += iter_s
+                it_stats = stats.result(cfg.curriculum.statistic)
+                events = self.curriculum.update(it_stats)
+                self._apply_curriculum()
+                row = self._log_iteration(it_stats, logs, losses, rewards_sum, steps_per_iter, collect_s, iter_s)
+                if cfg.eval_every and self.iteration % cfg.eval_every == 0:
+                    row["eval"] = self.periodic_eval()
+                metrics_file.write(json.dumps(row) + "\n")
+                metrics_file.flush()
+                for e in events:
+                    self._print(f"curriculum: {e}")
+                if cfg.checkpoint_every and self.iteration % cfg.checkpoint_every == 0:
+                    self.save(tag=str(self.iteration))
+        finally:
+            metrics_file.close()
+        self.save(tag=str(self.iteration))
+        final = self.periodic_eval() if cfg.eval_every else None
+        self.save()
+        self.writer.close()
+        return {"iterations": self.iteration, "env_steps": self.env_steps, "wall_s": self.wall_s,
+                "stage": self.curriculum.stage, "switches": self.curriculum.s.switches,
+                "first_success": self.first_success, "final_eval": final}
+
+    def policy_fn(self):
+        policy = self.runner.alg.get_policy()
+        return lambda obs: policy(obs)
+
+    def periodic_eval(self) -> dict:
+        t0 = time.perf_counter()
+        self.runner.alg.eval_mode()
+        result = evaluate(self.policy_fn(), self.robot, self.env.task, self.eval_command,
+                          episodes=self.cfg.eval_episodes, duration_s=self.cfg.eval_duration_s,
+                          seed=10_000 + self.iteration)
+        self.runner.alg.train_mode()
+        result["iteration"], result["env_steps"], result["wall_s"] = self.iteration, self.env_steps, self.wall_s
+        result["eval_wall_s"] = time.perf_counter() - t0
+        met = meets_walk_target(result)
+        result["meets_target"] = met
+        if met and self.first_success is None:
+            self.first_success = {"iteration": self.iteration, "env_steps": self.env_steps, "wall_s": self.wall_s}
+        with open(self.run_dir / "evals.jsonl", "a") as f:
+            f.write(json.dumps(result) + "\n")
+        for key in ("fall_rate", "success_rate", "speed_mean", "steps_per_s"):
+            if result.get(key) is not None:
+                self.writer.add_scalar(f"Eval/{key}", result[key], self.env_steps)
+        self._print(f"eval (unassisted, {result['episodes']} x {result['duration_s']:.0f} s): "
+                    f"fall {result['fall_rate']:.0%}, success {result['success_rate']:.0%}, "
+                    f"speed {result['speed_mean']:.3f} / {result['speed_cmd']:.3f} m/s, "
+                    f"{result['steps_per_s']:.2f} steps/s" + ("  [meets target]" if met else ""))
+        return result
+
+    def _log_iteration(self, st: IterationStats, logs: dict, losses: dict, rewards_sum: float,
+                       steps_per_iter: int, collect_s: float, iter_s: float) -> dict:
+        w, n = self.writer, self.env_steps
+        cur = self.curriculum.s
+        scalars = {
+            "Curriculum/stage": cur.stage, "Curriculum/assist_left_over_mg": st.assist[0],
+            "Curriculum/assist_right_over_mg": st.assist[1], "Curriculum/penalty_k_T": cur.penalty,
+            "Curriculum/level": cur.level, "Curriculum/unassisted_share": cur.unassisted_share,
+            "Curriculum/assisted_survival": st.assisted_survival, "Curriculum/tracking": st.tracking,
+            "Perf/steps_per_s": steps_per_iter / iter_s, "Perf/collect_steps_per_s": steps_per_iter / collect_s,
+            "Train/mean_step_reward": rewards_sum / self.cfg.ppo.num_steps_per_env,
+        }
+        if st.unassisted_survival is not None:
+            scalars["Curriculum/unassisted_survival"] = st.unassisted_survival
+        for k, values in logs.items():
+            scalars[k] = float(np.mean(values))
+        for k, v in losses.items():
+            scalars[f"Loss/{k}"] = float(v)
+        for k, v in scalars.items():
+            w.add_scalar(k, v, n)
+        done = self._progress_fraction()
+        eta = self.wall_s * (1 - done) / done if done > 0 else float("nan")
+        ep_len = scalars.get("Episode/length_s")
+        self._print(
+            f"it {self.iteration:5d} | stage {cur.stage} | assist {st.assist[0]:.2f}+{st.assist[1]:.2f} mg "
+            f"(cap {cur.level:.2f}, unassisted {cur.unassisted_share:.0%}, k_T {cur.penalty:.2f}) | "
+            f"reward {scalars['Train/mean_step_reward']:.4f} | ep {ep_len if ep_len is not None else float('nan'):.1f} s"
+            f" | {steps_per_iter / iter_s:,.0f} steps/s | {self.env_steps / 1e6:.2f} M | "
+            f"{_fmt_time(self.wall_s)} | ETA {_fmt_time(eta) if eta == eta else '?'}")
+        return {"iteration": self.iteration, "env_steps": n, "wall_s": self.wall_s, **scalars}
+
+    def _print(self, text: str) -> None:
+        if not self.quiet:
+            print(text, flush=True)
+
+
+def meets_walk_target(result: dict, max_fall_rate: float = 0.10, tolerance: float = 0.25) -> bool:
+    """The issue's walk target: falls in at most 10 % of episodes, mean forward speed within 25 % of the
+    command (net displacement), and real stepping."""
+    if result.get("skill") != "walk":
+        return bool(result.get("success_rate", 0.0) >= 0.8)
+    cmd = result["speed_cmd"]
+    err = result.get("speed_error_rel")
+    return (result["fall_rate"] <= max_fall_rate and err is not None and err <= tolerance
+            and result["steps_per_s"] >= 0.5 and cmd != 0)
