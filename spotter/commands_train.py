@@ -42,9 +42,10 @@ def _train_config(args: argparse.Namespace):
     from spotter.skills import make_task
     from spotter.train.trainer import TrainConfig
 
-    cfg = TrainConfig(robot=args.robot, skill=args.skill, lock_joints=args.lock_joint, seed=args.seed)
-    load_robot(args.robot, lock=args.lock_joint)  # fail early, one line, on a bad robot or joint
-    make_task(args.skill, load_robot(args.robot, lock=args.lock_joint))
+    robot = load_robot(args.robot, lock=args.lock_joint)  # fail early, one line, on a bad robot or joint
+    task = make_task(args.skill, robot)
+    held = [] if args.keep_held_joints else task.held_joint_names(robot.joint_names)
+    cfg = TrainConfig(robot=args.robot, skill=args.skill, lock_joints=list(args.lock_joint) + held, seed=args.seed)
     cfg.env = replace(cfg.env, num_envs=args.num_envs, nthread=args.threads)
     cfg.curriculum = replace(cfg.curriculum, mode=args.assist, threshold=args.threshold)
     cfg.assist = replace(cfg.assist, mode=args.assist, points=args.assist_points, beta=args.beta)
@@ -158,6 +159,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--robot", default="kxr", help="built-in robot or MJCF/URDF path (default kxr)")
     p.add_argument("--skill", default="walk", help="skill to learn (default walk)")
     p.add_argument("--lock-joint", action="append", default=[], metavar="NAME", help="weld a joint (repeatable)")
+    p.add_argument("--keep-held-joints", action="store_true",
+                   help="simulate the joints the skill holds still instead of welding them (slower)")
     p.add_argument("--assist", choices=["learned", "pd", "none"], default="learned",
                    help="learned assistive force (default), a scheduled PD hold, or none (plain PPO)")
     p.add_argument("--assist-points", choices=["shoulders", "hands", "pelvis_torso"], default="shoulders")

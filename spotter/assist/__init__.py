@@ -29,6 +29,9 @@ class AssistConfig:
     mode: str = "learned"  # learned | pd | none
     beta: float = 0.5  # each force is bounded by beta * m g
     points: str = "shoulders"  # shoulders (the robot's default points) | hands | pelvis_torso
+    # horizontal components are bounded by this share of the bound: the spotter holds the robot up and rights
+    # it, but cannot carry it along (a fully 3-D assistant propelled METHOD.md's prototype, "walking" suspended)
+    horizontal_share: float = 0.3
     # pd mode: lift per point = m g / 2 * gain * height error / (10 % of the home torso height), and a push back
     # over the hips of m g / 2 * tilt gain * (horizontal part of the torso's z axis)
     pd_height_gain: float = 1.0
@@ -87,9 +90,10 @@ class LearnedAssistant:
         self.state = AssistState(env.num_envs)
         self.bodies, self.sites = assist_points(env, cfg.points)
         self.bound = cfg.beta * env.robot.weight  # [N]
+        self.axis_bound = self.bound * np.array([cfg.horizontal_share, cfg.horizontal_share, 1.0])
 
     def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
-        f = self.bound * np.tanh(actions.reshape(-1, 2, 3)) * self.state.gain()
+        f = self.axis_bound * np.tanh(actions.reshape(-1, 2, 3)) * self.state.gain()
         apply_point_forces(env, self.bodies, self.sites, f)
         return f
 

@@ -23,17 +23,17 @@ class CurriculumConfig:
     mode: str = "learned"  # learned | pd | none (mirrors the assist mode)
     stage1_penalty: float = 0.5  # k_T in Stage 1 [reward per (|F1|+|F2|)/(m g) per second]
     penalty_max: float = 4.0  # k_T at the end of the Stage-2 ramp
-    stage1_min_iterations: int = 20
-    stage1_max_iterations: int = 150
+    stage1_min_iterations: int = 30
+    stage1_max_iterations: int = 250
     entry_survival: float = 0.8  # assisted episodes without a fall, to enter Stage 2
     entry_tracking: float = 0.4  # command tracking term over its weight (1 = perfect), to enter Stage 2
-    ramp_iterations: int = 150  # Stage-2 schedule length
+    ramp_iterations: int = 300  # Stage-2 schedule length
     level_floor: float = 0.1  # the cap at the end of the ramp (0.1 x beta x m g per force)
     handover_max: float = 0.75  # unassisted share of environments at the end of the ramp
     threshold: float = 0.10  # each force's statistic over m g, to switch to Stage 3 (the seed's 10 %)
     statistic: str = "mean"  # mean | p90 over the iteration's assisted steps
     stage3_survival: float = 0.6  # unassisted episodes without a fall, to switch to Stage 3
-    stage2_max_iterations: int = 400  # force the switch after this many Stage-2 iterations
+    stage2_max_iterations: int = 600  # force the switch after this many Stage-2 iterations
     pd_decay_iterations: int = 200  # pd mode: the hold decays linearly to zero over this many iterations
 
 

@@ -35,6 +35,14 @@ class TaskConfig:
     standing_fraction: float = 0.1  # share of episodes with a zero command
     # regexes of the joints the policy drives; the others hold their home angle (None: all joints)
     action_joints: tuple[str, ...] | None = None
+    # regexes of joints the skill holds still: `spotter train` welds them at home (fewer DoF, faster physics;
+    # recorded in the run's lock_joints, so eval and export rebuild the same robot). Empty: weld nothing.
+    held_joints: tuple[str, ...] = ()
+
+    def held_joint_names(self, joint_names: list[str]) -> list[str]:
+        import re
+
+        return [n for n in joint_names if any(re.search(p, n) for p in self.held_joints)]
 
     def command_scale(self) -> np.ndarray:
         """Width of each command's range, at least a small floor so a fixed command still has a kernel."""

@@ -9,6 +9,7 @@ from spotter.skills.base import RewardTerm, TaskConfig
 # (0.18 m of leg; JSK's kxr walked near 0.3 m/s)
 MAX_FORWARD_SPEED = {"kxr": 0.2, "jaxon": 0.3, "atlas": 0.3}
 LOCOMOTION_JOINTS = (r"hip|knee|ankle|_leg_", r"shoulder_pitch|shoulder_roll|arm_shx|arm_ely|elbow|arm_elx")
+HELD_JOINTS = (r"neck|head|wrist|gripper|shoulder_yaw|arm_shz|arm_uwy|arm_mwx|arm_lwy|collar",)
 DEFAULT_FORWARD_PER_LEG = 1.0  # [1/s]: max forward speed = leg length per second for other robots
 
 
@@ -18,14 +19,15 @@ def walk_task(robot: Robot) -> TaskConfig:
     return TaskConfig(
         name="walk",
         command_names=("vx", "vy", "wz"),
-        command_low=(-0.25 * vmax, -0.25 * vmax, -0.5),
-        command_high=(vmax, 0.25 * vmax, 0.5),
+        # mostly forward: the skill the experiments evaluate; a little sideways and turning
+        command_low=(0.0, -0.15 * vmax, -0.25),
+        command_high=(vmax, 0.15 * vmax, 0.25),
         rewards={
             "command_tracking": RewardTerm("command_tracking", 2.0, {"kernel": 4.0}),
             "action_smoothness": RewardTerm("action_smoothness", -0.05),
             "energy": RewardTerm("energy", -0.02),
-            "foot_parallel": RewardTerm("foot_parallel", 0.2),
-            "contact_switch": RewardTerm("contact_switch", -0.1),
+            "foot_parallel": RewardTerm("foot_parallel", 0.1),
+            "contact_switch": RewardTerm("contact_switch", -0.02),
             "foot_slip": RewardTerm("foot_slip", -0.1),
             "torso_angular_velocity": RewardTerm("torso_angular_velocity", -0.05),
             "foot_clearance": RewardTerm("foot_clearance", 0.3, {"height": 0.1, "kernel": 400.0}),
@@ -37,6 +39,7 @@ def walk_task(robot: Robot) -> TaskConfig:
         action_scale=0.5,
         # legs and arm swing; neck, wrists and grippers hold still (fewer outputs, faster learning)
         action_joints=LOCOMOTION_JOINTS,
+        held_joints=HELD_JOINTS,
     )
 
 

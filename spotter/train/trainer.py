@@ -32,7 +32,7 @@ from spotter.skills import make_task
 @dataclass
 class PPOConfig:
     learning_rate: float = 1e-3
-    num_learning_epochs: int = 5
+    num_learning_epochs: int = 4
     num_mini_batches: int = 4
     clip_param: float = 0.2
     gamma: float = 0.99
@@ -41,7 +41,7 @@ class PPOConfig:
     desired_kl: float = 0.01
     max_grad_norm: float = 1.0
     actor_hidden: tuple[int, ...] = (128, 128)
-    critic_hidden: tuple[int, ...] = (256, 128)
+    critic_hidden: tuple[int, ...] = (128, 128)
     init_std: float = 0.3
     assist_init_std: float = 0.1  # exploration noise of the 6 assist outputs: no random shoves at the start
     num_steps_per_env: int = 24
