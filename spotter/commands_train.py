@@ -96,7 +96,7 @@ def _load_policy(path_text: str):
 
     from spotter.robots import load_robot
     from spotter.skills import make_task
-    from spotter.train.trainer import TrainConfig, build_env, rsl_config
+    from spotter.train.trainer import TrainConfig, build_env, make_runner
 
     path = Path(path_text)
     ckpt = path / "checkpoints" / "latest.pt" if path.is_dir() else path
@@ -107,11 +107,9 @@ def _load_policy(path_text: str):
         cfg = TrainConfig.from_dict(data["infos"]["train_config"])
     except Exception as err:
         raise SpotterError(f"cannot read checkpoint {ckpt}: {str(err).splitlines()[0]}") from None
-    from rsl_rl.runners import OnPolicyRunner
-
     robot = load_robot(cfg.robot, lock=cfg.lock_joints)
     env = build_env(replace(cfg, env=replace(cfg.env, num_envs=1)), robot)
-    runner = OnPolicyRunner(env, rsl_config(cfg), log_dir=None, device="cpu")
+    runner = make_runner(env, cfg)
     runner.alg.load(data, None, True)
     policy = runner.get_inference_policy()
     return (lambda obs: policy(obs)), robot, make_task(cfg.skill, robot), cfg, data["infos"]

@@ -46,7 +46,9 @@ def evaluate(policy: Policy, robot: Robot, task: TaskConfig, command: tuple[floa
         per_episode.append(_rollout(policy, env, duration_s))
         done_episodes += n
     ep = {k: np.concatenate([b[k] for b in per_episode]) for k in per_episode[0]}
-    return _walk_metrics(ep, command, duration_s, speed_tolerance) | {"skill": task.name, "robot": robot.name,
+    metrics = _walk_metrics(ep, command, duration_s, speed_tolerance) if task.name == "walk" else \
+        _jump_metrics(ep, task.name, command)
+    return metrics | {"skill": task.name, "robot": robot.name,
                                                                         "episodes": int(episodes),
                                                                         "duration_s": duration_s}
 
@@ -63,6 +65,8 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
     switches = np.zeros(n)
     single, double, flight = np.zeros(n), np.zeros(n), np.zeros(n)
     yaw = np.zeros(n)
+    flights, apex, yaw_air = np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n)
+    since_landing = np.full(n, np.inf)
     obs = env.get_observations()
     with torch.inference_mode():
         for k in range(steps):
@@ -88,6 +92,11 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
             slip_sum[live] += v_tan[live].sum(axis=1)
             contact_steps[live] += nc[live]
             yaw[live] = s.euler[live, 2]
+            f = env.flight
+            flights[live] = f.flights[live]
+            apex[live] = np.maximum(apex[live], np.where(f.airborne, f.rise, 0.0)[live])
+            yaw_air[live] = f.yaw_in_air[live]
+            since_landing[live] = f.since_landing[live]
             alive &= ~fell_or_diverged
             alive &= ~ended
     survived = fall_time >= duration_s
@@ -96,7 +105,8 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
             "dy": end_xy[:, 1] - start_xy[:, 1], "path": path, "yaw": yaw,
             "slip": slip_sum / np.maximum(contact_steps, 1), "switches": switches,
             "single": single / np.maximum(1, time_up / dt), "double": double / np.maximum(1, time_up / dt),
-            "flight": flight / np.maximum(1, time_up / dt)}
+            "flight": flight / np.maximum(1, time_up / dt), "flights": flights, "apex": apex,
+            "yaw_in_air": yaw_air, "since_landing": since_landing}
 
 
 def _walk_metrics(ep: dict[str, np.ndarray], command: tuple[float, ...], duration_s: float,
@@ -133,3 +143,29 @@ def _walk_metrics(ep: dict[str, np.ndarray], command: tuple[float, ...], duratio
         "flight": mean(ep["flight"]),
         "mean_survival_s": mean(ep["time"]),
     }
+
+
+def _jump_metrics(ep: dict[str, np.ndarray], skill: str, command: tuple[float, ...],
+                  yaw_tolerance: float = np.radians(20.0), stand_after_s: float = 2.0) -> dict:
+    """Jump: success = a flight with apex rise within 50 % of the command, then standing >= 2 s after landing.
+    Spin jumps: success = a flight, landed yaw within 20 degrees of the command, standing >= 2 s after."""
+    surv = ep["survived"]
+    flew = ep["flights"] > 0
+    stood = surv & (ep["since_landing"] >= stand_after_s)
+    rise_cmd = float(command[0])
+    apex_ok = np.abs(ep["apex"] - rise_cmd) <= 0.5 * rise_cmd
+    out = {"command": [float(c) for c in command], "fall_rate": float(1.0 - surv.mean()),
+           "flight_rate": float(flew.mean()), "apex_rise_mean_m": float(ep["apex"][flew].mean()) if flew.any()
+           else 0.0, "apex_rise_cmd_m": rise_cmd, "flights_mean": float(ep["flights"].mean()),
+           "mean_survival_s": float(ep["time"].mean())}
+    if skill == "jump":
+        success = flew & apex_ok & stood
+    else:
+        turn = float(command[1])
+        target = turn * (np.maximum(ep["flights"], 1) if skill == "spin_jump_continuous" else 1.0)
+        yaw_err = np.abs(ep["yaw_in_air"] - target)
+        success = flew & (yaw_err <= yaw_tolerance) & stood
+        out |= {"turn_cmd_rad": turn, "landed_yaw_error_deg": float(np.degrees(yaw_err[flew].mean()))
+                if flew.any() else None, "yaw_in_air_mean_deg": float(np.degrees(ep["yaw_in_air"].mean()))}
+    out["success_rate"] = float(success.mean())
+    return out

@@ -26,7 +26,7 @@ class CurriculumConfig:
     stage1_min_iterations: int = 30
     stage1_max_iterations: int = 250
     entry_survival: float = 0.8  # assisted episodes without a fall, to enter Stage 2
-    entry_tracking: float = 0.4  # command tracking term over its weight (1 = perfect), to enter Stage 2
+    entry_tracking: float = 0.35  # command tracking term over its weight (1 = perfect), to enter Stage 2
     ramp_iterations: int = 300  # Stage-2 schedule length
     level_floor: float = 0.1  # the cap at the end of the ramp (0.1 x beta x m g per force)
     handover_max: float = 0.75  # unassisted share of environments at the end of the ramp

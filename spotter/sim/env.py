@@ -24,6 +24,7 @@ from spotter.robots import Robot
 from spotter.sim.physics import BatchSim
 from spotter.sim.state import SimState, StateReader
 from spotter.skills.base import TaskConfig
+from spotter.skills.flight import FlightTracker
 from spotter.skills.rewards import TERMS, RewardContext, RobotScale
 
 
@@ -80,6 +81,7 @@ class SpotterEnv(VecEnv):
         self.diverged_count = np.zeros(n, dtype=np.int64)  # per environment, since construction
         self.episode_length_buf = torch.zeros(n, dtype=torch.long)
         self.last_terms: dict[str, np.ndarray] = {}
+        self.flight = FlightTracker(n, _com_height_at_home(robot), self.dt)
         self.state: SimState
         self._reset_envs(np.arange(n))
         self.state = self._read()
@@ -107,6 +109,7 @@ class SpotterEnv(VecEnv):
         self.prev_foot_contact = self.state.foot_contact
         diverged = self.sim.step(self.substeps)
         self.state = self._read()
+        self.flight.update(self.state)
         diverged |= np.abs(self.state.joint_vel).max(axis=1) > self.env_cfg.max_joint_velocity
         self.episode_step += 1
 
@@ -148,7 +151,7 @@ class SpotterEnv(VecEnv):
     def _rewards(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         ctx = RewardContext(state=self.state, prev_foot_contact=self.prev_foot_contact, target=self.target,
                             prev_target=self.prev_target, command=self.command, command_scale=self.command_scale,
-                            assist_force=self.assist_force, scale=self.scale, dt=self.dt)
+                            assist_force=self.assist_force, scale=self.scale, dt=self.dt, flight=self.flight)
         total = np.zeros(self.num_envs)
         terms = {}
         for name, term in self.reward_terms.items():
@@ -181,6 +184,7 @@ class SpotterEnv(VecEnv):
         self.assist_force[ids] = 0.0
         self.sim.xfrc_applied[ids] = 0.0
         self.episode_step[ids] = 0
+        self.flight.reset(ids)
         for v in self.episode_sums.values():
             v[ids] = 0.0
         self._sample_commands(ids)
@@ -248,10 +252,20 @@ def _action_index(robot: Robot, patterns: tuple[str, ...] | None) -> np.ndarray:
     return np.array(index)
 
 
-def _torso_height_at_home(robot: Robot) -> float:
+def _home_data(robot: Robot):
     import mujoco
 
     data = mujoco.MjData(robot.model)
     mujoco.mj_resetDataKeyframe(robot.model, data, 0)
-    mujoco.mj_kinematics(robot.model, data)
-    return float(data.xpos[robot.torso_body][2])
+    mujoco.mj_forward(robot.model, data)
+    return data
+
+
+def _torso_height_at_home(robot: Robot) -> float:
+    return float(_home_data(robot).xpos[robot.torso_body][2])
+
+
+def _com_height_at_home(robot: Robot) -> float:
+    from spotter.robots.robot import root_id
+
+    return float(_home_data(robot).subtree_com[root_id(robot.model)][2])

@@ -7,10 +7,17 @@ from typing import Callable
 from spotter.errors import SpotterError
 from spotter.robots import Robot
 from spotter.skills.base import RewardTerm, TaskConfig
+import math
+
+from spotter.skills.jump import jump_task, spin_jump_task
 from spotter.skills.walk import walk_task
 
 SKILLS: dict[str, Callable[[Robot], TaskConfig]] = {
     "walk": walk_task,
+    "jump": jump_task,
+    "spin_jump": spin_jump_task,  # 180 degrees
+    "spin_jump_360": lambda robot: spin_jump_task(robot, turn=2 * math.pi),
+    "spin_jump_continuous": lambda robot: spin_jump_task(robot, turn=math.pi, continuous=True),
 }
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from spotter.sim.state import SimState
+from spotter.skills.flight import FlightTracker
 
 
 @dataclass(frozen=True)
@@ -35,6 +36,7 @@ class RewardContext:
     assist_force: np.ndarray  # (N, 2, 3) world-frame assist forces applied this step [N]
     scale: RobotScale
     dt: float  # control period [s]
+    flight: "FlightTracker | None" = None  # jumping skills: airborne phases, apex, yaw turned in the air
 
 
 def _norm(x: np.ndarray, axis: int) -> np.ndarray:
@@ -107,5 +109,35 @@ def alive(ctx: RewardContext) -> np.ndarray:
     return np.ones(ctx.state.joint_pos.shape[0])
 
 
+# eq. 1 for the jump: the command is the apex rise; paid while airborne, error relative to the command
+def jump_height(ctx: RewardContext, kernel: float = 4.0) -> np.ndarray:
+    f = ctx.flight
+    target = np.maximum(ctx.command[:, 0], 1e-3)
+    return np.exp(-kernel * ((f.rise - target) / target) ** 2) * f.airborne
+
+
+# eq. 1 for the rotation jump: the command is the yaw turn in the air; paid on the ground after a flight,
+# for as long as the robot stays up (so landing and standing count), error relative to the command
+def spin_tracking(ctx: RewardContext, kernel: float = 4.0, continuous: bool = False) -> np.ndarray:
+    f = ctx.flight
+    target = ctx.command[:, 1] * (np.maximum(f.flights, 1) if continuous else 1)
+    err = (f.yaw_in_air - target) / np.maximum(np.abs(target), 1e-3)
+    return np.exp(-kernel * err * err) * (~f.airborne & (f.flights > 0))
+
+
+# not in the seed: yaw rate towards the commanded turn while airborne. Reason: the turn is paid only after
+# landing; without a dense hint the first rotation is a rare event
+def spin_rate(ctx: RewardContext, rate: float = 6.0) -> np.ndarray:
+    f = ctx.flight
+    direction = np.sign(ctx.command[:, 1])
+    return np.clip(ctx.state.yaw_rate * direction / rate, 0.0, 1.0) * f.airborne
+
+
+# eq. 7 for the rotation jump: torso angular velocity without the commanded yaw motion
+def tilt_rate(ctx: RewardContext) -> np.ndarray:
+    return _norm(ctx.state.gyro[:, :2], axis=1)
+
+
 TERMS = {f.__name__: f for f in (command_tracking, action_smoothness, energy, foot_parallel, contact_switch,
-                                  foot_slip, torso_angular_velocity, foot_clearance, assistance, alive)}
+                                  foot_slip, torso_angular_velocity, foot_clearance, assistance, alive, jump_height,
+                                  spin_tracking, spin_rate, tilt_rate)}

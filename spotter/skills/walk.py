@@ -23,7 +23,7 @@ def walk_task(robot: Robot) -> TaskConfig:
         command_low=(0.0, -0.15 * vmax, -0.25),
         command_high=(vmax, 0.15 * vmax, 0.25),
         rewards={
-            "command_tracking": RewardTerm("command_tracking", 2.0, {"kernel": 4.0}),
+            "command_tracking": RewardTerm("command_tracking", 4.0, {"kernel": 4.0}),
             "action_smoothness": RewardTerm("action_smoothness", -0.05),
             "energy": RewardTerm("energy", -0.02),
             "foot_parallel": RewardTerm("foot_parallel", 0.1),

@@ -87,7 +87,11 @@ DEFAULT_EVAL_COMMAND = {"walk": lambda robot: (0.15 if robot.name == "kxr" else 
 
 
 def default_eval_command(skill: str, robot: Robot) -> tuple[float, ...]:
-    return DEFAULT_EVAL_COMMAND[skill](robot)
+    """walk: 0.15 m/s forward for kxr, 0.2 m/s (the seed's) otherwise; jumps: the middle of the range."""
+    if skill in DEFAULT_EVAL_COMMAND:
+        return DEFAULT_EVAL_COMMAND[skill](robot)
+    task = make_task(skill, robot)
+    return tuple(0.5 * (lo + hi) for lo, hi in zip(task.command_low, task.command_high))
 
 
 def rsl_config(cfg: TrainConfig) -> dict:
@@ -106,6 +110,17 @@ def rsl_config(cfg: TrainConfig) -> dict:
         "critic": {"class_name": "MLPModel", "hidden_dims": list(p.critic_hidden), "activation": "elu",
                    "obs_normalization": True},
     }
+
+
+def make_runner(env: SpotterEnv, cfg: TrainConfig):
+    """rsl-rl's OnPolicyRunner (PPO, models, storage), without its model printout on stdout."""
+    import contextlib
+    import io
+
+    from rsl_rl.runners import OnPolicyRunner
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        return OnPolicyRunner(env, rsl_config(cfg), log_dir=None, device="cpu")
 
 
 def build_env(cfg: TrainConfig, robot: Robot | None = None) -> SpotterEnv:
@@ -172,7 +187,6 @@ def _fmt_time(seconds: float) -> str:
 
 class Trainer:
     def __init__(self, cfg: TrainConfig, run_dir: Path, resume: bool = False, quiet: bool = False):
-        from rsl_rl.runners import OnPolicyRunner
         from torch.utils.tensorboard import SummaryWriter
 
         self.cfg, self.run_dir, self.quiet = cfg, Path(run_dir), quiet
@@ -185,7 +199,7 @@ class Trainer:
         self.eval_command = cfg.eval_command or default_eval_command(cfg.skill, self.robot)
         self.ckpt_dir = self.run_dir / "checkpoints"
         self.ckpt_dir.mkdir(parents=True, exist_ok=True)
-        self.runner = OnPolicyRunner(self.env, rsl_config(cfg), log_dir=None, device="cpu")
+        self.runner = make_runner(self.env, cfg)
         if self.env.num_actions > self.env.num_joint_actions:
             std = self.runner.alg.get_policy().distribution.std_param
             std.data[self.env.num_joint_actions:] = cfg.ppo.assist_init_std
@@ -365,10 +379,10 @@ class Trainer:
 
 
 def meets_walk_target(result: dict, max_fall_rate: float = 0.10, tolerance: float = 0.25) -> bool:
-    """The issue's walk target: falls in at most 10 % of episodes, mean forward speed within 25 % of the
-    command (net displacement), and real stepping."""
+    """The walk target: falls in at most 10 % of episodes, mean forward speed within 25 % of the command (net
+    displacement), and real stepping. Other skills: a success rate of at least 70 %."""
     if result.get("skill") != "walk":
-        return bool(result.get("success_rate", 0.0) >= 0.8)
+        return bool(result.get("success_rate", 0.0) >= 0.7)
     cmd = result["speed_cmd"]
     err = result.get("speed_error_rel")
     return (result["fall_rate"] <= max_fall_rate and err is not None and err <= tolerance

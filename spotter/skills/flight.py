@@ -1,0 +1,46 @@
+"""Per-episode flight bookkeeping for the jumping skills: airborne phases, apex rise, yaw turned in the air."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from spotter.sim.state import SimState
+
+
+class FlightTracker:
+    """Updated once per control step; reset per environment with the episode."""
+
+    def __init__(self, num_envs: int, home_com_z: float, dt: float):
+        self.home_com_z, self.dt = home_com_z, dt
+        self.airborne = np.zeros(num_envs, dtype=bool)  # no foot on the floor
+        self.flights = np.zeros(num_envs, dtype=np.int64)  # completed take-off/landing cycles
+        self.air_time = np.zeros(num_envs)  # [s] of the current or last flight
+        self.rise = np.zeros(num_envs)  # [m] current CoM height over the home CoM height
+        self.apex = np.zeros(num_envs)  # [m] highest rise in the current or last flight
+        self.yaw_in_air = np.zeros(num_envs)  # [rad] yaw turned during all flights of the episode
+        self.since_landing = np.full(num_envs, np.inf)  # [s] since the last landing
+        self.just_landed = np.zeros(num_envs, dtype=bool)
+
+    def update(self, s: SimState) -> None:
+        airborne = ~s.foot_contact.any(axis=1)
+        took_off = airborne & ~self.airborne
+        self.just_landed = self.airborne & ~airborne
+        self.rise = s.com_pos[:, 2] - self.home_com_z
+        self.apex[took_off] = 0.0
+        self.air_time[took_off] = 0.0
+        self.air_time[airborne] += self.dt
+        self.apex = np.where(airborne, np.maximum(self.apex, self.rise), self.apex)
+        self.yaw_in_air += np.where(airborne, s.yaw_rate * self.dt, 0.0)
+        self.flights += self.just_landed
+        self.since_landing = np.where(self.just_landed, 0.0, self.since_landing + self.dt)
+        self.airborne = airborne
+
+    def reset(self, ids: np.ndarray) -> None:
+        self.airborne[ids] = False
+        self.flights[ids] = 0
+        self.air_time[ids] = 0.0
+        self.apex[ids] = 0.0
+        self.rise[ids] = 0.0
+        self.yaw_in_air[ids] = 0.0
+        self.since_landing[ids] = np.inf
+        self.just_landed[ids] = False

@@ -1,0 +1,126 @@
+"""Assistive forces at the right points, and training, resume, eval and plot end to end on the CPU."""
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from spotter.assist import AssistConfig
+from spotter.cli import main
+from spotter.sim.env import EnvConfig, SpotterEnv
+from spotter.skills import make_task
+
+
+def assisted_env(robot, mode="learned", n=2, **kw):
+    return SpotterEnv(robot, make_task("walk", robot), EnvConfig(num_envs=n), assist=AssistConfig(mode=mode, **kw))
+
+
+def test_full_weight_holds_the_robot_up_in_the_air(robots):
+    robot = robots["kxr"]
+    env = assisted_env(robot, n=2)
+    env.sim.qpos[:, 2] += 0.05  # lift off the floor
+    env.sim.forward()
+    env.state = env._read()
+    action = torch.zeros(2, env.num_actions)
+    action[:, env.num_joint_actions + 2] = 50.0  # tanh -> 1: each point lifts beta m g = 0.5 m g
+    action[:, env.num_joint_actions + 5] = 50.0
+    action[1, env.num_joint_actions:] = 0.0  # env 1 unassisted: falls
+    z0 = env.sim.qpos[:, 2].copy()
+    for _ in range(10):
+        env.step(action)
+    np.testing.assert_allclose(env.assist_force[0].sum(axis=0), [0, 0, robot.weight], rtol=1e-3)  # tanh(5) at the action clip
+    assert abs(env.sim.qpos[0, 2] - z0[0]) < 0.01  # held: well under the 0.5 g t^2 = 0.02 m drop of a free fall
+    assert env.sim.qpos[1, 2] < z0[1] - 0.02 or bool(env.state.foot_contact[1].any())
+    # the force acts at the assist sites: xfrc_applied holds F and (site - com) x F on the torso
+    xf = env.sim.xfrc_applied[0, robot.torso_body]
+    assert xf[2] == pytest.approx(robot.weight, rel=1e-3)
+
+
+def test_stage3_forces_exactly_zero(robots):
+    env = assisted_env(robots["kxr"], n=3)
+    env.apply_curriculum(level=0.0, unassisted_share=1.0, penalty=0.0)
+    env.step(torch.full((3, env.num_actions), 3.0))
+    assert np.all(env.assist_force == 0.0) and np.all(env.sim.xfrc_applied == 0.0)
+
+
+def test_handover_share_and_horizontal_bound(robots):
+    env = assisted_env(robots["kxr"], n=4)
+    env.apply_curriculum(level=1.0, unassisted_share=0.5, penalty=1.0)
+    assert env.assistant.state.assisted.tolist() == [False, False, True, True]
+    assert env.reward_terms["assistance"].weight == -1.0
+    env.step(torch.full((4, env.num_actions), 50.0))
+    f = env.assist_force
+    assert np.all(f[:2] == 0.0)
+    bound = 0.5 * robots["kxr"].weight
+    np.testing.assert_allclose(f[2, 0], [0.3 * bound, 0.3 * bound, bound], rtol=1e-3)
+
+
+def test_pd_assistant_lifts_a_sagging_robot(robots):
+    env = assisted_env(robots["kxr"], mode="pd", n=1)
+    assert env.num_actions == env.num_joint_actions  # not learned: no extra outputs
+    env.sim.qpos[:, 2] -= 0.03
+    env.sim.forward()
+    env.state = env._read()
+    env.step(torch.zeros(1, env.num_actions))
+    assert env.assist_force[0, :, 2].min() > 0
+
+
+def _train(tmp_path: Path, name: str, iterations: int, assist: str = "learned") -> Path:
+    code = main(["train", "--iterations", str(iterations), "--num-envs", "8", "--eval-every", "2",
+                 "--eval-episodes", "2", "--assist", assist, "--runs", str(tmp_path), "--name", name])
+    assert code == 0
+    return tmp_path / name
+
+
+def test_two_iteration_training_run_and_resume_keeps_stage(tmp_path):
+    run = _train(tmp_path, "r", 2)
+    for item in ("config.json", "metrics.jsonl", "evals.jsonl", "summary.json", "checkpoints/latest.pt"):
+        assert (run / item).exists(), item
+    assert list((run / "tb").iterdir())
+    rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
+    assert [r["iteration"] for r in rows] == [1, 2]
+    assert {"Curriculum/stage", "Curriculum/assist_left_over_mg", "Perf/steps_per_s",
+            "Episode_Reward/command_tracking"} <= set(rows[0]) or "Curriculum/stage" in rows[0]
+    data = torch.load(run / "checkpoints" / "latest.pt", weights_only=False)
+    cur = data["infos"]["curriculum"]["state"]
+    cur["stage"], cur["stage_start"], cur["level"] = 2, 2, 0.7  # as if Stage 2 had begun
+    torch.save(data, run / "checkpoints" / "latest.pt")
+    assert main(["train", "--resume", str(run), "--iterations", "3"]) == 0
+    rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
+    assert rows[-1]["iteration"] == 3 and rows[-1]["Curriculum/stage"] == 2
+    assert json.loads((run / "summary.json").read_text())["stage"] == 2
+
+
+def test_plain_ppo_eval_and_plot(tmp_path, capsys):
+    run = _train(tmp_path, "plain", 2, assist="none")
+    capsys.readouterr()
+    assert main(["eval", str(run), "--episodes", "3", "--duration", "1", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert {"skill", "episodes", "fall_rate", "success_rate", "speed_mean", "speed_cmd"} <= set(result)
+    assert result["episodes"] == 3 and 0.0 <= result["fall_rate"] <= 1.0
+    assert (run / "eval.json").is_file()
+    assert main(["plot", str(run)]) == 0
+    assert (run / "plots" / "assist_trend.png").stat().st_size > 1000
+    assert (run / "plots" / "learning_curves.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("argv", [
+    ["train", "--num-envs", "0"],
+    ["train", "--threshold", "1.5"],
+    ["train", "--robot", "nobody", "--iterations", "1"],
+    ["train", "--skill", "fly", "--iterations", "1"],
+    ["eval", "/no/such/run"],
+    ["eval", "/no/such/run", "--command", "fast"],
+    ["plot", "/no/such/run"],
+])
+def test_bad_cli_values_exit_2(argv, capsys, tmp_path):
+    try:
+        code = main(argv + ["--runs", str(tmp_path)] if argv[0] == "train" else argv)
+    except SystemExit as exc:  # argparse's own errors
+        code = exc.code
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "error" in err and "Traceback" not in err

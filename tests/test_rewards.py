@@ -1,0 +1,137 @@
+"""Each reward term against a hand computation on a constructed state."""
+
+import math
+
+import numpy as np
+import pytest
+
+from spotter.skills import rewards as R
+from spotter.skills.flight import FlightTracker
+from spotter.skills.rewards import RewardContext, RobotScale
+
+
+class FakeState:
+    """The SimState fields the terms read, set by hand."""
+
+    def __init__(self, n=2, nu=3):
+        self.base_linvel_heading = np.zeros((n, 3))
+        self.yaw_rate = np.zeros(n)
+        self.torque = np.zeros((n, nu))
+        self.joint_vel = np.zeros((n, nu))
+        self.joint_pos = np.zeros((n, nu))
+        self.foot_tilt = np.zeros((n, 2))
+        self.foot_contact = np.ones((n, 2), dtype=bool)
+        self.foot_linvel = np.zeros((n, 2, 3))
+        self.foot_pos = np.zeros((n, 2, 3))
+        self.gyro = np.zeros((n, 3))
+        self.com_pos = np.zeros((n, 3))
+
+
+SCALE = RobotScale(weight=20.0, leg_length=0.2, height=0.33, base_height=0.2)
+
+
+def ctx(state, n=2, nu=3, **kw):
+    base = dict(state=state, prev_foot_contact=np.ones((n, 2), dtype=bool), target=np.zeros((n, nu)),
+                prev_target=np.zeros((n, nu)), command=np.zeros((n, 3)), command_scale=np.array([0.2, 0.06, 0.5]),
+                assist_force=np.zeros((n, 2, 3)), scale=SCALE, dt=0.02)
+    base.update(kw)
+    return RewardContext(**base)
+
+
+def test_command_tracking_eq1():
+    s = FakeState()
+    s.base_linvel_heading[:, 0] = [0.15, 0.0]
+    s.yaw_rate[:] = [0.1, 0.0]
+    cmd = np.array([[0.15, 0.0, 0.0], [0.15, 0.0, 0.0]])
+    got = R.command_tracking(ctx(s, command=cmd), kernel=4.0)
+    expected0 = math.exp(-4.0 * (0.1 / 0.5) ** 2)
+    expected1 = math.exp(-4.0 * (0.15 / 0.2) ** 2)  # standing still at a 0.15 m/s command
+    np.testing.assert_allclose(got, [expected0, expected1])
+
+
+def test_action_smoothness_eq2():
+    c = ctx(FakeState(), target=np.array([[0.3, 0.4, 0.0], [0.0, 0.0, 0.0]]))
+    np.testing.assert_allclose(R.action_smoothness(c), [0.5, 0.0])
+
+
+def test_energy_eq3_is_abs_of_power_over_weight_leg():
+    s = FakeState()
+    s.torque[0] = [1.0, -2.0, 0.5]
+    s.joint_vel[0] = [2.0, 1.0, -4.0]  # power = 2 - 2 - 2 = -2 W
+    np.testing.assert_allclose(R.energy(ctx(s)), [2.0 / (20.0 * 0.2), 0.0])
+
+
+def test_foot_parallel_eq4_only_in_contact():
+    s = FakeState()
+    s.foot_tilt[0] = [0.1, 0.2]
+    s.foot_contact[0] = [True, False]
+    got = R.foot_parallel(ctx(s), kernel=20.0)
+    np.testing.assert_allclose(got, [math.exp(-20 * 0.01), 2.0])
+
+
+def test_contact_switch_eq5():
+    s = FakeState()
+    s.foot_contact[0] = [False, True]
+    s.foot_contact[1] = [False, False]
+    np.testing.assert_allclose(R.contact_switch(ctx(s)), [1.0, 2.0])
+
+
+def test_foot_slip_eq6_tangential_during_contact():
+    s = FakeState()
+    s.foot_linvel[0, 0] = [0.03, 0.04, 1.0]  # 0.05 m/s tangential; vertical ignored
+    s.foot_linvel[0, 1] = [0.1, 0.0, 0.0]
+    s.foot_contact[0] = [True, False]  # the right foot is in the air
+    np.testing.assert_allclose(R.foot_slip(ctx(s)), [0.05 / 0.2, 0.0])
+
+
+def test_torso_angular_velocity_eq7_and_spin_variant():
+    s = FakeState()
+    s.gyro[0] = [3.0, 4.0, 12.0]
+    np.testing.assert_allclose(R.torso_angular_velocity(ctx(s)), [13.0, 0.0])
+    np.testing.assert_allclose(R.torso_angular_velocity(ctx(s), exclude_yaw=True), [5.0, 0.0])
+    np.testing.assert_allclose(R.tilt_rate(ctx(s)), [5.0, 0.0])
+
+
+def test_foot_clearance_eq8_swing_feet():
+    s = FakeState()
+    s.foot_contact[0] = [False, True]
+    s.foot_pos[0, 0, 2] = 0.02  # 0.1 leg lengths, the desired height
+    s.foot_pos[0, 1, 2] = 0.02
+    got = R.foot_clearance(ctx(s), height=0.1, kernel=400.0)
+    np.testing.assert_allclose(got, [1.0, 0.0])
+
+
+def test_assistance_eq9_normalised_by_weight():
+    f = np.zeros((2, 2, 3))
+    f[0, 0] = [0.0, 3.0, 4.0]  # 5 N
+    f[0, 1] = [0.0, 0.0, 10.0]  # 10 N
+    np.testing.assert_allclose(R.assistance(ctx(FakeState(), assist_force=f)), [15.0 / 20.0, 0.0])
+
+
+def test_alive():
+    np.testing.assert_allclose(R.alive(ctx(FakeState())), [1.0, 1.0])
+
+
+def test_jump_and_spin_terms():
+    flight = FlightTracker(2, home_com_z=0.2, dt=0.02)
+    s = FakeState()
+    s.foot_contact[:] = False
+    s.com_pos[:, 2] = [0.23, 0.2]
+    s.yaw_rate = np.array([10.0, 0.0])
+    flight.update(s)
+    c = ctx(s, command=np.array([[0.03, math.pi], [0.03, math.pi]]), flight=flight)
+    np.testing.assert_allclose(R.jump_height(c, kernel=4.0), [1.0, math.exp(-4.0)])
+    np.testing.assert_allclose(R.spin_rate(c, rate=5.0), [1.0, 0.0])
+    # land after turning exactly the command
+    flight.yaw_in_air[:] = [math.pi, 0.0]
+    s.foot_contact[:] = True
+    flight.update(s)
+    assert flight.flights.tolist() == [1, 1] and flight.just_landed.all()
+    np.testing.assert_allclose(R.spin_tracking(c), [1.0, math.exp(-4.0)])
+
+
+def test_unknown_term_name_is_rejected():
+    from spotter.skills.base import RewardTerm
+
+    with pytest.raises(ValueError, match="unknown reward term"):
+        RewardTerm("no_such_term", 1.0)
