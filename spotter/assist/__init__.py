@@ -82,14 +82,24 @@ def apply_point_forces(env: "SpotterEnv", bodies: np.ndarray, sites: np.ndarray,
         xfrc[:, bodies[k], 3:] += moments[:, k]
 
 
-class LearnedAssistant:
-    num_actions = 6
+class _PointAssistant:
+    """Shared set-up: the switches, the two points and the bound beta m g on each force."""
+
+    num_actions = 0
 
     def __init__(self, cfg: AssistConfig, env: "SpotterEnv"):
         self.cfg = cfg
         self.state = AssistState(env.num_envs)
         self.bodies, self.sites = assist_points(env, cfg.points)
-        self.bound = cfg.beta * env.robot.weight  # [N]
+        self.weight = env.robot.weight  # [N]
+        self.bound = cfg.beta * self.weight
+
+
+class LearnedAssistant(_PointAssistant):
+    num_actions = 6
+
+    def __init__(self, cfg: AssistConfig, env: "SpotterEnv"):
+        super().__init__(cfg, env)
         self.axis_bound = self.bound * np.array([cfg.horizontal_share, cfg.horizontal_share, 1.0])
 
     def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
@@ -98,15 +108,9 @@ class LearnedAssistant:
         return f
 
 
-class PDAssistant:
-    num_actions = 0
-
+class PDAssistant(_PointAssistant):
     def __init__(self, cfg: AssistConfig, env: "SpotterEnv"):
-        self.cfg = cfg
-        self.state = AssistState(env.num_envs)
-        self.bodies, self.sites = assist_points(env, cfg.points)
-        self.bound = cfg.beta * env.robot.weight
-        self.weight = env.robot.weight
+        super().__init__(cfg, env)
         self.z_home = env.home_torso_z
 
     def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:

@@ -44,7 +44,12 @@ class TaskConfig:
 
         return [n for n in joint_names if any(re.search(p, n) for p in self.held_joints)]
 
+    # width of each command's tracking kernel (eq. 1), in the command's unit; None: the span of its range
+    tracking_widths: tuple[float, ...] | None = None
+
     def command_scale(self) -> np.ndarray:
-        """Width of each command's range, at least a small floor so a fixed command still has a kernel."""
+        """Width of each command's kernel: the configured widths, else the span of each range (at least 0.05)."""
+        if self.tracking_widths is not None:
+            return np.asarray(self.tracking_widths, dtype=float)
         span = np.asarray(self.command_high) - np.asarray(self.command_low)
         return np.maximum(np.abs(span), 0.05)

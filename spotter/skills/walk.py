@@ -27,13 +27,16 @@ def walk_task(robot: Robot) -> TaskConfig:
             "action_smoothness": RewardTerm("action_smoothness", -0.05),
             "energy": RewardTerm("energy", -0.02),
             "foot_parallel": RewardTerm("foot_parallel", 0.1),
-            "contact_switch": RewardTerm("contact_switch", -0.02),
+            "contact_switch": RewardTerm("contact_switch", -0.05),
             "foot_slip": RewardTerm("foot_slip", -0.1),
             "torso_angular_velocity": RewardTerm("torso_angular_velocity", -0.05),
             "foot_clearance": RewardTerm("foot_clearance", 0.3, {"height": 0.1, "kernel": 400.0}),
             "assistance": RewardTerm("assistance", 0.0),  # k_T: set by the assist curriculum
             "alive": RewardTerm("alive", 0.5),
         },
+        # kernel widths from the robot's speed scale, the same for vx and vy: a narrow lateral kernel turns the
+        # small robot's step-to-step sway into a tracking loss that no gait can avoid (measured: run round1)
+        tracking_widths=(vmax, vmax, 0.5),
         episode_length_s=20.0,
         command_resample_s=10.0,
         action_scale=0.5,

@@ -44,6 +44,9 @@ class PPOConfig:
     critic_hidden: tuple[int, ...] = (128, 128)
     init_std: float = 0.3
     assist_init_std: float = 0.1  # exploration noise of the 6 assist outputs: no random shoves at the start
+    # the spotter starts by holding: each point's initial mean force lifts this share of m g (the policy then
+    # learns where it can let go; 0: start from no force, which lets early episodes end in falls as without help)
+    assist_init_support: float = 0.25
     num_steps_per_env: int = 24
 
 
@@ -174,6 +177,28 @@ class StatsCollector:
                               tracking=float(np.mean(self.tracking)) if self.tracking else 0.0)
 
 
+class StatsSmoother:
+    """Exponential averages of the survival and tracking statistics (one iteration holds only a few
+    episode-lengths of experience, so raw values jump between 0 and 1). The forces stay per iteration: the
+    Stage-3 switch uses the last iteration's batch statistic, as the seed does."""
+
+    def __init__(self, alpha: float = 0.1):
+        self.alpha = alpha
+        self.values: dict[str, float] = {}
+
+    def _ema(self, key: str, value: float | None) -> float | None:
+        if value is None:
+            return self.values.get(key)
+        old = self.values.get(key)
+        self.values[key] = value if old is None else old + self.alpha * (value - old)
+        return self.values[key]
+
+    def smooth(self, st: IterationStats) -> IterationStats:
+        return IterationStats(assist=st.assist, assisted_survival=self._ema("assisted", st.assisted_survival),
+                              unassisted_survival=self._ema("unassisted", st.unassisted_survival),
+                              tracking=self._ema("tracking", st.tracking))
+
+
 def _atomic_torch_save(obj: dict, path: Path) -> None:
     tmp = path.with_name(path.name + ".tmp")
     torch.save(obj, tmp)
@@ -200,19 +225,28 @@ class Trainer:
         self.ckpt_dir = self.run_dir / "checkpoints"
         self.ckpt_dir.mkdir(parents=True, exist_ok=True)
         self.runner = make_runner(self.env, cfg)
-        if self.env.num_actions > self.env.num_joint_actions:
-            std = self.runner.alg.get_policy().distribution.std_param
-            std.data[self.env.num_joint_actions:] = cfg.ppo.assist_init_std
+        if self.env.num_actions > self.env.num_joint_actions and not resume:
+            self._init_assist_outputs()
         self.iteration = 0
         self.env_steps = 0
         self.wall_s = 0.0
         self.first_success: dict | None = None
+        self.smoother = StatsSmoother()
         if resume:
             self._load(self.ckpt_dir / "latest.pt")
         else:
             (self.run_dir / "config.json").write_text(json.dumps(cfg.to_dict(), indent=2))
         self.writer = SummaryWriter(str(self.run_dir / "tb"))
         self._apply_curriculum()
+
+    def _init_assist_outputs(self) -> None:
+        policy, nj, p = self.runner.alg.get_policy(), self.env.num_joint_actions, self.cfg.ppo
+        policy.distribution.std_param.data[nj:] = p.assist_init_std
+        last = policy.mlp[-1]
+        share = min(p.assist_init_support / self.cfg.assist.beta, 0.99)  # tanh(bias) = share of the bound
+        with torch.no_grad():
+            last.bias[nj + 2] = float(np.arctanh(share))  # z of the left force
+            last.bias[nj + 5] = float(np.arctanh(share))  # z of the right force
 
     # ----- checkpoints -----
     def save(self, tag: str | None = None) -> Path:
@@ -221,6 +255,7 @@ class Trainer:
         data["infos"] = {"curriculum": self.curriculum.state_dict(), "env_steps": self.env_steps,
                          "wall_s": self.wall_s, "train_config": self.cfg.to_dict(),
                          "first_success": self.first_success, "rng": self.env.rng.bit_generator.state,
+                         "smoothed_stats": dict(self.smoother.values),
                          "eval_command": list(self.eval_command), "robot": self.robot.name,
                          "joint_names": self.robot.joint_names}
         path = self.ckpt_dir / "latest.pt"
@@ -239,6 +274,7 @@ class Trainer:
         self.curriculum.load_state_dict(infos["curriculum"])
         self.env_steps, self.wall_s = int(infos["env_steps"]), float(infos["wall_s"])
         self.first_success = infos.get("first_success")
+        self.smoother.values = dict(infos.get("smoothed_stats", {}))
         self.env.rng.bit_generator.state = infos["rng"]
 
     # ----- the loop -----
@@ -246,7 +282,7 @@ class Trainer:
         s = self.curriculum.s
         self.env.apply_curriculum(s.level, s.unassisted_share, s.penalty)
 
-    def _budget_done(self, start_iteration: int) -> bool:
+    def _budget_done(self) -> bool:
         c = self.cfg
         return ((c.max_iterations is not None and self.iteration >= c.max_iterations)
                 or (c.max_env_steps is not None and self.env_steps >= c.max_env_steps)
@@ -267,10 +303,9 @@ class Trainer:
         steps_per_iter = cfg.ppo.num_steps_per_env * env.num_envs
         obs = env.get_observations()
         alg.train_mode()
-        start_iteration = self.iteration
         metrics_file = open(self.run_dir / "metrics.jsonl", "a")
         try:
-            while not self._budget_done(start_iteration):
+            while not self._budget_done():
                 t0 = time.perf_counter()
                 stats = StatsCollector(env)
                 logs: dict[str, list[float]] = {}
@@ -292,7 +327,7 @@ class Trainer:
                 self.iteration += 1
                 self.env_steps += steps_per_iter
                 self.wall_s += iter_s
-                it_stats = stats.result(cfg.curriculum.statistic)
+                it_stats = self.smoother.smooth(stats.result(cfg.curriculum.statistic))
                 events = self.curriculum.update(it_stats)
                 self._apply_curriculum()
                 row = self._log_iteration(it_stats, logs, losses, rewards_sum, steps_per_iter, collect_s, iter_s)

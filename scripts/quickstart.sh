@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# One command on a fresh machine: set up ./.venv and train the built-in default (kxr learns to walk with the
+# assistive force curriculum). Extra arguments go to `spotter train` (e.g. --minutes 10).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+exec .venv/bin/spotter train --robot kxr --skill walk "$@"
