@@ -91,7 +91,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
     robots = [r for r in args.robots.split(",") if r]
     if args.num_envs < 1:
         raise SpotterError(f"--num-envs must be at least 1, got {args.num_envs}")
-    results = [bench_robot(r, args.num_envs, args.seconds, args.threads) for r in robots]
+    overrides = {}
+    if args.robust:
+        from spotter.robustness import RobustnessConfig
+
+        overrides["robustness"] = RobustnessConfig.seed_defaults()
+    results = [bench_robot(r, args.num_envs, args.seconds, args.threads, env_cfg_overrides=overrides)
+               for r in robots]
     if args.json:
         print(json.dumps([r.as_dict() for r in results], indent=2))
     else:
@@ -129,6 +135,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--num-envs", type=int, default=64)
     p.add_argument("--seconds", type=float, default=3.0, help="wall time per measurement")
     p.add_argument("--threads", type=int, default=0, help="simulation threads (0: all cores)")
+    p.add_argument("--robust", action="store_true",
+                   help="with every robustness feature on (noise, pushes, domain randomisation)")
     p.add_argument("--json", action="store_true", help="print one JSON object per robot")
     p.set_defaults(func=cmd_bench)
 

@@ -46,7 +46,7 @@ def _train_config(args: argparse.Namespace):
     task = make_task(args.skill, robot)
     held = [] if args.keep_held_joints else task.held_joint_names(robot.joint_names)
     cfg = TrainConfig(robot=args.robot, skill=args.skill, lock_joints=list(args.lock_joint) + held, seed=args.seed)
-    cfg.env = replace(cfg.env, num_envs=args.num_envs, nthread=args.threads)
+    cfg.env = replace(cfg.env, num_envs=args.num_envs, nthread=args.threads, robustness=robustness_from_args(args))
     cfg.curriculum = replace(cfg.curriculum, mode=args.assist, threshold=args.threshold)
     cfg.assist = replace(cfg.assist, mode=args.assist, points=args.assist_points, beta=args.beta)
     if args.iterations is None and args.steps is None and args.minutes is None:
@@ -58,6 +58,37 @@ def _train_config(args: argparse.Namespace):
     cfg.eval_episodes = args.eval_episodes
     cfg.eval_command = args.eval_command
     return cfg
+
+
+def robustness_from_args(args: argparse.Namespace):
+    """--robust (everything, the seed's figures) or the single switches --obs-noise, --pushes, --randomize."""
+    from spotter.robustness import NoiseConfig, PushConfig, RandomizationConfig, RobustnessConfig
+
+    robust = getattr(args, "robust", False)
+    noise_level = getattr(args, "obs_noise", None)
+    noise = NoiseConfig(enabled=robust or noise_level is not None,
+                        level=noise_level if noise_level is not None else 1.0)
+    pushes = PushConfig(enabled=robust or getattr(args, "pushes", False))
+    randomization = RandomizationConfig(enabled=robust or getattr(args, "randomize", False),
+                                        nominal_file=getattr(args, "params", None))
+    if randomization.nominal_file:
+        from spotter.robustness import load_nominal
+
+        load_nominal(randomization.nominal_file)  # one-line error now rather than mid-run
+    return RobustnessConfig(noise, pushes, randomization)
+
+
+def _add_robustness_args(p: argparse.ArgumentParser, train: bool) -> None:
+    what = "train with" if train else "evaluate under"
+    p.add_argument("--robust", action="store_true",
+                   help=f"{what} observation noise, pushes and domain randomisation (the seed's figures)")
+    p.add_argument("--obs-noise", type=float, metavar="LEVEL", help=f"{what} observation and initial-state noise, "
+                   "scaled by LEVEL (1: joints 3 deg, Euler angles 3 deg, gyro 5 deg/s, initial joints 4 deg)")
+    p.add_argument("--pushes", action="store_true", help=f"{what} random pushes of 15 %% of the weight on the "
+                   "centre of gravity and both hands, 1.0 s apart on average")
+    p.add_argument("--randomize", action="store_true", help=f"{what} domain randomisation (friction, masses, "
+                   "CoM, damping, friction loss, armature, gains, motor strength, latency)")
+    p.add_argument("--params", metavar="JSON", help="nominal parameter file the randomisation ranges centre on")
 
 
 def cmd_train(args: argparse.Namespace) -> int:
@@ -123,10 +154,13 @@ def cmd_eval(args: argparse.Namespace) -> int:
     command = args.command or tuple(infos.get("eval_command") or default_eval_command(cfg.skill, robot))
     try:
         result = evaluate(policy, robot, task, command, episodes=args.episodes, duration_s=args.duration,
-                          seed=args.seed)
+                          seed=args.seed, env_overrides={"robustness": robustness_from_args(args)})
     except ValueError as err:
         raise SpotterError(str(err)) from None
     result["meets_walk_target"] = meets_walk_target(result)
+    from spotter.robustness import summarize
+
+    result["robustness"] = summarize(robustness_from_args(args))
     result["checkpoint_iteration"] = infos.get("curriculum", {}).get("state", {}).get("iteration")
     out = Path(args.out) if args.out else (Path(args.run) / "eval.json" if Path(args.run).is_dir() else None)
     if out is not None:
@@ -165,6 +199,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--threshold", type=_fraction, default=0.10,
                    help="Stage-3 switch: each force's batch mean under this share of m g (default 0.10)")
     p.add_argument("--beta", type=_positive(float), default=0.5, help="each force bounded by beta m g")
+    _add_robustness_args(p, train=True)
     p.add_argument("--num-envs", type=_positive(int), default=128)
     p.add_argument("--threads", type=int, default=0, help="simulation threads (0: all cores)")
     p.add_argument("--iterations", type=_positive(int), help="budget: PPO iterations")
@@ -185,6 +220,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--duration", type=_positive(float), default=20.0, help="seconds per episode")
     p.add_argument("--command", type=_command, help="walk: VX,VY,WZ (default: the run's evaluation command)")
     p.add_argument("--seed", type=int, default=12345)
+    _add_robustness_args(p, train=False)
     p.add_argument("--out", help="JSON path (default RUN/eval.json for a run folder)")
     p.add_argument("--json", action="store_true", help="print the JSON instead of the table")
     p.set_defaults(func=cmd_eval)

@@ -71,10 +71,10 @@ def assist_points(env: "SpotterEnv", points: str) -> tuple[np.ndarray, np.ndarra
 
 
 def apply_point_forces(env: "SpotterEnv", bodies: np.ndarray, sites: np.ndarray, forces: np.ndarray) -> None:
-    """Write (N, 2, 3) world forces acting at the two sites into xfrc_applied (force + moment about the CoM)."""
+    """Add (N, 2, 3) world forces acting at the two sites to xfrc_applied (force + moment about the CoM);
+    the environment clears xfrc_applied at every control step."""
     sim = env.sim
     xfrc = sim.xfrc_applied
-    xfrc[:, bodies] = 0.0
     arm = sim.site_xpos[:, sites] - sim.xipos[:, bodies]  # (N, 2, 3)
     moments = np.cross(arm, forces)
     for k in range(2):  # two points, possibly on one body

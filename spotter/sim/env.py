@@ -21,6 +21,7 @@ from tensordict import TensorDict
 
 from spotter.assist import ASSISTANTS, AssistConfig
 from spotter.robots import Robot
+from spotter.robustness import Robustness, RobustnessConfig
 from spotter.sim.physics import BatchSim
 from spotter.sim.state import SimState, StateReader
 from spotter.skills.base import TaskConfig
@@ -36,6 +37,7 @@ class EnvConfig:
     action_clip: float = 5.0  # policy outputs are clipped to +-this before scaling
     max_joint_velocity: float = 200.0  # [rad/s] beyond this a simulation counts as diverged
     obs_scales: dict = field(default_factory=lambda: {"gyro": 0.25, "joint_vel": 0.05})
+    robustness: RobustnessConfig = field(default_factory=RobustnessConfig)  # noise, pushes, randomisation
 
 
 class SpotterEnv(VecEnv):
@@ -82,6 +84,7 @@ class SpotterEnv(VecEnv):
         self.episode_length_buf = torch.zeros(n, dtype=torch.long)
         self.last_terms: dict[str, np.ndarray] = {}
         self.flight = FlightTracker(n, _com_height_at_home(robot), self.dt)
+        self.robust = Robustness(self.env_cfg.robustness, self)
         self.state: SimState
         self._reset_envs(np.arange(n))
         self.state = self._read()
@@ -103,8 +106,11 @@ class SpotterEnv(VecEnv):
         np.clip(a, -self.env_cfg.action_clip, self.env_cfg.action_clip, out=a)
         self.prev_target = self.target
         self.target = self._joint_targets(a[:, :self.num_joint_actions])
-        self.sim.ctrl[:] = self.target
+        self.sim.ctrl[:] = self.robust.delay(self.target)
+        self.sim.xfrc_applied[:] = 0.0
         self.assist_force = self.assistant.forces(a[:, self.num_joint_actions:], self)
+        if self.robust.pushes is not None:
+            self.robust.pushes.step(self)
         self.last_action = a[:, :self.num_joint_actions]
         self.prev_foot_contact = self.state.foot_contact
         diverged = self.sim.step(self.substeps)
@@ -177,12 +183,12 @@ class SpotterEnv(VecEnv):
 
     def _reset_envs(self, ids: np.ndarray) -> None:
         self.sim.reset_home(ids)
+        self.robust.reset(self, ids)
         self.sim.forward(ids)
         self.target[ids] = self.home
         self.prev_target[ids] = self.home
         self.last_action[ids] = 0.0
         self.assist_force[ids] = 0.0
-        self.sim.xfrc_applied[ids] = 0.0
         self.episode_step[ids] = 0
         self.flight.reset(ids)
         for v in self.episode_sums.values():
@@ -229,6 +235,8 @@ class SpotterEnv(VecEnv):
             self.assist_force.reshape(self.num_envs, 6) / self.scale.weight,
             (self.assistant.state.level * self.assistant.state.assisted)[:, None],
         ], axis=1)
+        if self.robust.noise is not None:
+            policy = self.robust.noise.apply(policy)  # the critic keeps the clean values
         return TensorDict({"policy": torch.from_numpy(policy.astype(np.float32)),
                            "critic": torch.from_numpy(critic.astype(np.float32))}, batch_size=[self.num_envs])
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import json
 import os
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +25,7 @@ from spotter.assist.curriculum import Curriculum, CurriculumConfig, IterationSta
 from spotter.errors import SpotterError
 from spotter.evaluate import evaluate
 from spotter.robots import Robot, load_robot
+from spotter.robustness import RobustnessConfig
 from spotter.sim.env import EnvConfig, SpotterEnv
 from spotter.skills import make_task
 
@@ -75,7 +76,9 @@ class TrainConfig:
     @staticmethod
     def from_dict(d: dict) -> "TrainConfig":
         d = dict(d)
-        d["env"] = EnvConfig(**d["env"])
+        env = dict(d["env"])
+        env["robustness"] = RobustnessConfig.from_dict(env.get("robustness"))
+        d["env"] = EnvConfig(**env)
         d["assist"] = AssistConfig(**d["assist"])
         d["curriculum"] = CurriculumConfig(**d["curriculum"])
         ppo = dict(d["ppo"])
@@ -129,8 +132,7 @@ def make_runner(env: SpotterEnv, cfg: TrainConfig):
 def build_env(cfg: TrainConfig, robot: Robot | None = None) -> SpotterEnv:
     robot = robot or load_robot(cfg.robot, lock=cfg.lock_joints)
     assist = AssistConfig(**{**asdict(cfg.assist), "mode": cfg.curriculum.mode})
-    return SpotterEnv(robot, make_task(cfg.skill, robot), EnvConfig(**{**asdict(cfg.env), "seed": cfg.seed}),
-                      assist=assist)
+    return SpotterEnv(robot, make_task(cfg.skill, robot), replace(cfg.env, seed=cfg.seed), assist=assist)
 
 
 class StatsCollector:

@@ -1,0 +1,293 @@
+"""Sim-to-real pieces (the seed's section 2), each separate, composable and off by default:
+
+- `ObservationNoise`: additive Gaussian noise on the `policy` group only (the critic sees the clean state):
+  joint positions N(0, 3 deg), roll/pitch N(0, 3 deg), angular velocity N(0, 5 deg/s); `level` scales all.
+- `InitialNoise`: N(0, 4 deg) on every actuated joint at reset.
+- `Pushes`: random-direction forces of 15 % of the weight on the centre of gravity, the left hand and the
+  right hand, on average 1.0 s apart (exponential gaps), each lasting `duration_s`.
+- `DomainRandomization`: per episode and environment, ground/foot friction, link mass scale and centre-of-mass
+  offsets, joint damping, friction loss and armature, PD gain and motor strength scales, action latency.
+  Ranges are centred on nominal values a parameter file (JSON, written by calibration) can set.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from spotter.errors import SpotterError
+
+if TYPE_CHECKING:
+    from spotter.sim.env import SpotterEnv
+
+DEG = np.pi / 180.0
+
+
+@dataclass
+class NoiseConfig:
+    enabled: bool = False
+    level: float = 1.0  # global multiplier
+    joint_pos_std: float = 3.0 * DEG  # [rad]
+    euler_std: float = 3.0 * DEG  # [rad]
+    gyro_std: float = 5.0 * DEG  # [rad/s]
+    initial_joint_std: float = 4.0 * DEG  # [rad] at reset
+
+
+@dataclass
+class PushConfig:
+    enabled: bool = False
+    weight_fraction: float = 0.15  # force magnitude over m g
+    mean_interval_s: float = 1.0  # mean gap between pushes (exponential)
+    duration_s: float = 0.1  # how long each push lasts
+    targets: tuple[str, ...] = ("com", "left_hand", "right_hand")
+
+
+@dataclass
+class RandomizationConfig:
+    enabled: bool = False
+    friction: tuple[float, float] = (0.3, 1.6)  # foot/ground friction coefficient: slippery to rubber soles
+    mass_scale: tuple[float, float] = (0.9, 1.1)  # every link
+    com_offset: float = 0.02  # [share of the leg length] CoM shift of the torso, each axis
+    damping_scale: tuple[float, float] = (0.5, 1.5)
+    frictionloss: tuple[float, float] = (0.0, 0.02)  # [share of each joint's torque limit]
+    armature_scale: tuple[float, float] = (0.8, 1.2)
+    kp_scale: tuple[float, float] = (0.85, 1.15)
+    strength_scale: tuple[float, float] = (0.85, 1.0)  # motor torque limit
+    latency_steps: tuple[int, int] = (0, 1)  # control steps of action delay, inclusive
+    nominal_file: str | None = None  # JSON of nominal values (see `load_nominal`)
+
+
+@dataclass
+class RobustnessConfig:
+    noise: NoiseConfig = field(default_factory=NoiseConfig)
+    pushes: PushConfig = field(default_factory=PushConfig)
+    randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
+
+    @staticmethod
+    def seed_defaults() -> "RobustnessConfig":
+        """Everything on, with the seed's figures."""
+        return RobustnessConfig(NoiseConfig(enabled=True), PushConfig(enabled=True),
+                                RandomizationConfig(enabled=True))
+
+    @staticmethod
+    def from_dict(d: dict | None) -> "RobustnessConfig":
+        if not d:
+            return RobustnessConfig()
+        r = d.get("randomization", {})
+        r = {k: tuple(v) if isinstance(v, list) else v for k, v in r.items()}
+        p = dict(d.get("pushes", {}))
+        if "targets" in p:
+            p["targets"] = tuple(p["targets"])
+        return RobustnessConfig(NoiseConfig(**d.get("noise", {})), PushConfig(**p), RandomizationConfig(**r))
+
+
+class ObservationNoise:
+    def __init__(self, cfg: NoiseConfig, env: "SpotterEnv"):
+        self.cfg, self.rng = cfg, env.rng
+        layout = env.observation_layout()
+        std = []
+        scales = {"gyro": cfg.gyro_std, "roll_pitch": cfg.euler_std, "joint_pos_minus_home": cfg.joint_pos_std}
+        for name, size, obs_scale in layout:
+            std.extend([scales.get(name, 0.0) * obs_scale] * size)
+        self.std = cfg.level * np.asarray(std)
+
+    def apply(self, policy_obs: np.ndarray) -> np.ndarray:
+        return policy_obs + self.rng.standard_normal(policy_obs.shape) * self.std
+
+
+class Pushes:
+    """Timers and active pushes per environment; adds its forces to xfrc_applied every control step."""
+
+    def __init__(self, cfg: PushConfig, env: "SpotterEnv"):
+        self.cfg, self.rng, self.dt = cfg, env.rng, env.dt
+        n = env.num_envs
+        r = env.robot
+        bodies = {"com": r.pelvis_body, "left_hand": r.hand_bodies[0], "right_hand": r.hand_bodies[1]}
+        try:
+            self.target_bodies = np.array([bodies[t] for t in cfg.targets])
+        except KeyError as err:
+            raise SpotterError(f"unknown push target {err.args[0]!r}; targets: {', '.join(bodies)}") from None
+        self.magnitude = cfg.weight_fraction * r.weight  # [N]
+        self.next_push = self.rng.exponential(cfg.mean_interval_s, n)  # [s] from now
+        self.remaining = np.zeros(n)  # [s] of the active push
+        self.target = np.zeros(n, dtype=np.int64)  # index into target_bodies
+        self.force = np.zeros((n, 3))
+        self.count = np.zeros(n, dtype=np.int64)
+        self.gaps: list[float] = []  # [s] between consecutive push starts, for tests and logs
+        self._since_last = np.zeros(n)
+        self.com_index = cfg.targets.index("com") if "com" in cfg.targets else -1
+
+    def reset(self, ids: np.ndarray) -> None:
+        self.next_push[ids] = self.rng.exponential(self.cfg.mean_interval_s, len(ids))
+        self.remaining[ids] = 0.0
+        self._since_last[ids] = 0.0
+
+    def step(self, env: "SpotterEnv") -> None:
+        self.next_push -= self.dt
+        self._since_last += self.dt
+        self.remaining = np.maximum(self.remaining - self.dt, 0.0)
+        start = self.next_push <= 0.0
+        if start.any():
+            k = int(start.sum())
+            d = self.rng.standard_normal((k, 3))
+            self.force[start] = self.magnitude * d / np.linalg.norm(d, axis=1, keepdims=True)
+            self.target[start] = self.rng.integers(0, len(self.target_bodies), k)
+            self.remaining[start] = self.cfg.duration_s
+            self.next_push[start] += self.rng.exponential(self.cfg.mean_interval_s, k)
+            self.count[start] += 1
+            self.gaps.extend(self._since_last[start & (self.count > 1)].tolist())
+            self._since_last[start] = 0.0
+        active = np.flatnonzero(self.remaining > 0.0)
+        if len(active):
+            bodies = self.target_bodies[self.target[active]]
+            xfrc = env.sim.xfrc_applied
+            xfrc[active, bodies, :3] += self.force[active]
+            # the CoG push acts at the robot's centre of mass: add the moment about the root body's CoM
+            com = self.target[active] == self.com_index
+            if com.any():
+                ids = active[com]
+                arm = env.state.com_pos[ids] - env.sim.xipos[ids, env.robot.pelvis_body]
+                xfrc[ids, env.robot.pelvis_body, 3:] += np.cross(arm, self.force[ids])
+
+    def active_force(self) -> np.ndarray:
+        """(N, 3) the force being applied now (zero where no push is active)."""
+        return self.force * (self.remaining > 0.0)[:, None]
+
+
+def load_nominal(path: str | None) -> dict:
+    """Nominal values from a parameter file: {"friction": 0.8, "damping_scale": 1.2, "kp_scale": 0.95,
+    "mass_scale": 1.0, "armature_scale": 1.0, "strength_scale": 1.0, "latency_steps": 1, "frictionloss": 0.0}."""
+    if not path:
+        return {}
+    p = Path(path)
+    if not p.is_file():
+        raise SpotterError(f"parameter file not found: {p}")
+    try:
+        data = json.loads(p.read_text())
+    except json.JSONDecodeError as err:
+        raise SpotterError(f"malformed JSON in {p}: {err}") from None
+    return data.get("params", data)
+
+
+class DomainRandomization:
+    """Per-environment model parameters through `mujoco.batch`'s expanded fields, redrawn at each reset."""
+
+    SCALED = ("mass_scale", "damping_scale", "armature_scale", "kp_scale", "strength_scale")
+
+    def __init__(self, cfg: RandomizationConfig, env: "SpotterEnv"):
+        self.cfg, self.rng, self.env = cfg, env.rng, env
+        model, b = env.robot.model, env.sim.batch
+        nominal = load_nominal(cfg.nominal_file)
+        # each range is centred on the parameter file's nominal value, else on its own middle
+        self.center = {k: float(nominal.get(k, 0.5 * sum(getattr(cfg, k))))
+                       for k in ("friction", *self.SCALED, "frictionloss", "latency_steps")}
+        self.base = {"mass": model.body_mass.copy(), "ipos": model.body_ipos.copy(),
+                     "inertia": model.body_inertia.copy(), "damping": model.dof_damping.copy(),
+                     "armature": model.dof_armature.copy(), "gainprm": model.actuator_gainprm.copy(),
+                     "biasprm": model.actuator_biasprm.copy(), "forcerange": model.actuator_forcerange.copy(),
+                     "friction": model.geom_friction.copy()}
+        self.robot_geoms = np.flatnonzero(model.geom_bodyid != 0)
+        self.fields = {name: b.expand(name) for name in (
+            "body_mass", "body_ipos", "body_inertia", "dof_damping", "dof_frictionloss", "dof_armature",
+            "actuator_gainprm", "actuator_biasprm", "actuator_forcerange", "geom_friction")}
+        n = env.num_envs
+        self.values = {k: np.ones(n) for k in ("friction", *self.SCALED, "frictionloss")}
+        self.latency = np.zeros(n, dtype=np.int64)
+        self.torque_limit = env.robot.torque_limit
+
+    def _draw(self, key: str, lo_hi: tuple[float, float], n: int) -> np.ndarray:
+        lo, hi = lo_hi
+        half = 0.5 * (hi - lo)
+        return np.clip(self.center[key] + self.rng.uniform(-half, half, n), 0.0, None)
+
+    def reset(self, ids: np.ndarray) -> None:
+        c, n, f, base = self.cfg, len(ids), self.fields, self.base
+        v = {k: self._draw(k, getattr(c, k), n) for k in ("friction", *self.SCALED, "frictionloss")}
+        for k, arr in v.items():
+            self.values[k][ids] = arr
+        f["geom_friction"][np.ix_(ids, self.robot_geoms, [0])] = v["friction"][:, None, None]
+        f["body_mass"][ids] = base["mass"] * v["mass_scale"][:, None]
+        f["body_inertia"][ids] = base["inertia"] * v["mass_scale"][:, None, None]
+        leg = self.env.robot.base_height
+        ipos = np.repeat(base["ipos"][None], n, axis=0)
+        ipos[:, self.env.robot.torso_body] += self.rng.uniform(-1, 1, (n, 3)) * c.com_offset * leg
+        f["body_ipos"][ids] = ipos
+        f["dof_damping"][ids] = base["damping"] * v["damping_scale"][:, None]
+        f["dof_armature"][ids] = base["armature"] * v["armature_scale"][:, None]
+        loss = np.zeros((n, self.env.robot.model.nv))
+        loss[:, self.env.robot.dof_adr] = v["frictionloss"][:, None] * self.torque_limit
+        f["dof_frictionloss"][ids] = loss
+        kp = base["gainprm"][:, 0] * v["kp_scale"][:, None]
+        gain = np.repeat(base["gainprm"][None], n, axis=0)
+        bias = np.repeat(base["biasprm"][None], n, axis=0)
+        gain[:, :, 0] = kp
+        bias[:, :, 1] = -kp
+        f["actuator_gainprm"][ids] = gain
+        f["actuator_biasprm"][ids] = bias
+        f["actuator_forcerange"][ids] = base["forcerange"] * v["strength_scale"][:, None, None]
+        lo, hi = c.latency_steps
+        center = self.center["latency_steps"]
+        self.latency[ids] = np.clip(np.rint(center + self.rng.uniform(-0.5 * (hi - lo), 0.5 * (hi - lo), n)
+                                            ).astype(np.int64), lo, hi)
+        # masses, inertias and armature feed derived quantities (subtree masses, dof_invweight0, ...)
+        self.env.sim.batch.set_const(ids)
+
+
+class ActionLatency:
+    """Delays joint targets by each environment's latency (in control steps)."""
+
+    def __init__(self, env: "SpotterEnv", max_steps: int):
+        self.buffer = np.repeat(env.target[None], max_steps + 1, axis=0)  # (K+1, N, nu), newest first
+
+    def reset(self, ids: np.ndarray, home: np.ndarray) -> None:
+        self.buffer[:, ids] = home
+
+    def apply(self, target: np.ndarray, latency: np.ndarray) -> np.ndarray:
+        self.buffer = np.roll(self.buffer, 1, axis=0)
+        self.buffer[0] = target
+        return self.buffer[latency, np.arange(target.shape[0])]
+
+
+class Robustness:
+    """The enabled pieces for one environment, called from `SpotterEnv` at reset, step and observation."""
+
+    def __init__(self, cfg: RobustnessConfig, env: "SpotterEnv"):
+        self.cfg = cfg
+        self.noise = ObservationNoise(cfg.noise, env) if cfg.noise.enabled else None
+        self.initial_std = cfg.noise.level * cfg.noise.initial_joint_std if cfg.noise.enabled else 0.0
+        self.pushes = Pushes(cfg.pushes, env) if cfg.pushes.enabled else None
+        self.dr = DomainRandomization(cfg.randomization, env) if cfg.randomization.enabled else None
+        self.latency = ActionLatency(env, cfg.randomization.latency_steps[1]) if self.dr is not None else None
+        self.rng = env.rng
+
+    @property
+    def any(self) -> bool:
+        return bool(self.noise or self.initial_std or self.pushes or self.dr)
+
+    def reset(self, env: "SpotterEnv", ids: np.ndarray) -> None:
+        """After the home-pose reset of `ids`, before their forward pass."""
+        if self.dr is not None:
+            self.dr.reset(ids)
+            self.latency.reset(ids, env.home)
+        if self.initial_std > 0.0:
+            q = env.sim.qpos
+            noise = self.rng.standard_normal((len(ids), env.robot.nu)) * self.initial_std
+            joint = np.clip(env.home + noise, env.lo, env.hi)
+            q[np.ix_(ids, env.robot.qpos_adr)] = joint
+        if self.pushes is not None:
+            self.pushes.reset(ids)
+
+    def delay(self, target: np.ndarray) -> np.ndarray:
+        return target if self.latency is None else self.latency.apply(target, self.dr.latency)
+
+
+def summarize(cfg: RobustnessConfig) -> str:
+    on = [name for name, part in (("noise", cfg.noise), ("pushes", cfg.pushes), ("randomization",
+                                                                                 cfg.randomization)) if part.enabled]
+    return ", ".join(on) if on else "off"
+
+
