@@ -38,6 +38,7 @@ class EnvConfig:
     max_joint_velocity: float = 200.0  # [rad/s] beyond this a simulation counts as diverged
     obs_scales: dict = field(default_factory=lambda: {"gyro": 0.25, "joint_vel": 0.05})
     robustness: RobustnessConfig = field(default_factory=RobustnessConfig)  # noise, pushes, randomisation
+    velocity_filter_s: float = 0.2  # [s] time constant of the base velocity filter the tracking term reads
 
 
 class SpotterEnv(VecEnv):
@@ -84,6 +85,8 @@ class SpotterEnv(VecEnv):
         self.episode_length_buf = torch.zeros(n, dtype=torch.long)
         self.last_terms: dict[str, np.ndarray] = {}
         self.flight = FlightTracker(n, _com_height_at_home(robot), self.dt)
+        self.filtered_velocity = np.zeros((n, 3))  # heading-frame vx, vy, yaw rate, low-pass filtered
+        self._filter_alpha = min(1.0, self.dt / max(self.env_cfg.velocity_filter_s, 1e-9))
         self.robust = Robustness(self.env_cfg.robustness, self)
         self.state: SimState
         self._reset_envs(np.arange(n))
@@ -116,6 +119,9 @@ class SpotterEnv(VecEnv):
         diverged = self.sim.step(self.substeps)
         self.state = self._read()
         self.flight.update(self.state)
+        s = self.state
+        measured = np.stack([s.base_linvel_heading[:, 0], s.base_linvel_heading[:, 1], s.yaw_rate], axis=1)
+        self.filtered_velocity += self._filter_alpha * (measured - self.filtered_velocity)
         diverged |= np.abs(self.state.joint_vel).max(axis=1) > self.env_cfg.max_joint_velocity
         self.episode_step += 1
 
@@ -157,7 +163,8 @@ class SpotterEnv(VecEnv):
     def _rewards(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         ctx = RewardContext(state=self.state, prev_foot_contact=self.prev_foot_contact, target=self.target,
                             prev_target=self.prev_target, command=self.command, command_scale=self.command_scale,
-                            assist_force=self.assist_force, scale=self.scale, dt=self.dt, flight=self.flight)
+                            assist_force=self.assist_force, scale=self.scale, dt=self.dt, flight=self.flight,
+                            filtered_velocity=self.filtered_velocity)
         total = np.zeros(self.num_envs)
         terms = {}
         for name, term in self.reward_terms.items():
@@ -191,6 +198,7 @@ class SpotterEnv(VecEnv):
         self.assist_force[ids] = 0.0
         self.episode_step[ids] = 0
         self.flight.reset(ids)
+        self.filtered_velocity[ids] = 0.0
         for v in self.episode_sums.values():
             v[ids] = 0.0
         self._sample_commands(ids)
@@ -229,6 +237,7 @@ class SpotterEnv(VecEnv):
         critic = np.concatenate([
             policy,
             s.torso_linvel / leg,
+            self.filtered_velocity / np.array([leg, leg, 1.0]),
             (s.torso_pos[:, 2:3] - self.home_torso_z) / leg,
             s.foot_contact.astype(float),
             s.foot_pos[:, :, 2] / leg,

@@ -37,16 +37,21 @@ class RewardContext:
     scale: RobotScale
     dt: float  # control period [s]
     flight: "FlightTracker | None" = None  # jumping skills: airborne phases, apex, yaw turned in the air
+    # (N, 3) heading-frame vx, vy and yaw rate, low-pass filtered (see SpotterEnv.velocity_filter_s)
+    filtered_velocity: np.ndarray | None = None
 
 
 def _norm(x: np.ndarray, axis: int) -> np.ndarray:
     return np.sqrt(np.einsum("...i,...i->...", x, x)) if axis == x.ndim - 1 else np.linalg.norm(x, axis=axis)
 
 
-# eq. 1: command tracking k_cmd * exp(-k_e_cmd * |delta s_cmd|^2), each error in units of its command range
+# eq. 1: command tracking k_cmd * exp(-k_e_cmd * |delta s_cmd|^2), each error in units of its kernel width.
+# s is the base velocity low-pass filtered over ~0.2 s where the env provides it: the instantaneous velocity of a
+# small robot under exploration noise is mostly foot chatter, which drowned the term (measured: run round2)
 def command_tracking(ctx: RewardContext, kernel: float = 4.0) -> np.ndarray:
     s = ctx.state
-    measured = np.stack([s.base_linvel_heading[:, 0], s.base_linvel_heading[:, 1], s.yaw_rate], axis=1)
+    measured = ctx.filtered_velocity if ctx.filtered_velocity is not None else np.stack(
+        [s.base_linvel_heading[:, 0], s.base_linvel_heading[:, 1], s.yaw_rate], axis=1)
     err = (measured - ctx.command[:, :3]) / ctx.command_scale[:3]
     return np.exp(-kernel * np.sum(err * err, axis=1))
 
