@@ -121,36 +121,14 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
-def _load_policy(path_text: str):
-    """A run folder or a checkpoint file -> (policy fn, robot, task, train config, checkpoint infos)."""
-    import torch
-
-    from spotter.robots import load_robot
-    from spotter.skills import make_task
-    from spotter.train.trainer import TrainConfig, build_env, make_runner
-
-    path = Path(path_text)
-    ckpt = path / "checkpoints" / "latest.pt" if path.is_dir() else path
-    if not ckpt.is_file():
-        raise SpotterError(f"no checkpoint at {ckpt}")
-    try:
-        data = torch.load(ckpt, weights_only=False, map_location="cpu")
-        cfg = TrainConfig.from_dict(data["infos"]["train_config"])
-    except Exception as err:
-        raise SpotterError(f"cannot read checkpoint {ckpt}: {str(err).splitlines()[0]}") from None
-    robot = load_robot(cfg.robot, lock=cfg.lock_joints)
-    env = build_env(replace(cfg, env=replace(cfg.env, num_envs=1)), robot)
-    runner = make_runner(env, cfg)
-    runner.alg.load(data, None, True)
-    policy = runner.get_inference_policy()
-    return (lambda obs: policy(obs)), robot, make_task(cfg.skill, robot), cfg, data["infos"]
-
-
 def cmd_eval(args: argparse.Namespace) -> int:
     from spotter.evaluate import evaluate
     from spotter.train.trainer import default_eval_command, meets_walk_target
 
-    policy, robot, task, cfg, infos = _load_policy(args.run)
+    from spotter.train.checkpoint import load_policy
+
+    policy = load_policy(args.run)
+    robot, task, cfg, infos = policy.robot, policy.task, policy.config, policy.infos
     command = args.command or tuple(infos.get("eval_command") or default_eval_command(cfg.skill, robot))
     try:
         result = evaluate(policy, robot, task, command, episodes=args.episodes, duration_s=args.duration,
@@ -183,6 +161,30 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
     for path in plot_run(Path(args.run)):
         print(f"wrote {path}")
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from spotter.export import export_onnx
+
+    path = export_onnx(args.run, args.out)
+    print(f"wrote {path}")
+    return 0
+
+
+def cmd_play(args: argparse.Namespace) -> int:
+    from spotter.play import play
+
+    result = play(args.policy, episodes=args.episodes, duration_s=args.duration, command=args.command,
+                  sim_dt=args.sim_dt, latency=args.latency, video=args.video, viewer=args.viewer, seed=args.seed)
+    if args.json:
+        print(json.dumps(result, indent=2, default=float))
+    else:
+        for k, v in result.items():
+            if not isinstance(v, (list, dict)):
+                print(f"{k:<24} {v:.4f}" if isinstance(v, float) else f"{k:<24} {v}")
+        if args.video:
+            print(f"wrote {args.video}")
     return 0
 
 
@@ -224,6 +226,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", help="JSON path (default RUN/eval.json for a run folder)")
     p.add_argument("--json", action="store_true", help="print the JSON instead of the table")
     p.set_defaults(func=cmd_eval)
+
+    p = sub.add_parser("export", help="write an ONNX policy (joint outputs only) with its metadata")
+    p.add_argument("run", help="run folder or checkpoint file")
+    p.add_argument("--out", help="ONNX path (default RUN/policy.onnx)")
+    p.set_defaults(func=cmd_export)
+
+    p = sub.add_parser("play", help="replay a policy in a fresh MuJoCo simulation through the ONNX runner")
+    p.add_argument("policy", help="ONNX file, run folder or checkpoint")
+    p.add_argument("--episodes", type=_positive(int), default=1)
+    p.add_argument("--duration", type=_positive(float), default=20.0, help="seconds per episode")
+    p.add_argument("--command", type=_command, help="walk: VX,VY,WZ (default: the run's evaluation command)")
+    p.add_argument("--sim-dt", type=_positive(float), help="physics timestep [s] (sim-to-sim check)")
+    p.add_argument("--latency", type=int, default=0, help="delay the targets by this many control steps")
+    p.add_argument("--video", metavar="MP4", help="render the first episode offscreen to this MP4")
+    p.add_argument("--viewer", action="store_true", help="open MuJoCo's interactive viewer (needs a display)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    p.set_defaults(func=cmd_play)
 
     p = sub.add_parser("plot", help="PNGs of the assistive-force trend and learning curves of a run")
     p.add_argument("run", help="run folder")

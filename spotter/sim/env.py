@@ -23,6 +23,7 @@ from spotter.assist import ASSISTANTS, AssistConfig
 from spotter.robots import Robot
 from spotter.robustness import Robustness, RobustnessConfig
 from spotter.sim.physics import BatchSim
+from spotter.sim.policy_io import OBS_SCALES, joint_targets, policy_layout, policy_observation, servo_slew
 from spotter.sim.state import SimState, StateReader
 from spotter.skills.base import TaskConfig
 from spotter.skills.flight import FlightTracker
@@ -36,7 +37,7 @@ class EnvConfig:
     seed: int = 0
     action_clip: float = 5.0  # policy outputs are clipped to +-this before scaling
     max_joint_velocity: float = 200.0  # [rad/s] beyond this a simulation counts as diverged
-    obs_scales: dict = field(default_factory=lambda: {"gyro": 0.25, "joint_vel": 0.05})
+    obs_scales: dict = field(default_factory=lambda: dict(OBS_SCALES))
     robustness: RobustnessConfig = field(default_factory=RobustnessConfig)  # noise, pushes, randomisation
     velocity_filter_s: float = 0.2  # [s] time constant of the base velocity filter the tracking term reads
 
@@ -146,11 +147,8 @@ class SpotterEnv(VecEnv):
 
     # ----- pieces -----
     def _joint_targets(self, a: np.ndarray) -> np.ndarray:
-        desired = np.tile(self.home, (self.num_envs, 1))
-        desired[:, self.action_index] += self.task.action_scale * a
-        np.clip(desired, self.lo, self.hi, out=desired)
-        # servo speed limit: the set-point moves at most v_max * dt per control step
-        return self.prev_target + np.clip(desired - self.prev_target, -self.max_target_step, self.max_target_step)
+        desired = joint_targets(a, self.home, self.action_index, self.task.action_scale, self.lo, self.hi)
+        return servo_slew(self.prev_target, desired, self.max_target_step)
 
     def _read(self) -> SimState:
         return self.reader.read(self.sim.sensordata, self.sim.qpos, self.sim.qvel, self.sim.actuator_force)
@@ -224,15 +222,9 @@ class SpotterEnv(VecEnv):
             self._sample_commands(due)
 
     def _observations(self) -> TensorDict:
-        s, sc = self.state, self.env_cfg.obs_scales
-        policy = np.concatenate([
-            s.gyro * sc["gyro"],
-            s.euler[:, :2],
-            s.joint_pos - self.home,
-            s.joint_vel * sc["joint_vel"],
-            self.last_action,
-            self.command / self.command_scale,
-        ], axis=1)
+        s = self.state
+        policy = policy_observation(s.gyro, s.euler[:, :2], s.joint_pos, s.joint_vel, self.home, self.last_action,
+                                    self.command, self.command_scale, self.env_cfg.obs_scales)
         leg = self.scale.leg_length
         critic = np.concatenate([
             policy,
@@ -251,10 +243,8 @@ class SpotterEnv(VecEnv):
 
     def observation_layout(self) -> list[tuple[str, int, float]]:
         """(name, size, scale) of each block of the policy observation, in order (for export)."""
-        sc, nu = self.env_cfg.obs_scales, self.robot.nu
-        return [("gyro", 3, sc["gyro"]), ("roll_pitch", 2, 1.0), ("joint_pos_minus_home", nu, 1.0),
-                ("joint_vel", nu, sc["joint_vel"]), ("last_action", self.num_joint_actions, 1.0),
-                ("command_over_range", len(self.task.command_names), 1.0)]
+        return policy_layout(self.robot.nu, self.num_joint_actions, len(self.task.command_names),
+                             self.env_cfg.obs_scales)
 
     def close(self) -> None:
         pass

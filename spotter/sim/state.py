@@ -11,15 +11,7 @@ from functools import cached_property
 import numpy as np
 
 from spotter.robots import Robot
-
-
-def quat_to_euler(q: np.ndarray) -> np.ndarray:
-    """(N, 4) w-x-y-z quaternions to (N, 3) roll, pitch, yaw [rad]."""
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return np.stack([roll, pitch, yaw], axis=1)
+from spotter.sim.policy_io import quat_to_euler
 
 
 def quat_z_axis(q: np.ndarray) -> np.ndarray:

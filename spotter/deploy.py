@@ -1,0 +1,78 @@
+"""Run an exported policy from raw robot signals: NumPy and onnxruntime only (no PyTorch).
+
+    runner = PolicyRunner("policy.onnx")
+    runner.reset()
+    targets = runner.act(gyro, imu_quat, joint_pos, joint_vel, command)   # joint position targets [rad]
+
+The observation is built by `spotter.sim.policy_io`, the same code the training environment uses, with the
+layout and scales from the file's metadata; the servo's speed limit stays with the robot (or its simulation).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from spotter.errors import SpotterError
+from spotter.sim.policy_io import joint_targets, policy_observation, quat_to_euler
+
+METADATA_KEY = "spotter"
+
+
+def read_metadata(path: str | Path) -> dict:
+    import onnx
+
+    try:
+        proto = onnx.load(str(path), load_external_data=False)
+    except Exception as err:
+        raise SpotterError(f"cannot read ONNX file {path}: {str(err).splitlines()[0]}") from None
+    for entry in proto.metadata_props:
+        if entry.key == METADATA_KEY:
+            return json.loads(entry.value)
+    raise SpotterError(f"{path} has no Spotter metadata (export it with `spotter export`)")
+
+
+class PolicyRunner:
+    def __init__(self, path: str | Path):
+        import onnxruntime
+
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise SpotterError(f"policy file not found: {self.path}")
+        self.meta = read_metadata(self.path)
+        self.session = onnxruntime.InferenceSession(str(self.path), providers=["CPUExecutionProvider"])
+        m = self.meta
+        self.joint_names = m["joint_names"]
+        self.home = np.asarray(m["default_pose"])
+        self.action_index = np.array([self.joint_names.index(n) for n in m["action_joints"]])
+        rng = np.asarray(m["joint_range"])
+        self.low, self.high = rng[:, 0], rng[:, 1]
+        self.command_scale = np.asarray(m["command_scale"])
+        self.scales = m["obs_scales"]
+        self.reset()
+
+    def reset(self) -> None:
+        self.last_action = np.zeros((1, len(self.action_index)))
+
+    def observation(self, gyro, imu_quat, joint_pos, joint_vel, command) -> np.ndarray:
+        """(1, obs) float32 from one robot's signals: gyro (3) [rad/s], IMU w-x-y-z quaternion (4), joint
+        positions and velocities in `joint_names` order, the command in `command_names` order."""
+        roll_pitch = quat_to_euler(np.asarray(imu_quat, dtype=float)[None])[:, :2]
+        obs = policy_observation(np.asarray(gyro, dtype=float)[None], roll_pitch,
+                                 np.asarray(joint_pos, dtype=float)[None], np.asarray(joint_vel, dtype=float)[None],
+                                 self.home, self.last_action, np.asarray(command, dtype=float)[None],
+                                 self.command_scale, self.scales)
+        return obs.astype(np.float32)
+
+    def actions(self, obs: np.ndarray) -> np.ndarray:
+        return self.session.run(None, {"obs": np.asarray(obs, dtype=np.float32)})[0]
+
+    def act(self, gyro, imu_quat, joint_pos, joint_vel, command) -> np.ndarray:
+        """Joint position targets (nu,) [rad] for the robot's position servos."""
+        a = self.actions(self.observation(gyro, imu_quat, joint_pos, joint_vel, command)).astype(float)
+        clip = self.meta["action_clip"]
+        a = np.clip(np.nan_to_num(a), -clip, clip)
+        self.last_action = a
+        return joint_targets(a, self.home, self.action_index, self.meta["action_scale"], self.low, self.high)[0]

@@ -1,0 +1,181 @@
+"""`spotter play POLICY`: replay an exported policy in a fresh MuJoCo simulation through the deployment runner.
+
+The simulation is a plain MjModel/MjData of the robot the policy was trained on (no Spotter environment):
+each control step reads the raw signals (IMU quaternion and gyro, joint positions and velocities), asks
+`PolicyRunner.act` for joint targets, applies the servo speed limit and the chosen latency, and steps the
+physics. `--sim-dt` changes the physics timestep (sim-to-sim), `--latency` delays the targets by whole control
+steps. Metrics are those of `spotter eval`.
+"""
+
+from __future__ import annotations
+
+import copy
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from spotter.deploy import PolicyRunner
+from spotter.errors import SpotterError
+from spotter.evaluate import _jump_metrics, _walk_metrics
+from spotter.robots import Robot, load_robot
+from spotter.sim.policy_io import servo_slew
+
+
+def resolve_policy(path_text: str) -> Path:
+    """An ONNX file as is; a run folder or checkpoint is exported to a temporary ONNX file first."""
+    path = Path(path_text)
+    if path.suffix == ".onnx":
+        if not path.is_file():
+            raise SpotterError(f"policy file not found: {path}")
+        return path
+    from spotter.export import export_onnx
+
+    return export_onnx(path_text, str(Path(tempfile.mkdtemp(prefix="spotter-play-")) / "policy.onnx"))
+
+
+def sim_robot(meta: dict, sim_dt: float | None) -> tuple[Robot, int]:
+    robot = load_robot(meta["robot"], lock=meta["lock_joints"])
+    if robot.joint_names != meta["joint_names"]:
+        raise SpotterError("the policy's joint order does not match the robot's; was it exported by this version?")
+    substeps = int(meta["substeps"])
+    if sim_dt is not None:
+        substeps = int(round(meta["control_dt"] / sim_dt))
+        if substeps < 1 or abs(substeps * sim_dt - meta["control_dt"]) > 1e-9:
+            raise SpotterError(f"--sim-dt {sim_dt} must divide the control period {meta['control_dt']} s")
+        robot = replace(robot, model=_copy_with_timestep(robot.model, sim_dt))
+    return robot, substeps
+
+
+def _copy_with_timestep(model: mujoco.MjModel, dt: float) -> mujoco.MjModel:
+    out = copy.copy(model)
+    out.opt.timestep = dt
+    return out
+
+
+def play(policy: str, episodes: int = 1, duration_s: float = 20.0, command: tuple[float, ...] | None = None,
+         sim_dt: float | None = None, latency: int = 0, video: str | None = None, viewer: bool = False,
+         seed: int = 0) -> dict:
+    onnx_path = resolve_policy(policy)
+    runner = PolicyRunner(onnx_path)
+    meta = runner.meta
+    robot, substeps = sim_robot(meta, sim_dt)
+    command = tuple(command) if command else tuple(meta.get("eval_command") or [0.0] * len(meta["command_names"]))
+    if len(command) != len(meta["command_names"]):
+        raise SpotterError(f"{meta['skill']} takes {len(meta['command_names'])} command values "
+                           f"({', '.join(meta['command_names'])}), got {len(command)}")
+    if latency < 0:
+        raise SpotterError(f"--latency must be >= 0 control steps, got {latency}")
+    rows = [_episode(runner, robot, substeps, command, duration_s, latency, video if k == 0 else None,
+                     viewer and k == 0, seed + k) for k in range(episodes)]
+    ep = {key: np.array([r[key] for r in rows]) for key in rows[0]}
+    metrics = _walk_metrics(ep, command, duration_s, 0.25) if meta["skill"] == "walk" else \
+        _jump_metrics(ep, meta["skill"], command)
+    return metrics | {"skill": meta["skill"], "robot": meta["robot"], "episodes": episodes, "duration_s": duration_s,
+                      "policy": str(onnx_path), "physics_dt": float(robot.model.opt.timestep),
+                      "substeps": substeps, "latency_steps": latency}
+
+
+def _episode(runner: PolicyRunner, robot: Robot, substeps: int, command: tuple[float, ...], duration_s: float,
+             latency: int, video: str | None, viewer: bool, seed: int) -> dict:
+    m = robot.model
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    mujoco.mj_forward(m, d)
+    runner.reset()
+    sens = {name: robot.sensor(name) for name in ("torso_quat", "torso_gyro", "foot_left_contacts",
+                                                  "foot_right_contacts", "robot_contacts", "foot_left_linvel",
+                                                  "foot_right_linvel")}
+    slip, contact_steps = 0.0, 0
+    control_dt = substeps * m.opt.timestep
+    max_step = robot.velocity_limit * control_dt
+    target = robot.home_joint_pos.copy()
+    pending = [target.copy() for _ in range(latency)]
+    start = d.qpos[:2].copy()
+    last_xy, path = start.copy(), 0.0
+    prev_contact = np.zeros(2, dtype=bool)
+    switches, single, double, flight = 0, 0, 0, 0
+    home_torso_z = float(d.xpos[robot.torso_body][2])
+    frames, renderer, handle = [], None, None
+    if video:
+        from spotter.render import open_renderer
+
+        renderer = open_renderer(m, 320, 240)
+    if viewer:
+        from mujoco import viewer as mj_viewer
+
+        try:
+            handle = mj_viewer.launch_passive(m, d)
+        except Exception as err:
+            raise SpotterError(f"cannot open MuJoCo's viewer (no display?): {str(err).splitlines()[0]}") from None
+    steps = int(round(duration_s / control_dt))
+    fell_at = None
+    try:
+        for k in range(steps):
+            desired = runner.act(d.sensordata[sens["torso_gyro"]], d.sensordata[sens["torso_quat"]],
+                                 d.qpos[robot.qpos_adr], d.qvel[robot.dof_adr], command)
+            pending.append(desired)
+            target = servo_slew(target, pending.pop(0), max_step)
+            d.ctrl[:] = target
+            for _ in range(substeps):
+                mujoco.mj_step(m, d)
+            mujoco.mj_forward(m, d)
+            contact = np.array([d.sensordata[sens["foot_left_contacts"]][0] > 0,
+                                d.sensordata[sens["foot_right_contacts"]][0] > 0])
+            foot_count = d.sensordata[sens["foot_left_contacts"]][0] + d.sensordata[sens["foot_right_contacts"]][0]
+            nonfoot = d.sensordata[sens["robot_contacts"]][0] > foot_count
+            for side, on in zip(("left", "right"), contact):
+                if on:
+                    slip += float(np.linalg.norm(d.sensordata[sens[f"foot_{side}_linvel"]][:2]))
+                    contact_steps += 1
+            xy = d.qpos[:2]
+            path += float(np.linalg.norm(xy - last_xy))
+            last_xy = xy.copy()
+            switches += int((contact != prev_contact).sum())
+            prev_contact = contact
+            n = int(contact.sum())
+            single, double, flight = single + (n == 1), double + (n == 2), flight + (n == 0)
+            up_z = 1 - 2 * (d.xquat[robot.torso_body][1] ** 2 + d.xquat[robot.torso_body][2] ** 2)
+            if d.xpos[robot.torso_body][2] < 0.6 * home_torso_z or up_z < 0.5 or nonfoot:
+                fell_at = (k + 1) * control_dt
+                break
+            if renderer is not None and k % 2 == 0:
+                from spotter.render import render_frame
+
+                frames.append(render_frame(m, d, robot.height, renderer=renderer))
+            if handle is not None:
+                if not handle.is_running():
+                    break
+                handle.sync()
+    finally:
+        if renderer is not None:
+            renderer.close()
+        if handle is not None:
+            handle.close()
+    if video:
+        write_video(frames, video, fps=int(round(0.5 / control_dt)))
+    t = fell_at if fell_at is not None else duration_s
+    w, x, y, z = d.qpos[3:7]
+    steps_done = max(1.0, t / control_dt)
+    return {"survived": fell_at is None, "time": t, "dx": float(d.qpos[0] - start[0]),
+            "dy": float(d.qpos[1] - start[1]), "path": path,
+            "yaw": float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))),
+            "slip": slip / max(contact_steps, 1),
+            "switches": switches, "single": single / steps_done, "double": double / steps_done,
+            "flight": flight / steps_done, "flights": 0, "apex": 0.0, "yaw_in_air": 0.0, "since_landing": np.inf}
+
+
+def write_video(frames: list[np.ndarray], path: str, fps: int) -> Path:
+    """MP4 (H.264) through imageio-ffmpeg's bundled ffmpeg, written atomically."""
+    import imageio.v2 as imageio
+
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.stem + ".tmp" + out.suffix)
+    with imageio.get_writer(tmp, fps=fps, codec="libx264", macro_block_size=16) as writer:
+        for frame in frames:
+            writer.append_data(frame)
+    tmp.replace(out)
+    return out

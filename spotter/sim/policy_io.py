@@ -1,0 +1,53 @@
+"""What goes into and out of a policy, from raw robot signals: one code path for training, evaluation and
+deployment.
+
+NumPy only (no PyTorch, no MuJoCo), so the deployment runner builds exactly what the training environment
+built. Observation block order and scales are `policy_layout`'s; the exported ONNX file carries the same
+layout as metadata. `joint_targets` turns actions into joint position targets; `servo_slew` is the servo's
+speed limit that the simulated robot applies to them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+OBS_SCALES = {"gyro": 0.25, "joint_vel": 0.05}
+
+
+def policy_layout(num_joints: int, num_actions: int, num_commands: int,
+                  scales: dict[str, float] = OBS_SCALES) -> list[tuple[str, int, float]]:
+    """(name, size, scale) of each block of the policy observation, in order."""
+    return [("gyro", 3, scales["gyro"]), ("roll_pitch", 2, 1.0), ("joint_pos_minus_home", num_joints, 1.0),
+            ("joint_vel", num_joints, scales["joint_vel"]), ("last_action", num_actions, 1.0),
+            ("command_over_range", num_commands, 1.0)]
+
+
+def policy_observation(gyro: np.ndarray, roll_pitch: np.ndarray, joint_pos: np.ndarray, joint_vel: np.ndarray,
+                       home: np.ndarray, last_action: np.ndarray, command: np.ndarray, command_scale: np.ndarray,
+                       scales: dict[str, float] = OBS_SCALES) -> np.ndarray:
+    """(N, obs) from (N, 3) torso gyro [rad/s], (N, 2) roll and pitch [rad], (N, nu) joint positions [rad] and
+    velocities [rad/s], the home pose, (N, na) last actions and (N, nc) commands."""
+    return np.concatenate([gyro * scales["gyro"], roll_pitch, joint_pos - home, joint_vel * scales["joint_vel"],
+                           last_action, command / command_scale], axis=1)
+
+
+def quat_to_euler(q: np.ndarray) -> np.ndarray:
+    """(N, 4) w-x-y-z quaternions to (N, 3) roll, pitch, yaw [rad]."""
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.stack([roll, pitch, yaw], axis=1)
+
+
+def joint_targets(actions: np.ndarray, home: np.ndarray, action_index: np.ndarray, action_scale: float,
+                  low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """(N, nu) targets: home everywhere, plus scale * action on the driven joints, inside the joint range."""
+    desired = np.tile(home, (actions.shape[0], 1))
+    desired[:, action_index] += action_scale * actions
+    return np.clip(desired, low, high)
+
+
+def servo_slew(previous: np.ndarray, desired: np.ndarray, max_step: np.ndarray) -> np.ndarray:
+    """The servo's speed limit: its set-point moves at most v_max * dt per control step."""
+    return previous + np.clip(desired - previous, -max_step, max_step)

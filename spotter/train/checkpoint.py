@@ -1,0 +1,50 @@
+"""Load a trained policy from a run folder or a checkpoint file, with everything needed to run it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from spotter.errors import SpotterError
+
+
+@dataclass
+class LoadedPolicy:
+    model: object  # rsl-rl MLPModel, in eval mode
+    env: object  # a 1-environment SpotterEnv built as in training (for layouts and scales)
+    robot: object
+    task: object
+    config: object  # TrainConfig
+    infos: dict
+    path: Path
+
+    def __call__(self, obs):
+        return self.model(obs)
+
+
+def checkpoint_path(path_text: str) -> Path:
+    path = Path(path_text)
+    ckpt = path / "checkpoints" / "latest.pt" if path.is_dir() else path
+    if not ckpt.is_file():
+        raise SpotterError(f"no checkpoint at {ckpt}")
+    return ckpt
+
+
+def load_policy(path_text: str) -> LoadedPolicy:
+    import torch
+
+    from spotter.robots import load_robot
+    from spotter.train.trainer import TrainConfig, build_env, make_runner
+
+    ckpt = checkpoint_path(path_text)
+    try:
+        data = torch.load(ckpt, weights_only=False, map_location="cpu")
+        cfg = TrainConfig.from_dict(data["infos"]["train_config"])
+    except Exception as err:
+        raise SpotterError(f"cannot read checkpoint {ckpt}: {str(err).splitlines()[0]}") from None
+    robot = load_robot(cfg.robot, lock=cfg.lock_joints)
+    env = build_env(replace(cfg, env=replace(cfg.env, num_envs=1)), robot)
+    runner = make_runner(env, cfg)
+    runner.alg.load(data, None, True)
+    model = runner.get_inference_policy()
+    return LoadedPolicy(model, env, robot, env.task, cfg, data["infos"], ckpt)
