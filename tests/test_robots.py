@@ -16,7 +16,7 @@ def test_builtin_mass_dof_and_named_places(robots, name):
     assert lo <= r.mass <= hi
     assert r.nu == DOF[name] == len(r.joint_names)
     assert r.model.nu == r.nu and r.model.nkey == 1
-    for sensor in ("torso_quat", "foot_left_pos", "foot_right_contacts", "robot_contacts", "hand_left_pos"):
+    for sensor in ("torso_quat", "foot_left_pos", "foot_right_contacts", "robot_contacts", "com_pos"):
         r.sensor(sensor)
     assert min(r.assist_sites) >= 0 and min(r.foot_bodies) > 0 and min(r.hand_bodies) > 0
     # every actuator is a position servo with the configured torque limit

@@ -256,10 +256,9 @@ def _add_sites_and_sensors(spec: mujoco.MjSpec, config: RobotConfig) -> None:
     sensor("torso_linvel", S.mjSENS_VELOCIMETER, O.mjOBJ_SITE, "imu")
     sensor("torso_pos", S.mjSENS_FRAMEPOS, O.mjOBJ_SITE, "imu")
     # left and right sensors of a kind are adjacent, so a pair reads as one (N, 2, k) view
-    for kind, what, objtype in [("pos", S.mjSENS_FRAMEPOS, "foot"), ("quat", S.mjSENS_FRAMEQUAT, "foot"),
-                                ("linvel", S.mjSENS_FRAMELINVEL, "foot"), ("pos", S.mjSENS_FRAMEPOS, "hand")]:
+    for kind, what in [("pos", S.mjSENS_FRAMEPOS), ("quat", S.mjSENS_FRAMEQUAT), ("linvel", S.mjSENS_FRAMELINVEL)]:
         for side in ("left", "right"):
-            sensor(f"{objtype}_{side}_{kind}", what, O.mjOBJ_SITE, f"{objtype}_{side}")
+            sensor(f"foot_{side}_{kind}", what, O.mjOBJ_SITE, f"foot_{side}")
     # contact counts with the floor ("found", data bit 0): per foot and for the whole robot
     for foot, side in zip(config.feet, ("left", "right")):
         sensor(f"foot_{side}_contacts", S.mjSENS_CONTACT, O.mjOBJ_BODY, foot,
@@ -268,7 +267,6 @@ def _add_sites_and_sensors(spec: mujoco.MjSpec, config: RobotConfig) -> None:
     sensor("robot_contacts", S.mjSENS_CONTACT, O.mjOBJ_XBODY, root.name,
            reftype=O.mjOBJ_GEOM, refname="floor", intprm=[1, 0, 1], dim=1)
     sensor("com_pos", S.mjSENS_SUBTREECOM, O.mjOBJ_BODY, root.name)
-    sensor("com_linvel", S.mjSENS_SUBTREELINVEL, O.mjOBJ_BODY, root.name)
 
 
 def _z_extent(model: mujoco.MjModel, data: mujoco.MjData, g: int) -> float:

@@ -32,8 +32,8 @@ class SimState:
     torso_pos (N, 3) world [m]; torso_quat (N, 4); euler (N, 3) roll, pitch, yaw [rad]; gyro (N, 3) torso
     frame [rad/s]; torso_linvel (N, 3) torso frame [m/s]; base_linvel_heading (N, 3) root velocity in the
     heading frame [m/s]; yaw_rate (N,) [rad/s]; up_z (N,) torso z axis' world z (1 upright); foot_pos,
-    foot_up, foot_linvel (N, 2, 3) sole sites in world; foot_contact (N, 2) bool; nonfoot_contact (N,) bool;
-    hand_pos (N, 2, 3); com_pos, com_vel (N, 3); joint_pos, joint_vel, torque (N, nu) [rad, rad/s, N m].
+    foot_linvel (N, 2, 3) sole sites in world; foot_tilt (N, 2) [rad]; foot_contact (N, 2) bool; nonfoot_contact (N,) bool;
+    com_pos (N, 3); joint_pos, joint_vel, torque (N, nu) [rad, rad/s, N m].
     """
 
     def __init__(self, reader: "StateReader", sensordata: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
@@ -82,10 +82,6 @@ class SimState:
         return self._pair(self._r.foot_pos)
 
     @cached_property
-    def foot_up(self) -> np.ndarray:
-        return quat_z_axis(self._pair(self._r.foot_quat))
-
-    @cached_property
     def foot_tilt(self) -> np.ndarray:
         """(N, 2) angle between each sole's normal and world z [rad]."""
         q = self._pair(self._r.foot_quat)
@@ -109,16 +105,8 @@ class SimState:
         return self.sd[:, self._r.robot_contacts][:, 0] > self._contact_counts.sum(axis=1)
 
     @cached_property
-    def hand_pos(self) -> np.ndarray:
-        return self._pair(self._r.hand_pos)
-
-    @cached_property
     def com_pos(self) -> np.ndarray:
         return self.sd[:, self._r.com_pos]
-
-    @cached_property
-    def com_vel(self) -> np.ndarray:
-        return self.sd[:, self._r.com_vel]
 
     @cached_property
     def joint_pos(self) -> np.ndarray:
@@ -137,12 +125,10 @@ class StateReader:
         self.robot = robot
         self.torso_quat, self.gyro, self.torso_linvel, self.torso_pos = (
             s("torso_quat"), s("torso_gyro"), s("torso_linvel"), s("torso_pos"))
-        self.foot_pos, self.foot_quat, self.foot_linvel, self.foot_contacts, self.hand_pos = (
-            _adjacent(s(f"{part}_left_{kind}"), s(f"{part}_right_{kind}"))
-            for part, kind in [("foot", "pos"), ("foot", "quat"), ("foot", "linvel"), ("foot", "contacts"),
-                               ("hand", "pos")])
+        self.foot_pos, self.foot_quat, self.foot_linvel, self.foot_contacts = (
+            _adjacent(s(f"foot_left_{kind}"), s(f"foot_right_{kind}")) for kind in ("pos", "quat", "linvel", "contacts"))
         self.robot_contacts = s("robot_contacts")
-        self.com_pos, self.com_vel = s("com_pos"), s("com_linvel")
+        self.com_pos = s("com_pos")
 
     def read(self, sensordata: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, torque: np.ndarray) -> SimState:
         return SimState(self, sensordata, qpos, qvel, torque)

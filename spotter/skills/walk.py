@@ -19,18 +19,21 @@ def walk_task(robot: Robot) -> TaskConfig:
     return TaskConfig(
         name="walk",
         command_names=("vx", "vy", "wz"),
-        # mostly forward: the skill the experiments evaluate; a little sideways and turning
-        command_low=(0.0, -0.15 * vmax, -0.25),
+        # mostly forward (the skill the experiments evaluate), a little sideways and turning; standing
+        # commands come from `standing_fraction`
+        command_low=(0.25 * vmax, -0.15 * vmax, -0.25),
         command_high=(vmax, 0.15 * vmax, 0.25),
         rewards={
-            "command_tracking": RewardTerm("command_tracking", 4.0, {"kernel": 4.0}),
+            # a sharp kernel: standing still at a moving command pays little (round 3 settled on standing)
+            "command_tracking": RewardTerm("command_tracking", 4.0, {"kernel": 8.0}),
             "action_smoothness": RewardTerm("action_smoothness", -0.05),
             "energy": RewardTerm("energy", -0.02),
             "foot_parallel": RewardTerm("foot_parallel", 0.1),
             "contact_switch": RewardTerm("contact_switch", -0.05),
             "foot_slip": RewardTerm("foot_slip", -0.1),
             "torso_angular_velocity": RewardTerm("torso_angular_velocity", -0.05),
-            "foot_clearance": RewardTerm("foot_clearance", 0.3, {"height": 0.1, "kernel": 400.0}),
+            # eq. 8 weighted up: swing phases at the desired height are worth exploring
+            "foot_clearance": RewardTerm("foot_clearance", 1.0, {"height": 0.1, "kernel": 400.0}),
             "assistance": RewardTerm("assistance", 0.0),  # k_T: set by the assist curriculum
             "alive": RewardTerm("alive", 0.5),
         },
