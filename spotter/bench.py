@@ -83,6 +83,11 @@ def bench_robot(name: str, num_envs: int = 64, seconds: float = 3.0, nthread: in
     env_rate = _timed_loop(env_step, seconds) * num_envs
 
     replay = BatchSim(robot, num_envs, nthread=nthread)
+    dr = env.robust.dr
+    if dr is not None:  # the same per-simulation model parameters as the environment's
+        for field_name, values in dr.fields.items():
+            replay.batch.expand(field_name)[:] = values
+        replay.batch.set_const()
     rows = iter(range(10**12))
 
     def replay_step() -> None:

@@ -52,9 +52,9 @@ def plot_assist_trend(rows: list[dict], out: Path, threshold: float = 0.10, titl
     ax.plot(it, [r["Curriculum/level"] * 0.5 for r in rows], "--", color="grey", lw=1,
             label="cap on each force / mg")
     ax.axhline(threshold, color="red", lw=1, ls=":", label=f"{threshold:.0%} of the weight")
-    for x, stage in stage_switches(rows):
+    for k, (x, stage) in enumerate(stage_switches(rows)):
         ax.axvline(x, color="black", lw=1)
-        ax.text(x, ax.get_ylim()[1] * 0.95, f" stage {stage}", va="top")
+        ax.text(x, ax.get_ylim()[1] * (0.95 - 0.08 * k), f" stage {stage}", va="top")
     ax.set_xlabel("iteration")
     ax.set_ylabel("assistive force / robot weight")
     ax.set_title(title or "Assistive force during learning")

@@ -53,7 +53,9 @@ class RandomizationConfig:
     mass_scale: tuple[float, float] = (0.9, 1.1)  # every link
     com_offset: float = 0.02  # [share of the leg length] CoM shift of the torso, each axis
     damping_scale: tuple[float, float] = (0.5, 1.5)
-    frictionloss: tuple[float, float] = (0.0, 0.02)  # [share of each joint's torque limit]
+    # [share of each joint's torque limit]. Off by default: any friction loss adds a constraint row per joint,
+    # which cost 15 % of kxr's throughput (spotter bench --robust, 2026-12-14); set a range or a calibrated value
+    frictionloss: tuple[float, float] = (0.0, 0.0)
     armature_scale: tuple[float, float] = (0.8, 1.2)
     kp_scale: tuple[float, float] = (0.85, 1.15)
     strength_scale: tuple[float, float] = (0.85, 1.0)  # motor torque limit
