@@ -188,6 +188,12 @@ def cmd_play(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_episode_args(p: argparse.ArgumentParser, episodes: int) -> None:
+    p.add_argument("--episodes", type=_positive(int), default=episodes)
+    p.add_argument("--duration", type=_positive(float), default=20.0, help="seconds per episode")
+    p.add_argument("--command", type=_command, help="walk: VX,VY,WZ (default: the run's evaluation command)")
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("train", help="train a skill with PPO (rsl-rl) and the assistive force curriculum")
     p.add_argument("--robot", default="kxr", help="built-in robot or MJCF/URDF path (default kxr)")
@@ -218,9 +224,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("eval", help="evaluate a trained policy, always unassisted; table and JSON")
     p.add_argument("run", help="run folder or checkpoint file")
-    p.add_argument("--episodes", type=_positive(int), default=32)
-    p.add_argument("--duration", type=_positive(float), default=20.0, help="seconds per episode")
-    p.add_argument("--command", type=_command, help="walk: VX,VY,WZ (default: the run's evaluation command)")
+    _add_episode_args(p, episodes=32)
     p.add_argument("--seed", type=int, default=12345)
     _add_robustness_args(p, train=False)
     p.add_argument("--out", help="JSON path (default RUN/eval.json for a run folder)")
@@ -234,9 +238,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("play", help="replay a policy in a fresh MuJoCo simulation through the ONNX runner")
     p.add_argument("policy", help="ONNX file, run folder or checkpoint")
-    p.add_argument("--episodes", type=_positive(int), default=1)
-    p.add_argument("--duration", type=_positive(float), default=20.0, help="seconds per episode")
-    p.add_argument("--command", type=_command, help="walk: VX,VY,WZ (default: the run's evaluation command)")
+    _add_episode_args(p, episodes=1)
     p.add_argument("--sim-dt", type=_positive(float), help="physics timestep [s] (sim-to-sim check)")
     p.add_argument("--latency", type=int, default=0, help="delay the targets by this many control steps")
     p.add_argument("--video", metavar="MP4", help="render the first episode offscreen to this MP4")

@@ -12,14 +12,13 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from spotter.errors import SpotterError
+from spotter.files import read_json
 
 if TYPE_CHECKING:
     from spotter.sim.env import SpotterEnv
@@ -165,13 +164,9 @@ def load_nominal(path: str | None) -> dict:
     "mass_scale": 1.0, "armature_scale": 1.0, "strength_scale": 1.0, "latency_steps": 1, "frictionloss": 0.0}."""
     if not path:
         return {}
-    p = Path(path)
-    if not p.is_file():
-        raise SpotterError(f"parameter file not found: {p}")
-    try:
-        data = json.loads(p.read_text())
-    except json.JSONDecodeError as err:
-        raise SpotterError(f"malformed JSON in {p}: {err}") from None
+    data = read_json(path, "parameter file")
+    if not isinstance(data, dict):
+        raise SpotterError(f"parameter file {path} must be a JSON object")
     return data.get("params", data)
 
 

@@ -13,7 +13,6 @@ Gains not given default to full torque at 0.25 rad of error (kp = torque / 0.25)
 
 from __future__ import annotations
 
-import json
 import os
 import re
 import xml.etree.ElementTree as ET
@@ -23,6 +22,7 @@ import mujoco
 import numpy as np
 
 from spotter.errors import SpotterError
+from spotter.files import read_json
 from spotter.robots.robot import ActuatorParams, Robot, RobotConfig, assemble
 
 DEFAULT_TORQUE = 100.0  # [N m] where neither the file nor the config gives one
@@ -202,15 +202,9 @@ def _resolve_config(spec: mujoco.MjSpec, user: dict, limits: dict[str, tuple[flo
 def _load_user_config(config_path: str | None) -> dict:
     if config_path is None:
         return {}
-    p = Path(config_path)
-    if not p.is_file():
-        raise SpotterError(f"robot config not found: {p}")
-    try:
-        data = json.loads(p.read_text())
-    except json.JSONDecodeError as err:
-        raise SpotterError(f"malformed JSON in {p}: {err}") from None
+    data = read_json(config_path, "robot config")
     if not isinstance(data, dict):
-        raise SpotterError(f"robot config {p} must be a JSON object")
+        raise SpotterError(f"robot config {config_path} must be a JSON object")
     return data
 
 
