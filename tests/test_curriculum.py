@@ -7,9 +7,9 @@ CFG = CurriculumConfig(stage1_min_iterations=3, stage1_max_iterations=10, entry_
                        stage1_penalty=0.5, penalty_max=4.0, level_floor=0.1, handover_max=0.8)
 
 
-def stats(assist=(0.3, 0.3), survival=0.9, unassisted=None, tracking=0.5):
+def stats(assist=(0.3, 0.3), survival=0.9, unassisted=None, tracking=0.5, unassisted_tracking=0.5):
     return IterationStats(assist=assist, assisted_survival=survival, unassisted_survival=unassisted,
-                          tracking=tracking)
+                          tracking=tracking, unassisted_tracking=unassisted_tracking)
 
 
 def test_stage1_waits_for_minimum_then_enters_stage2_by_criterion():
@@ -52,6 +52,8 @@ def test_stage3_needs_each_force_low_and_unassisted_survival():
     c.update(stats(assist=(0.05, 0.15), unassisted=0.9))  # right force above 10 %
     assert c.stage == 2
     c.update(stats(assist=(0.05, 0.05), unassisted=0.3))  # forces low, but the unassisted fall
+    assert c.stage == 2
+    c.update(stats(assist=(0.05, 0.05), unassisted=0.9, unassisted_tracking=0.1))  # they survive standing still
     assert c.stage == 2
     c.update(stats(assist=(0.05, 0.09), unassisted=0.7))
     assert c.stage == 3 and not c.s.switches[-1]["forced"]

@@ -6,7 +6,8 @@ Stage 2: entered by a measured criterion (assisted survival and command tracking
          `ramp_iterations` the penalty rises, the cap on the force itself shrinks, and a growing share of the
          environments is left unassisted (a gradual handover, so unassisted survival becomes measurable).
 Stage 3: entered when each force's batch statistic is under `threshold` x m g (the seed: 10 %) and the
-         unassisted environments survive well enough; or forced after `stage2_max_iterations`. The
+         unassisted environments survive and track the command well enough; or forced after
+         `stage2_max_iterations`. The
          assistance is removed: forces exactly zero.
 
 `update(stats)` is called once per training iteration with that iteration's statistics; everything the
@@ -33,6 +34,9 @@ class CurriculumConfig:
     threshold: float = 0.10  # each force's statistic over m g, to switch to Stage 3 (the seed's 10 %)
     statistic: str = "mean"  # mean | p90 over the iteration's assisted steps
     stage3_survival: float = 0.6  # unassisted episodes without a fall, to switch to Stage 3
+    # unassisted command tracking (term / weight), also needed for Stage 3: standing survives too (round 4 of
+    # results/README.md switched on survival alone and stood)
+    stage3_tracking: float = 0.3
     stage2_max_iterations: int = 600  # force the switch after this many Stage-2 iterations
     pd_decay_iterations: int = 200  # pd mode: the hold decays linearly to zero over this many iterations
 
@@ -44,7 +48,8 @@ class IterationStats:
     assist: tuple[float, float]  # each force's statistic over m g
     assisted_survival: float  # share of episode-time without falls, assisted environments (1 if none ran)
     unassisted_survival: float | None  # the same for unassisted environments (None if none ran)
-    tracking: float  # command tracking term / its weight, mean over steps
+    tracking: float  # command tracking term / its weight, mean over the assisted environments' steps
+    unassisted_tracking: float | None = None  # the same for the unassisted environments (None if none ran)
 
 
 @dataclass
@@ -100,8 +105,10 @@ class Curriculum:
         s.unassisted_share = progress * c.handover_max
         low = max(stats.assist) < c.threshold
         survives = stats.unassisted_survival is not None and stats.unassisted_survival >= c.stage3_survival
-        if (low and survives) or in_stage >= c.stage2_max_iterations:
-            forced = not (low and survives)
+        skilled = stats.unassisted_tracking is not None and stats.unassisted_tracking >= c.stage3_tracking
+        ready = low and survives and skilled
+        if ready or in_stage >= c.stage2_max_iterations:
+            forced = not ready
             self._enter_stage3(forced)
             events.append(f"stage 3 at iteration {s.iteration}" + (" (iteration cap)" if forced else ""))
         return events

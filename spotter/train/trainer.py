@@ -143,7 +143,7 @@ class StatsCollector:
         self.force_samples: list[np.ndarray] = []
         self.steps = {True: 0, False: 0}
         self.falls = {True: 0, False: 0}
-        self.tracking: list[float] = []
+        self.tracking = {True: [], False: []}  # per step, by group
 
     def add(self, extras: dict, assisted: np.ndarray) -> None:
         env = self.env
@@ -158,7 +158,10 @@ class StatsCollector:
         term = env.last_terms.get("command_tracking")
         weight = env.reward_terms["command_tracking"].weight if "command_tracking" in env.reward_terms else 0.0
         if term is not None and weight:
-            self.tracking.append(float(term.mean() / (weight * env.dt)))
+            for group in (True, False):
+                mask = assisted == group
+                if mask.any():
+                    self.tracking[group].append(float(term[mask].mean() / (weight * env.dt)))
 
     def survival(self, group: bool) -> float | None:
         steps = self.steps[group]
@@ -174,9 +177,12 @@ class StatsCollector:
             assist = (float(stat[0]), float(stat[1]))
         else:
             assist = (0.0, 0.0)
+        tracking = self.tracking[True] or self.tracking[False]  # no assisted group (plain PPO): all envs
         return IterationStats(assist=assist, assisted_survival=self.survival(True) if self.steps[True] else 1.0,
                               unassisted_survival=self.survival(False),
-                              tracking=float(np.mean(self.tracking)) if self.tracking else 0.0)
+                              tracking=float(np.mean(tracking)) if tracking else 0.0,
+                              unassisted_tracking=float(np.mean(self.tracking[False])) if self.tracking[False]
+                              else None)
 
 
 class StatsSmoother:
@@ -198,7 +204,8 @@ class StatsSmoother:
     def smooth(self, st: IterationStats) -> IterationStats:
         return IterationStats(assist=st.assist, assisted_survival=self._ema("assisted", st.assisted_survival),
                               unassisted_survival=self._ema("unassisted", st.unassisted_survival),
-                              tracking=self._ema("tracking", st.tracking))
+                              tracking=self._ema("tracking", st.tracking),
+                              unassisted_tracking=self._ema("unassisted_tracking", st.unassisted_tracking))
 
 
 def _atomic_torch_save(obj: dict, path: Path) -> None:
@@ -393,6 +400,8 @@ class Trainer:
         }
         if st.unassisted_survival is not None:
             scalars["Curriculum/unassisted_survival"] = st.unassisted_survival
+        if st.unassisted_tracking is not None:
+            scalars["Curriculum/unassisted_tracking"] = st.unassisted_tracking
         for k, values in logs.items():
             scalars[k] = float(np.mean(values))
         for k, v in losses.items():
