@@ -19,7 +19,7 @@ import numpy as np
 
 from spotter.deploy import PolicyRunner
 from spotter.errors import SpotterError
-from spotter.evaluate import _jump_metrics, _walk_metrics
+from spotter.evaluate import _walk_metrics
 from spotter.robots import Robot, load_robot
 from spotter.sim.policy_io import servo_slew
 
@@ -71,8 +71,11 @@ def play(policy: str, episodes: int = 1, duration_s: float = 20.0, command: tupl
     rows = [_episode(runner, robot, substeps, command, duration_s, latency, video if k == 0 else None,
                      viewer and k == 0, seed + k) for k in range(episodes)]
     ep = {key: np.array([r[key] for r in rows]) for key in rows[0]}
-    metrics = _walk_metrics(ep, command, duration_s, 0.25) if meta["skill"] == "walk" else \
-        _jump_metrics(ep, meta["skill"], command)
+    if meta["skill"] == "walk":
+        metrics = _walk_metrics(ep, command, duration_s, 0.25)
+    else:  # flights are not tracked in the replay loop: jump success comes from `spotter eval`
+        metrics = {"command": list(command), "fall_rate": float(1.0 - ep["survived"].mean()),
+                   "mean_survival_s": float(ep["time"].mean())}
     return metrics | {"skill": meta["skill"], "robot": meta["robot"], "episodes": episodes, "duration_s": duration_s,
                       "policy": str(onnx_path), "physics_dt": float(robot.model.opt.timestep),
                       "substeps": substeps, "latency_steps": latency}
@@ -164,7 +167,7 @@ def _episode(runner: PolicyRunner, robot: Robot, substeps: int, command: tuple[f
             "yaw": float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))),
             "slip": slip / max(contact_steps, 1),
             "switches": switches, "single": single / steps_done, "double": double / steps_done,
-            "flight": flight / steps_done, "flights": 0, "apex": 0.0, "yaw_in_air": 0.0, "since_landing": np.inf}
+            "flight": flight / steps_done}
 
 
 def write_video(frames: list[np.ndarray], path: str, fps: int) -> Path:

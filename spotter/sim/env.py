@@ -254,9 +254,8 @@ def _action_index(robot: Robot, patterns: tuple[str, ...] | None) -> np.ndarray:
     if patterns is None:
         return np.arange(robot.nu)
     index = [i for i, name in enumerate(robot.joint_names) if any(re.search(p, name) for p in patterns)]
-    if not index:
-        raise ValueError(f"no joint of {robot.name} matches the task's action joints {patterns}")
-    return np.array(index)
+    # an imported robot whose names follow no known convention: the policy drives every joint
+    return np.array(index) if index else np.arange(robot.nu)
 
 
 def _home_data(robot: Robot):
