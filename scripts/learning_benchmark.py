@@ -24,10 +24,36 @@ def train_both(minutes: float, runs: Path, tag: str, robot: str, skill: str) -> 
         name = f"{tag}-{robot}-{skill}-{assist}"
         dirs.append(runs / name)
         log = open(runs / f"{name}.log", "w")
-        procs.append(subprocess.Popen(
-            [sys.executable, "-m", "spotter.cli", "train", "--robot", robot, "--skill", skill, "--assist", assist,
-             "--minutes", str(minutes), "--threads", "1", "--eval-every", "60", "--eval-episodes", "16",
-             "--runs", str(runs), "--name", name], stdout=log, stderr=subprocess.STDOUT))
+        procs.append(
+            subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "spotter.cli",
+                    "train",
+                    "--robot",
+                    robot,
+                    "--skill",
+                    skill,
+                    "--assist",
+                    assist,
+                    "--minutes",
+                    str(minutes),
+                    "--threads",
+                    "1",
+                    "--eval-every",
+                    "60",
+                    "--eval-episodes",
+                    "16",
+                    "--runs",
+                    str(runs),
+                    "--name",
+                    name,
+                ],
+                stdout=log,
+                stderr=subprocess.STDOUT,
+            )
+        )
     for p in procs:
         if p.wait() != 0:
             raise SystemExit(f"training failed; see the logs in {runs}")
@@ -35,8 +61,12 @@ def train_both(minutes: float, runs: Path, tag: str, robot: str, skill: str) -> 
 
 
 def evaluate_run(run: Path, episodes: int) -> dict:
-    out = subprocess.run([sys.executable, "-m", "spotter.cli", "eval", str(run), "--episodes", str(episodes),
-                          "--json"], capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-m", "spotter.cli", "eval", str(run), "--episodes", str(episodes), "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     return json.loads(out.stdout)
 
 
@@ -45,24 +75,37 @@ def row(run: Path, final: dict) -> dict:
     config = json.loads((run / "config.json").read_text())
     switches = {s["stage"]: s["iteration"] for s in summary["switches"]}
     first = summary.get("first_success")
-    return {"run": run.name, "assist": config["curriculum"]["mode"], "wall_min": round(summary["wall_s"] / 60, 1),
-            "env_steps": summary["env_steps"], "iterations": summary["iterations"],
-            "stage2_it": switches.get(2), "stage3_it": switches.get(3),
-            "first_target_env_steps": first["env_steps"] if first else None,
-            "fall_rate": final["fall_rate"], "speed_mean": final["speed_mean"], "speed_cmd": final["speed_cmd"],
-            "steps_per_s": final["steps_per_s"], "success_rate": final["success_rate"],
-            "meets_target": final.get("meets_walk_target")}
+    return {
+        "run": run.name,
+        "assist": config["curriculum"]["mode"],
+        "wall_min": round(summary["wall_s"] / 60, 1),
+        "env_steps": summary["env_steps"],
+        "iterations": summary["iterations"],
+        "stage2_it": switches.get(2),
+        "stage3_it": switches.get(3),
+        "first_target_env_steps": first["env_steps"] if first else None,
+        "fall_rate": final["fall_rate"],
+        "speed_mean": final["speed_mean"],
+        "speed_cmd": final["speed_cmd"],
+        "steps_per_s": final["steps_per_s"],
+        "success_rate": final["success_rate"],
+        "meets_target": final.get("meets_walk_target"),
+    }
 
 
 def table(rows: list[dict]) -> str:
-    head = ("| assist | wall [min] | env steps | stage 2 / 3 at it. | first meets target at | fall rate | "
-            "speed / cmd [m/s] | steps/s | meets target |")
+    head = (
+        "| assist | wall [min] | env steps | stage 2 / 3 at it. | first meets target at | fall rate | "
+        "speed / cmd [m/s] | steps/s | meets target |"
+    )
     lines = [head, "|" + "---|" * 9]
     for r in rows:
         first = f"{r['first_target_env_steps']:,}" if r["first_target_env_steps"] else "not reached"
-        lines.append(f"| {r['assist']} | {r['wall_min']} | {r['env_steps']:,} | {r['stage2_it']} / {r['stage3_it']} | "
-                     f"{first} | {r['fall_rate']:.0%} | {r['speed_mean']:.3f} / {r['speed_cmd']:.2f} | "
-                     f"{r['steps_per_s']:.2f} | {r['meets_target']} |")
+        lines.append(
+            f"| {r['assist']} | {r['wall_min']} | {r['env_steps']:,} | {r['stage2_it']} / {r['stage3_it']} | "
+            f"{first} | {r['fall_rate']:.0%} | {r['speed_mean']:.3f} / {r['speed_cmd']:.2f} | "
+            f"{r['steps_per_s']:.2f} | {r['meets_target']} |"
+        )
     return "\n".join(lines)
 
 
@@ -78,8 +121,11 @@ def main() -> int:
     args = ap.parse_args()
     runs = Path(args.runs)
     runs.mkdir(parents=True, exist_ok=True)
-    dirs = [Path(d) for d in args.collect] if args.collect else train_both(args.minutes, runs, args.tag,
-                                                                             args.robot, args.skill)
+    dirs = (
+        [Path(d) for d in args.collect]
+        if args.collect
+        else train_both(args.minutes, runs, args.tag, args.robot, args.skill)
+    )
     rows = [row(d, evaluate_run(d, args.episodes)) for d in dirs]
     print(table(rows))
     (runs / f"{args.tag}-{args.robot}-{args.skill}-table.json").write_text(json.dumps(rows, indent=2))

@@ -35,9 +35,14 @@ class BenchResult:
         return self.env_sps / self.ceiling_sps
 
     def as_dict(self) -> dict:
-        return {"robot": self.robot, "num_envs": self.num_envs, "ceiling_sps": round(self.ceiling_sps, 1),
-                "env_sps": round(self.env_sps, 1), "ratio": round(self.ratio, 3),
-                "standing_sps": round(self.standing_sps, 1)}
+        return {
+            "robot": self.robot,
+            "num_envs": self.num_envs,
+            "ceiling_sps": round(self.ceiling_sps, 1),
+            "env_sps": round(self.env_sps, 1),
+            "ratio": round(self.ratio, 3),
+            "standing_sps": round(self.standing_sps, 1),
+        }
 
 
 def _timed_loop(step, seconds: float, warmup: int = 5) -> float:
@@ -53,8 +58,17 @@ def _timed_loop(step, seconds: float, warmup: int = 5) -> float:
             return calls / elapsed
 
 
-def bench_robot(name: str, num_envs: int = 64, seconds: float = 3.0, nthread: int = 0, skill: str = "walk",
-                env_cfg_overrides: dict | None = None, seed: int = 0, replay_steps: int = 200, warmup_steps: int = 250) -> BenchResult:
+def bench_robot(
+    name: str,
+    num_envs: int = 64,
+    seconds: float = 3.0,
+    nthread: int = 0,
+    skill: str = "walk",
+    env_cfg_overrides: dict | None = None,
+    seed: int = 0,
+    replay_steps: int = 200,
+    warmup_steps: int = 250,
+) -> BenchResult:
     robot = load_robot(name)
     substeps = robot.config.substeps
     cfg = EnvConfig(num_envs=num_envs, nthread=nthread, seed=seed, **(env_cfg_overrides or {}))
@@ -102,10 +116,14 @@ def bench_robot(name: str, num_envs: int = 64, seconds: float = 3.0, nthread: in
 
 
 def format_table(results: list[BenchResult]) -> str:
-    lines = [f"{'robot':<8} {'envs':>5} {'ceiling steps/s':>16} {'env steps/s':>12} {'ratio':>6} {'standing steps/s':>17}"]
+    lines = [
+        f"{'robot':<8} {'envs':>5} {'ceiling steps/s':>16} {'env steps/s':>12} {'ratio':>6} {'standing steps/s':>17}"
+    ]
     for r in results:
-        lines.append(f"{r.robot:<8} {r.num_envs:>5} {r.ceiling_sps:>16,.0f} {r.env_sps:>12,.0f} {r.ratio:>6.2f} "
-                     f"{r.standing_sps:>17,.0f}")
+        lines.append(
+            f"{r.robot:<8} {r.num_envs:>5} {r.ceiling_sps:>16,.0f} {r.env_sps:>12,.0f} {r.ratio:>6.2f} "
+            f"{r.standing_sps:>17,.0f}"
+        )
     return "\n".join(lines)
 
 
@@ -115,5 +133,7 @@ def machine_summary() -> str:
 
     import mujoco
 
-    return (f"{platform.node()} {platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, "
-            f"MuJoCo {mujoco.__version__}, NumPy {np.__version__}")
+    return (
+        f"{platform.node()} {platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, "
+        f"MuJoCo {mujoco.__version__}, NumPy {np.__version__}"
+    )

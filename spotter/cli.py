@@ -13,8 +13,13 @@ from spotter.errors import SpotterError
 def _add_robot_args(p: argparse.ArgumentParser, positional: bool = True) -> None:
     if positional:
         p.add_argument("robot", help="built-in robot name (kxr, jaxon, atlas) or a path to an MJCF/URDF file")
-    p.add_argument("--lock-joint", action="append", default=[], metavar="NAME",
-                   help="weld this joint at its home angle (repeatable); the seed's asymmetric robot: l_knee")
+    p.add_argument(
+        "--lock-joint",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="weld this joint at its home angle (repeatable); the seed's asymmetric robot: l_knee",
+    )
     p.add_argument("--robot-config", metavar="JSON", help="names and gains for an imported robot (see README)")
 
 
@@ -41,17 +46,25 @@ def cmd_robots_show(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(info, indent=2))
         return 0
-    print(f"{info['name']}: {info['mass_kg']:.2f} kg, standing height {info['height_m']:.3f} m, {info['dof']} DoF, "
-          f"physics dt {info['timestep_s']} s x {info['substeps']} = control dt {info['control_dt_s']:.3f} s")
-    print(f"torso {info['torso']}, pelvis {info['pelvis']}, feet {', '.join(info['feet'])}, "
-          f"hands {', '.join(info['hands'])}")
+    print(
+        f"{info['name']}: {info['mass_kg']:.2f} kg, standing height {info['height_m']:.3f} m, {info['dof']} DoF, "
+        f"physics dt {info['timestep_s']} s x {info['substeps']} = control dt {info['control_dt_s']:.3f} s"
+    )
+    print(
+        f"torso {info['torso']}, pelvis {info['pelvis']}, feet {', '.join(info['feet'])}, "
+        f"hands {', '.join(info['hands'])}"
+    )
     if info["locked_joints"]:
         print(f"locked joints: {', '.join(info['locked_joints'])}")
-    print(f"{'joint':<20} {'min rad':>8} {'max rad':>8} {'torque Nm':>10} {'vel rad/s':>10} {'kp':>8} {'kd':>7} "
-          f"{'home rad':>9}")
+    print(
+        f"{'joint':<20} {'min rad':>8} {'max rad':>8} {'torque Nm':>10} {'vel rad/s':>10} {'kp':>8} {'kd':>7} "
+        f"{'home rad':>9}"
+    )
     for j in info["joints"]:
-        print(f"{j['name']:<20} {j['range_rad'][0]:>8.3f} {j['range_rad'][1]:>8.3f} {j['torque_nm']:>10.3f} "
-              f"{j['velocity_rad_s']:>10.2f} {j['kp']:>8.1f} {j['kd']:>7.2f} {j['home_rad']:>9.3f}")
+        print(
+            f"{j['name']:<20} {j['range_rad'][0]:>8.3f} {j['range_rad'][1]:>8.3f} {j['torque_nm']:>10.3f} "
+            f"{j['velocity_rad_s']:>10.2f} {j['kp']:>8.1f} {j['kd']:>7.2f} {j['home_rad']:>9.3f}"
+        )
     for note in info["notes"]:
         print(f"note: {note}")
     return 0
@@ -96,8 +109,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         from spotter.robustness import RobustnessConfig
 
         overrides["robustness"] = RobustnessConfig.seed_defaults()
-    results = [bench_robot(r, args.num_envs, args.seconds, args.threads, env_cfg_overrides=overrides)
-               for r in robots]
+    results = [bench_robot(r, args.num_envs, args.seconds, args.threads, env_cfg_overrides=overrides) for r in robots]
     if args.json:
         print(json.dumps([r.as_dict() for r in results], indent=2))
     else:
@@ -107,8 +119,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="spotter", description="Reference-free bipedal motor skills with "
-                                     "learned assistive force curricula (MuJoCo + rsl-rl).")
+    parser = argparse.ArgumentParser(
+        prog="spotter",
+        description="Reference-free bipedal motor skills with learned assistive force curricula (MuJoCo + rsl-rl).",
+    )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     robots = sub.add_parser("robots", help="list, inspect, render or export the robots")
@@ -135,8 +149,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--num-envs", type=int, default=64)
     p.add_argument("--seconds", type=float, default=3.0, help="wall time per measurement")
     p.add_argument("--threads", type=int, default=0, help="simulation threads (0: all cores)")
-    p.add_argument("--robust", action="store_true",
-                   help="with every robustness feature on (noise, pushes, domain randomisation)")
+    p.add_argument(
+        "--robust", action="store_true", help="with every robustness feature on (noise, pushes, domain randomisation)"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object per robot")
     p.set_defaults(func=cmd_bench)
 

@@ -20,6 +20,7 @@ def _positive(kind):
         if value <= 0:
             raise argparse.ArgumentTypeError(f"must be positive, got {text}")
         return value
+
     return parse
 
 
@@ -66,11 +67,13 @@ def robustness_from_args(args: argparse.Namespace):
 
     robust = getattr(args, "robust", False)
     noise_level = getattr(args, "obs_noise", None)
-    noise = NoiseConfig(enabled=robust or noise_level is not None,
-                        level=noise_level if noise_level is not None else 1.0)
+    noise = NoiseConfig(
+        enabled=robust or noise_level is not None, level=noise_level if noise_level is not None else 1.0
+    )
     pushes = PushConfig(enabled=robust or getattr(args, "pushes", False))
-    randomization = RandomizationConfig(enabled=robust or getattr(args, "randomize", False),
-                                        nominal_file=getattr(args, "params", None))
+    randomization = RandomizationConfig(
+        enabled=robust or getattr(args, "randomize", False), nominal_file=getattr(args, "params", None)
+    )
     if randomization.nominal_file:
         from spotter.robustness import load_nominal
 
@@ -80,14 +83,30 @@ def robustness_from_args(args: argparse.Namespace):
 
 def _add_robustness_args(p: argparse.ArgumentParser, train: bool) -> None:
     what = "train with" if train else "evaluate under"
-    p.add_argument("--robust", action="store_true",
-                   help=f"{what} observation noise, pushes and domain randomisation (the seed's figures)")
-    p.add_argument("--obs-noise", type=float, metavar="LEVEL", help=f"{what} observation and initial-state noise, "
-                   "scaled by LEVEL (1: joints 3 deg, Euler angles 3 deg, gyro 5 deg/s, initial joints 4 deg)")
-    p.add_argument("--pushes", action="store_true", help=f"{what} random pushes of 15 %% of the weight on the "
-                   "centre of gravity and both hands, 1.0 s apart on average")
-    p.add_argument("--randomize", action="store_true", help=f"{what} domain randomisation (friction, masses, "
-                   "CoM, damping, friction loss, armature, gains, motor strength, latency)")
+    p.add_argument(
+        "--robust",
+        action="store_true",
+        help=f"{what} observation noise, pushes and domain randomisation (the seed's figures)",
+    )
+    p.add_argument(
+        "--obs-noise",
+        type=float,
+        metavar="LEVEL",
+        help=f"{what} observation and initial-state noise, "
+        "scaled by LEVEL (1: joints 3 deg, Euler angles 3 deg, gyro 5 deg/s, initial joints 4 deg)",
+    )
+    p.add_argument(
+        "--pushes",
+        action="store_true",
+        help=f"{what} random pushes of 15 %% of the weight on the "
+        "centre of gravity and both hands, 1.0 s apart on average",
+    )
+    p.add_argument(
+        "--randomize",
+        action="store_true",
+        help=f"{what} domain randomisation (friction, masses, "
+        "CoM, damping, friction loss, armature, gains, motor strength, latency)",
+    )
     p.add_argument("--params", metavar="JSON", help="nominal parameter file the randomisation ranges centre on")
 
 
@@ -131,8 +150,16 @@ def cmd_eval(args: argparse.Namespace) -> int:
     robot, task, cfg, infos = policy.robot, policy.task, policy.config, policy.infos
     command = args.command or tuple(infos.get("eval_command") or default_eval_command(cfg.skill, robot))
     try:
-        result = evaluate(policy, robot, task, command, episodes=args.episodes, duration_s=args.duration,
-                          seed=args.seed, env_overrides={"robustness": robustness_from_args(args)})
+        result = evaluate(
+            policy,
+            robot,
+            task,
+            command,
+            episodes=args.episodes,
+            duration_s=args.duration,
+            seed=args.seed,
+            env_overrides={"robustness": robustness_from_args(args)},
+        )
     except ValueError as err:
         raise SpotterError(str(err)) from None
     result["meets_walk_target"] = meets_walk_target(result)
@@ -175,8 +202,17 @@ def cmd_export(args: argparse.Namespace) -> int:
 def cmd_play(args: argparse.Namespace) -> int:
     from spotter.play import play
 
-    result = play(args.policy, episodes=args.episodes, duration_s=args.duration, command=args.command,
-                  sim_dt=args.sim_dt, latency=args.latency, video=args.video, viewer=args.viewer, seed=args.seed)
+    result = play(
+        args.policy,
+        episodes=args.episodes,
+        duration_s=args.duration,
+        command=args.command,
+        sim_dt=args.sim_dt,
+        latency=args.latency,
+        video=args.video,
+        viewer=args.viewer,
+        seed=args.seed,
+    )
     if args.json:
         print(json.dumps(result, indent=2, default=float))
     else:
@@ -199,13 +235,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--robot", default="kxr", help="built-in robot or MJCF/URDF path (default kxr)")
     p.add_argument("--skill", default="walk", help="skill to learn (default walk)")
     p.add_argument("--lock-joint", action="append", default=[], metavar="NAME", help="weld a joint (repeatable)")
-    p.add_argument("--keep-held-joints", action="store_true",
-                   help="simulate the joints the skill holds still instead of welding them (slower)")
-    p.add_argument("--assist", choices=["learned", "pd", "none"], default="learned",
-                   help="learned assistive force (default), a scheduled PD hold, or none (plain PPO)")
+    p.add_argument(
+        "--keep-held-joints",
+        action="store_true",
+        help="simulate the joints the skill holds still instead of welding them (slower)",
+    )
+    p.add_argument(
+        "--assist",
+        choices=["learned", "pd", "none"],
+        default="learned",
+        help="learned assistive force (default), a scheduled PD hold, or none (plain PPO)",
+    )
     p.add_argument("--assist-points", choices=["shoulders", "hands", "pelvis_torso"], default="shoulders")
-    p.add_argument("--threshold", type=_fraction, default=0.10,
-                   help="Stage-3 switch: each force's batch mean under this share of m g (default 0.10)")
+    p.add_argument(
+        "--threshold",
+        type=_fraction,
+        default=0.10,
+        help="Stage-3 switch: each force's batch mean under this share of m g (default 0.10)",
+    )
     p.add_argument("--beta", type=_positive(float), default=0.5, help="each force bounded by beta m g")
     _add_robustness_args(p, train=True)
     p.add_argument("--num-envs", type=_positive(int), default=128)

@@ -60,10 +60,17 @@ class PolicyRunner:
         """(1, obs) float32 from one robot's signals: gyro (3) [rad/s], IMU w-x-y-z quaternion (4), joint
         positions and velocities in `joint_names` order, the command in `command_names` order."""
         roll_pitch = quat_to_euler(np.asarray(imu_quat, dtype=float)[None])[:, :2]
-        obs = policy_observation(np.asarray(gyro, dtype=float)[None], roll_pitch,
-                                 np.asarray(joint_pos, dtype=float)[None], np.asarray(joint_vel, dtype=float)[None],
-                                 self.home, self.last_action, np.asarray(command, dtype=float)[None],
-                                 self.command_scale, self.scales)
+        obs = policy_observation(
+            np.asarray(gyro, dtype=float)[None],
+            roll_pitch,
+            np.asarray(joint_pos, dtype=float)[None],
+            np.asarray(joint_vel, dtype=float)[None],
+            self.home,
+            self.last_action,
+            np.asarray(command, dtype=float)[None],
+            self.command_scale,
+            self.scales,
+        )
         return obs.astype(np.float32)
 
     def actions(self, obs: np.ndarray) -> np.ndarray:

@@ -26,31 +26,47 @@ MAX_BATCH = 64
 
 def fixed_command_task(task: TaskConfig, command: tuple[float, ...]) -> TaskConfig:
     if len(command) != len(task.command_names):
-        raise ValueError(f"{task.name} takes {len(task.command_names)} command values "
-                         f"({', '.join(task.command_names)}), got {len(command)}")
-    return replace(task, command_low=tuple(command), command_high=tuple(command), standing_fraction=0.0,
-                   command_resample_s=1e9)
+        raise ValueError(
+            f"{task.name} takes {len(task.command_names)} command values "
+            f"({', '.join(task.command_names)}), got {len(command)}"
+        )
+    return replace(
+        task, command_low=tuple(command), command_high=tuple(command), standing_fraction=0.0, command_resample_s=1e9
+    )
 
 
-def evaluate(policy: Policy, robot: Robot, task: TaskConfig, command: tuple[float, ...], episodes: int = 32,
-             duration_s: float = 20.0, seed: int = 12345, speed_tolerance: float = 0.25,
-             env_overrides: dict | None = None) -> dict:
+def evaluate(
+    policy: Policy,
+    robot: Robot,
+    task: TaskConfig,
+    command: tuple[float, ...],
+    episodes: int = 32,
+    duration_s: float = 20.0,
+    seed: int = 12345,
+    speed_tolerance: float = 0.25,
+    env_overrides: dict | None = None,
+) -> dict:
     """Run `episodes` unassisted episodes of `duration_s` at a fixed command; return the metrics."""
     fixed = replace(fixed_command_task(task, command), episode_length_s=duration_s + 1.0)
     per_episode: list[dict[str, np.ndarray]] = []
     done_episodes = 0
     while done_episodes < episodes:
         n = min(MAX_BATCH, episodes - done_episodes)
-        env = SpotterEnv(robot, fixed, EnvConfig(num_envs=n, seed=seed + done_episodes, **(env_overrides or {})),
-                         assist=AssistConfig(mode="none"))
+        env = SpotterEnv(
+            robot,
+            fixed,
+            EnvConfig(num_envs=n, seed=seed + done_episodes, **(env_overrides or {})),
+            assist=AssistConfig(mode="none"),
+        )
         per_episode.append(_rollout(policy, env, duration_s))
         done_episodes += n
     ep = {k: np.concatenate([b[k] for b in per_episode]) for k in per_episode[0]}
-    metrics = _walk_metrics(ep, command, duration_s, speed_tolerance) if task.name == "walk" else \
-        _jump_metrics(ep, task.name, command)
-    return metrics | {"skill": task.name, "robot": robot.name,
-                                                                        "episodes": int(episodes),
-                                                                        "duration_s": duration_s}
+    metrics = (
+        _walk_metrics(ep, command, duration_s, speed_tolerance)
+        if task.name == "walk"
+        else _jump_metrics(ep, task.name, command)
+    )
+    return metrics | {"skill": task.name, "robot": robot.name, "episodes": int(episodes), "duration_s": duration_s}
 
 
 def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np.ndarray]:
@@ -70,7 +86,7 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
     obs = env.get_observations()
     with torch.inference_mode():
         for k in range(steps):
-            actions = policy(obs)[:, :env.num_actions]
+            actions = policy(obs)[:, : env.num_actions]
             prev_contact = env.state.foot_contact
             obs, _, done, extras = env.step(actions)
             s = env.state  # note: for an env that just ended, this is already its reset state
@@ -101,16 +117,26 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
             alive &= ~ended
     survived = fall_time >= duration_s
     time_up = np.where(survived, duration_s, fall_time)
-    return {"survived": survived, "time": time_up, "dx": end_xy[:, 0] - start_xy[:, 0],
-            "dy": end_xy[:, 1] - start_xy[:, 1], "path": path, "yaw": yaw,
-            "slip": slip_sum / np.maximum(contact_steps, 1), "switches": switches,
-            "single": single / np.maximum(1, time_up / dt), "double": double / np.maximum(1, time_up / dt),
-            "flight": flight / np.maximum(1, time_up / dt), "flights": flights, "apex": apex,
-            "yaw_in_air": yaw_air, "since_landing": since_landing}
+    return {
+        "survived": survived,
+        "time": time_up,
+        "dx": end_xy[:, 0] - start_xy[:, 0],
+        "dy": end_xy[:, 1] - start_xy[:, 1],
+        "path": path,
+        "yaw": yaw,
+        "slip": slip_sum / np.maximum(contact_steps, 1),
+        "switches": switches,
+        "single": single / np.maximum(1, time_up / dt),
+        "double": double / np.maximum(1, time_up / dt),
+        "flight": flight / np.maximum(1, time_up / dt),
+        "flights": flights,
+        "apex": apex,
+        "yaw_in_air": yaw_air,
+        "since_landing": since_landing,
+    }
 
 
-def _walk_metrics(ep: dict[str, np.ndarray], command: tuple[float, ...], duration_s: float,
-                  tol: float) -> dict:
+def _walk_metrics(ep: dict[str, np.ndarray], command: tuple[float, ...], duration_s: float, tol: float) -> dict:
     vx_cmd, vy_cmd, wz_cmd = (list(command) + [0.0, 0.0, 0.0])[:3]
     t = np.maximum(ep["time"], 1e-6)
     speed = ep["dx"] / t  # net forward speed [m/s]
@@ -145,8 +171,13 @@ def _walk_metrics(ep: dict[str, np.ndarray], command: tuple[float, ...], duratio
     }
 
 
-def _jump_metrics(ep: dict[str, np.ndarray], skill: str, command: tuple[float, ...],
-                  yaw_tolerance: float = np.radians(20.0), stand_after_s: float = 2.0) -> dict:
+def _jump_metrics(
+    ep: dict[str, np.ndarray],
+    skill: str,
+    command: tuple[float, ...],
+    yaw_tolerance: float = np.radians(20.0),
+    stand_after_s: float = 2.0,
+) -> dict:
     """Jump: success = a flight with apex rise within 50 % of the command, then standing >= 2 s after landing.
     Spin jumps: success = a flight, landed yaw within 20 degrees of the command, standing >= 2 s after."""
     surv = ep["survived"]
@@ -154,10 +185,15 @@ def _jump_metrics(ep: dict[str, np.ndarray], skill: str, command: tuple[float, .
     stood = surv & (ep["since_landing"] >= stand_after_s)
     rise_cmd = float(command[0])
     apex_ok = np.abs(ep["apex"] - rise_cmd) <= 0.5 * rise_cmd
-    out = {"command": [float(c) for c in command], "fall_rate": float(1.0 - surv.mean()),
-           "flight_rate": float(flew.mean()), "apex_rise_mean_m": float(ep["apex"][flew].mean()) if flew.any()
-           else 0.0, "apex_rise_cmd_m": rise_cmd, "flights_mean": float(ep["flights"].mean()),
-           "mean_survival_s": float(ep["time"].mean())}
+    out = {
+        "command": [float(c) for c in command],
+        "fall_rate": float(1.0 - surv.mean()),
+        "flight_rate": float(flew.mean()),
+        "apex_rise_mean_m": float(ep["apex"][flew].mean()) if flew.any() else 0.0,
+        "apex_rise_cmd_m": rise_cmd,
+        "flights_mean": float(ep["flights"].mean()),
+        "mean_survival_s": float(ep["time"].mean()),
+    }
     if skill == "jump":
         success = flew & apex_ok & stood
     else:
@@ -165,7 +201,10 @@ def _jump_metrics(ep: dict[str, np.ndarray], skill: str, command: tuple[float, .
         target = turn * (np.maximum(ep["flights"], 1) if skill == "spin_jump_continuous" else 1.0)
         yaw_err = np.abs(ep["yaw_in_air"] - target)
         success = flew & (yaw_err <= yaw_tolerance) & stood
-        out |= {"turn_cmd_rad": turn, "landed_yaw_error_deg": float(np.degrees(yaw_err[flew].mean()))
-                if flew.any() else None, "yaw_in_air_mean_deg": float(np.degrees(ep["yaw_in_air"].mean()))}
+        out |= {
+            "turn_cmd_rad": turn,
+            "landed_yaw_error_deg": float(np.degrees(yaw_err[flew].mean())) if flew.any() else None,
+            "yaw_in_air_mean_deg": float(np.degrees(ep["yaw_in_air"].mean())),
+        }
     out["success_rate"] = float(success.mean())
     return out

@@ -28,16 +28,23 @@ def policy_metadata(p: LoadedPolicy) -> dict:
         "lock_joints": list(cfg.lock_joints),
         "joint_names": list(robot.joint_names),
         "action_joints": [robot.joint_names[i] for i in env.action_index],
-        "kp": robot.kp.tolist(), "kd": robot.kd.tolist(),
+        "kp": robot.kp.tolist(),
+        "kd": robot.kd.tolist(),
         "default_pose": robot.home_joint_pos.tolist(),
         "joint_range": robot.joint_range.tolist(),
-        "torque_limit": robot.torque_limit.tolist(), "velocity_limit": robot.velocity_limit.tolist(),
-        "action_scale": task.action_scale, "action_clip": env.env_cfg.action_clip,
+        "torque_limit": robot.torque_limit.tolist(),
+        "velocity_limit": robot.velocity_limit.tolist(),
+        "action_scale": task.action_scale,
+        "action_clip": env.env_cfg.action_clip,
         "obs_layout": [{"name": n, "size": s, "scale": sc} for n, s, sc in env.observation_layout()],
         "obs_scales": dict(env.env_cfg.obs_scales),
-        "command_names": list(task.command_names), "command_scale": env.command_scale.tolist(),
-        "command_low": list(task.command_low), "command_high": list(task.command_high),
-        "control_dt": env.dt, "physics_dt": float(robot.model.opt.timestep), "substeps": robot.config.substeps,
+        "command_names": list(task.command_names),
+        "command_scale": env.command_scale.tolist(),
+        "command_low": list(task.command_low),
+        "command_high": list(task.command_high),
+        "control_dt": env.dt,
+        "physics_dt": float(robot.model.opt.timestep),
+        "substeps": robot.config.substeps,
         "eval_command": list(p.infos.get("eval_command") or []),
     }
 
@@ -63,13 +70,25 @@ def export_onnx(run_or_checkpoint: str, out: str | None = None) -> Path:
 
     module = JointPolicy().eval()
     obs_dim = sum(size for _, size, _ in p.env.observation_layout())
-    path = Path(out) if out else p.path.parent.parent / "policy.onnx" if p.path.parent.name == "checkpoints" \
+    path = (
+        Path(out)
+        if out
+        else p.path.parent.parent / "policy.onnx"
+        if p.path.parent.name == "checkpoints"
         else p.path.with_suffix(".onnx")
+    )
     tmp = path.with_name(path.name + ".tmp")
     with torch.no_grad():
-        torch.onnx.export(module, (torch.zeros(1, obs_dim),), str(tmp), input_names=["obs"],
-                          output_names=["actions"], dynamic_axes={"obs": {0: "batch"}, "actions": {0: "batch"}},
-                          opset_version=18, dynamo=False)
+        torch.onnx.export(
+            module,
+            (torch.zeros(1, obs_dim),),
+            str(tmp),
+            input_names=["obs"],
+            output_names=["actions"],
+            dynamic_axes={"obs": {0: "batch"}, "actions": {0: "batch"}},
+            opset_version=18,
+            dynamo=False,
+        )
     proto = onnx.load(str(tmp))
     entry = proto.metadata_props.add()
     entry.key, entry.value = METADATA_KEY, json.dumps(policy_metadata(p))
@@ -85,7 +104,9 @@ def torch_actions(run_or_checkpoint: str, obs: np.ndarray) -> np.ndarray:
 
     p = load_policy(run_or_checkpoint)
     critic_dim = p.env.get_observations()["critic"].shape[1]
-    td = TensorDict({"policy": torch.as_tensor(obs, dtype=torch.float32),
-                     "critic": torch.zeros(len(obs), critic_dim)}, batch_size=[len(obs)])
+    td = TensorDict(
+        {"policy": torch.as_tensor(obs, dtype=torch.float32), "critic": torch.zeros(len(obs), critic_dim)},
+        batch_size=[len(obs)],
+    )
     with torch.no_grad():
-        return p(td)[:, :p.env.num_joint_actions].numpy()
+        return p(td)[:, : p.env.num_joint_actions].numpy()

@@ -55,42 +55,92 @@ def _copy_with_timestep(model: mujoco.MjModel, dt: float) -> mujoco.MjModel:
     return out
 
 
-def play(policy: str, episodes: int = 1, duration_s: float = 20.0, command: tuple[float, ...] | None = None,
-         sim_dt: float | None = None, latency: int = 0, video: str | None = None, viewer: bool = False,
-         seed: int = 0) -> dict:
+def play(
+    policy: str,
+    episodes: int = 1,
+    duration_s: float = 20.0,
+    command: tuple[float, ...] | None = None,
+    sim_dt: float | None = None,
+    latency: int = 0,
+    video: str | None = None,
+    viewer: bool = False,
+    seed: int = 0,
+) -> dict:
     onnx_path = resolve_policy(policy)
     runner = PolicyRunner(onnx_path)
     meta = runner.meta
     robot, substeps = sim_robot(meta, sim_dt)
     command = tuple(command) if command else tuple(meta.get("eval_command") or [0.0] * len(meta["command_names"]))
     if len(command) != len(meta["command_names"]):
-        raise SpotterError(f"{meta['skill']} takes {len(meta['command_names'])} command values "
-                           f"({', '.join(meta['command_names'])}), got {len(command)}")
+        raise SpotterError(
+            f"{meta['skill']} takes {len(meta['command_names'])} command values "
+            f"({', '.join(meta['command_names'])}), got {len(command)}"
+        )
     if latency < 0:
         raise SpotterError(f"--latency must be >= 0 control steps, got {latency}")
-    rows = [_episode(runner, robot, substeps, command, duration_s, latency, video if k == 0 else None,
-                     viewer and k == 0, seed + k) for k in range(episodes)]
+    rows = [
+        _episode(
+            runner,
+            robot,
+            substeps,
+            command,
+            duration_s,
+            latency,
+            video if k == 0 else None,
+            viewer and k == 0,
+            seed + k,
+        )
+        for k in range(episodes)
+    ]
     ep = {key: np.array([r[key] for r in rows]) for key in rows[0]}
     if meta["skill"] == "walk":
         metrics = _walk_metrics(ep, command, duration_s, 0.25)
     else:  # flights are not tracked in the replay loop: jump success comes from `spotter eval`
-        metrics = {"command": list(command), "fall_rate": float(1.0 - ep["survived"].mean()),
-                   "mean_survival_s": float(ep["time"].mean())}
-    return metrics | {"skill": meta["skill"], "robot": meta["robot"], "episodes": episodes, "duration_s": duration_s,
-                      "policy": str(onnx_path), "physics_dt": float(robot.model.opt.timestep),
-                      "substeps": substeps, "latency_steps": latency}
+        metrics = {
+            "command": list(command),
+            "fall_rate": float(1.0 - ep["survived"].mean()),
+            "mean_survival_s": float(ep["time"].mean()),
+        }
+    return metrics | {
+        "skill": meta["skill"],
+        "robot": meta["robot"],
+        "episodes": episodes,
+        "duration_s": duration_s,
+        "policy": str(onnx_path),
+        "physics_dt": float(robot.model.opt.timestep),
+        "substeps": substeps,
+        "latency_steps": latency,
+    }
 
 
-def _episode(runner: PolicyRunner, robot: Robot, substeps: int, command: tuple[float, ...], duration_s: float,
-             latency: int, video: str | None, viewer: bool, seed: int) -> dict:
+def _episode(
+    runner: PolicyRunner,
+    robot: Robot,
+    substeps: int,
+    command: tuple[float, ...],
+    duration_s: float,
+    latency: int,
+    video: str | None,
+    viewer: bool,
+    seed: int,
+) -> dict:
     m = robot.model
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)
     mujoco.mj_forward(m, d)
     runner.reset()
-    sens = {name: robot.sensor(name) for name in ("torso_quat", "torso_gyro", "foot_left_contacts",
-                                                  "foot_right_contacts", "robot_contacts", "foot_left_linvel",
-                                                  "foot_right_linvel")}
+    sens = {
+        name: robot.sensor(name)
+        for name in (
+            "torso_quat",
+            "torso_gyro",
+            "foot_left_contacts",
+            "foot_right_contacts",
+            "robot_contacts",
+            "foot_left_linvel",
+            "foot_right_linvel",
+        )
+    }
     slip, contact_steps = 0.0, 0
     control_dt = substeps * m.opt.timestep
     max_step = robot.velocity_limit * control_dt
@@ -117,16 +167,22 @@ def _episode(runner: PolicyRunner, robot: Robot, substeps: int, command: tuple[f
     fell_at = None
     try:
         for k in range(steps):
-            desired = runner.act(d.sensordata[sens["torso_gyro"]], d.sensordata[sens["torso_quat"]],
-                                 d.qpos[robot.qpos_adr], d.qvel[robot.dof_adr], command)
+            desired = runner.act(
+                d.sensordata[sens["torso_gyro"]],
+                d.sensordata[sens["torso_quat"]],
+                d.qpos[robot.qpos_adr],
+                d.qvel[robot.dof_adr],
+                command,
+            )
             pending.append(desired)
             target = servo_slew(target, pending.pop(0), max_step)
             d.ctrl[:] = target
             for _ in range(substeps):
                 mujoco.mj_step(m, d)
             mujoco.mj_forward(m, d)
-            contact = np.array([d.sensordata[sens["foot_left_contacts"]][0] > 0,
-                                d.sensordata[sens["foot_right_contacts"]][0] > 0])
+            contact = np.array(
+                [d.sensordata[sens["foot_left_contacts"]][0] > 0, d.sensordata[sens["foot_right_contacts"]][0] > 0]
+            )
             foot_count = d.sensordata[sens["foot_left_contacts"]][0] + d.sensordata[sens["foot_right_contacts"]][0]
             nonfoot = d.sensordata[sens["robot_contacts"]][0] > foot_count
             for side, on in zip(("left", "right"), contact):
@@ -162,12 +218,19 @@ def _episode(runner: PolicyRunner, robot: Robot, substeps: int, command: tuple[f
     t = fell_at if fell_at is not None else duration_s
     w, x, y, z = d.qpos[3:7]
     steps_done = max(1.0, t / control_dt)
-    return {"survived": fell_at is None, "time": t, "dx": float(d.qpos[0] - start[0]),
-            "dy": float(d.qpos[1] - start[1]), "path": path,
-            "yaw": float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))),
-            "slip": slip / max(contact_steps, 1),
-            "switches": switches, "single": single / steps_done, "double": double / steps_done,
-            "flight": flight / steps_done}
+    return {
+        "survived": fell_at is None,
+        "time": t,
+        "dx": float(d.qpos[0] - start[0]),
+        "dy": float(d.qpos[1] - start[1]),
+        "path": path,
+        "yaw": float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))),
+        "slip": slip / max(contact_steps, 1),
+        "switches": switches,
+        "single": single / steps_done,
+        "double": double / steps_done,
+        "flight": flight / steps_done,
+    }
 
 
 def write_video(frames: list[np.ndarray], path: str, fps: int) -> Path:

@@ -49,8 +49,7 @@ def plot_assist_trend(rows: list[dict], out: Path, threshold: float = 0.10, titl
     fig, ax = plt.subplots(figsize=(8, 4))
     ax.plot(it, [r["Curriculum/assist_left_over_mg"] for r in rows], label="|F_T[0:3]| / mg (left point)")
     ax.plot(it, [r["Curriculum/assist_right_over_mg"] for r in rows], label="|F_T[3:6]| / mg (right point)")
-    ax.plot(it, [r["Curriculum/level"] * 0.5 for r in rows], "--", color="grey", lw=1,
-            label="cap on each force / mg")
+    ax.plot(it, [r["Curriculum/level"] * 0.5 for r in rows], "--", color="grey", lw=1, label="cap on each force / mg")
     ax.axhline(threshold, color="red", lw=1, ls=":", label=f"{threshold:.0%} of the weight")
     for k, (x, stage) in enumerate(stage_switches(rows)):
         ax.axvline(x, color="black", lw=1)
@@ -73,8 +72,11 @@ def plot_learning_curves(rows: list[dict], evals: list[dict], out: Path, title: 
     ax.set_title("episode length at reset [s]")
     ax = axes[1, 0]
     ax.plot(steps, [r.get("Curriculum/tracking", float("nan")) for r in rows], label="command tracking (1 = exact)")
-    ax.plot(steps, [r.get("Curriculum/unassisted_survival", float("nan")) for r in rows],
-            label="unassisted survival (training envs)")
+    ax.plot(
+        steps,
+        [r.get("Curriculum/unassisted_survival", float("nan")) for r in rows],
+        label="unassisted survival (training envs)",
+    )
     ax.legend(fontsize=8)
     ax.set_title("curriculum statistics")
     ax = axes[1, 1]
@@ -105,5 +107,7 @@ def plot_run(run: Path) -> list[Path]:
     if config.is_file():
         threshold = json.loads(config.read_text())["curriculum"]["threshold"]
     title = run.name
-    return [plot_assist_trend(rows, run / "plots" / "assist_trend.png", threshold, title),
-            plot_learning_curves(rows, evals, run / "plots" / "learning_curves.png", title)]
+    return [
+        plot_assist_trend(rows, run / "plots" / "assist_trend.png", threshold, title),
+        plot_learning_curves(rows, evals, run / "plots" / "learning_curves.png", title),
+    ]

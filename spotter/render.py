@@ -20,8 +20,14 @@ def _camera(robot_height: float, lookat: np.ndarray) -> mujoco.MjvCamera:
     return cam
 
 
-def render_frame(model: mujoco.MjModel, data: mujoco.MjData, robot_height: float, width: int = 640,
-                 height: int = 480, renderer: mujoco.Renderer | None = None) -> np.ndarray:
+def render_frame(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    robot_height: float,
+    width: int = 640,
+    height: int = 480,
+    renderer: mujoco.Renderer | None = None,
+) -> np.ndarray:
     """One RGB frame (H, W, 3) uint8 of the robot, camera centred on its root body."""
     own = renderer is None
     if own:
@@ -42,8 +48,10 @@ def open_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Rend
     try:
         return mujoco.Renderer(model, height=height, width=width)
     except Exception as err:  # no GL library: say what to install
-        raise SpotterError(f"offscreen rendering unavailable ({str(err).splitlines()[0]}); install Debian's "
-                           "libosmesa6 (apt-get install libosmesa6) and set MUJOCO_GL=osmesa") from None
+        raise SpotterError(
+            f"offscreen rendering unavailable ({str(err).splitlines()[0]}); install Debian's "
+            "libosmesa6 (apt-get install libosmesa6) and set MUJOCO_GL=osmesa"
+        ) from None
 
 
 def save_png(image: np.ndarray, path: str | Path) -> Path:

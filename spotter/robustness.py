@@ -71,8 +71,7 @@ class RobustnessConfig:
     @staticmethod
     def seed_defaults() -> "RobustnessConfig":
         """Everything on, with the seed's figures."""
-        return RobustnessConfig(NoiseConfig(enabled=True), PushConfig(enabled=True),
-                                RandomizationConfig(enabled=True))
+        return RobustnessConfig(NoiseConfig(enabled=True), PushConfig(enabled=True), RandomizationConfig(enabled=True))
 
     @staticmethod
     def from_dict(d: dict | None) -> "RobustnessConfig":
@@ -180,17 +179,37 @@ class DomainRandomization:
         model, b = env.robot.model, env.sim.batch
         nominal = load_nominal(cfg.nominal_file)
         # each range is centred on the parameter file's nominal value, else on its own middle
-        self.center = {k: float(nominal.get(k, 0.5 * sum(getattr(cfg, k))))
-                       for k in ("friction", *self.SCALED, "frictionloss", "latency_steps")}
-        self.base = {"mass": model.body_mass.copy(), "ipos": model.body_ipos.copy(),
-                     "inertia": model.body_inertia.copy(), "damping": model.dof_damping.copy(),
-                     "armature": model.dof_armature.copy(), "gainprm": model.actuator_gainprm.copy(),
-                     "biasprm": model.actuator_biasprm.copy(), "forcerange": model.actuator_forcerange.copy(),
-                     "friction": model.geom_friction.copy()}
+        self.center = {
+            k: float(nominal.get(k, 0.5 * sum(getattr(cfg, k))))
+            for k in ("friction", *self.SCALED, "frictionloss", "latency_steps")
+        }
+        self.base = {
+            "mass": model.body_mass.copy(),
+            "ipos": model.body_ipos.copy(),
+            "inertia": model.body_inertia.copy(),
+            "damping": model.dof_damping.copy(),
+            "armature": model.dof_armature.copy(),
+            "gainprm": model.actuator_gainprm.copy(),
+            "biasprm": model.actuator_biasprm.copy(),
+            "forcerange": model.actuator_forcerange.copy(),
+            "friction": model.geom_friction.copy(),
+        }
         self.robot_geoms = np.flatnonzero(model.geom_bodyid != 0)
-        self.fields = {name: b.expand(name) for name in (
-            "body_mass", "body_ipos", "body_inertia", "dof_damping", "dof_frictionloss", "dof_armature",
-            "actuator_gainprm", "actuator_biasprm", "actuator_forcerange", "geom_friction")}
+        self.fields = {
+            name: b.expand(name)
+            for name in (
+                "body_mass",
+                "body_ipos",
+                "body_inertia",
+                "dof_damping",
+                "dof_frictionloss",
+                "dof_armature",
+                "actuator_gainprm",
+                "actuator_biasprm",
+                "actuator_forcerange",
+                "geom_friction",
+            )
+        }
         n = env.num_envs
         self.values = {k: np.ones(n) for k in ("friction", *self.SCALED, "frictionloss")}
         self.latency = np.zeros(n, dtype=np.int64)
@@ -228,8 +247,9 @@ class DomainRandomization:
         f["actuator_forcerange"][ids] = base["forcerange"] * v["strength_scale"][:, None, None]
         lo, hi = c.latency_steps
         center = self.center["latency_steps"]
-        self.latency[ids] = np.clip(np.rint(center + self.rng.uniform(-0.5 * (hi - lo), 0.5 * (hi - lo), n)
-                                            ).astype(np.int64), lo, hi)
+        self.latency[ids] = np.clip(
+            np.rint(center + self.rng.uniform(-0.5 * (hi - lo), 0.5 * (hi - lo), n)).astype(np.int64), lo, hi
+        )
         # masses, inertias and armature feed derived quantities (subtree masses, dof_invweight0, ...)
         self.env.sim.batch.set_const(ids)
 
@@ -283,8 +303,9 @@ class Robustness:
 
 
 def summarize(cfg: RobustnessConfig) -> str:
-    on = [name for name, part in (("noise", cfg.noise), ("pushes", cfg.pushes), ("randomization",
-                                                                                 cfg.randomization)) if part.enabled]
+    on = [
+        name
+        for name, part in (("noise", cfg.noise), ("pushes", cfg.pushes), ("randomization", cfg.randomization))
+        if part.enabled
+    ]
     return ", ".join(on) if on else "off"
-
-

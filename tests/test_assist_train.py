@@ -1,7 +1,6 @@
 """Assistive forces at the right points, and training, resume, eval and plot end to end on the CPU."""
 
 import json
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -27,11 +26,13 @@ def test_full_weight_holds_the_robot_up_in_the_air(robots):
     action = torch.zeros(2, env.num_actions)
     action[:, env.num_joint_actions + 2] = 50.0  # tanh -> 1: each point lifts beta m g = 0.5 m g
     action[:, env.num_joint_actions + 5] = 50.0
-    action[1, env.num_joint_actions:] = 0.0  # env 1 unassisted: falls
+    action[1, env.num_joint_actions :] = 0.0  # env 1 unassisted: falls
     z0 = env.sim.qpos[:, 2].copy()
     for _ in range(10):
         env.step(action)
-    np.testing.assert_allclose(env.assist_force[0].sum(axis=0), [0, 0, robot.weight], rtol=1e-3)  # tanh(5) at the action clip
+    np.testing.assert_allclose(
+        env.assist_force[0].sum(axis=0), [0, 0, robot.weight], rtol=1e-3
+    )  # tanh(5) at the action clip
     assert abs(env.sim.qpos[0, 2] - z0[0]) < 0.01  # held: well under the 0.5 g t^2 = 0.02 m drop of a free fall
     assert env.sim.qpos[1, 2] < z0[1] - 0.02 or bool(env.state.foot_contact[1].any())
     # the force acts at the assist sites: xfrc_applied holds F and (site - com) x F on the torso
@@ -69,8 +70,25 @@ def test_pd_assistant_lifts_a_sagging_robot(robots):
 
 
 def _train(tmp_path: Path, name: str, iterations: int, assist: str = "learned") -> Path:
-    code = main(["train", "--iterations", str(iterations), "--num-envs", "8", "--eval-every", "2",
-                 "--eval-episodes", "2", "--assist", assist, "--runs", str(tmp_path), "--name", name])
+    code = main(
+        [
+            "train",
+            "--iterations",
+            str(iterations),
+            "--num-envs",
+            "8",
+            "--eval-every",
+            "2",
+            "--eval-episodes",
+            "2",
+            "--assist",
+            assist,
+            "--runs",
+            str(tmp_path),
+            "--name",
+            name,
+        ]
+    )
     assert code == 0
     return tmp_path / name
 
@@ -82,8 +100,12 @@ def test_two_iteration_training_run_and_resume_keeps_stage(tmp_path):
     assert list((run / "tb").iterdir())
     rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
     assert [r["iteration"] for r in rows] == [1, 2]
-    assert {"Curriculum/stage", "Curriculum/assist_left_over_mg", "Perf/steps_per_s",
-            "Episode_Reward/command_tracking"} <= set(rows[0]) or "Curriculum/stage" in rows[0]
+    assert {
+        "Curriculum/stage",
+        "Curriculum/assist_left_over_mg",
+        "Perf/steps_per_s",
+        "Episode_Reward/command_tracking",
+    } <= set(rows[0]) or "Curriculum/stage" in rows[0]
     data = torch.load(run / "checkpoints" / "latest.pt", weights_only=False)
     cur = data["infos"]["curriculum"]["state"]
     cur["stage"], cur["stage_start"], cur["level"] = 2, 2, 0.7  # as if Stage 2 had begun
@@ -107,15 +129,18 @@ def test_plain_ppo_eval_and_plot(tmp_path, capsys):
     assert (run / "plots" / "learning_curves.png").stat().st_size > 1000
 
 
-@pytest.mark.parametrize("argv", [
-    ["train", "--num-envs", "0"],
-    ["train", "--threshold", "1.5"],
-    ["train", "--robot", "nobody", "--iterations", "1"],
-    ["train", "--skill", "fly", "--iterations", "1"],
-    ["eval", "/no/such/run"],
-    ["eval", "/no/such/run", "--command", "fast"],
-    ["plot", "/no/such/run"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["train", "--num-envs", "0"],
+        ["train", "--threshold", "1.5"],
+        ["train", "--robot", "nobody", "--iterations", "1"],
+        ["train", "--skill", "fly", "--iterations", "1"],
+        ["eval", "/no/such/run"],
+        ["eval", "/no/such/run", "--command", "fast"],
+        ["plot", "/no/such/run"],
+    ],
+)
 def test_bad_cli_values_exit_2(argv, capsys, tmp_path):
     try:
         code = main(argv + ["--runs", str(tmp_path)] if argv[0] == "train" else argv)

@@ -2,14 +2,30 @@
 
 from spotter.assist.curriculum import Curriculum, CurriculumConfig, IterationStats
 
-CFG = CurriculumConfig(stage1_min_iterations=3, stage1_max_iterations=10, entry_survival=0.8, entry_tracking=0.4,
-                       ramp_iterations=4, stage2_max_iterations=20, threshold=0.1, stage3_survival=0.6,
-                       stage1_penalty=0.5, penalty_max=4.0, level_floor=0.1, handover_max=0.8)
+CFG = CurriculumConfig(
+    stage1_min_iterations=3,
+    stage1_max_iterations=10,
+    entry_survival=0.8,
+    entry_tracking=0.4,
+    ramp_iterations=4,
+    stage2_max_iterations=20,
+    threshold=0.1,
+    stage3_survival=0.6,
+    stage1_penalty=0.5,
+    penalty_max=4.0,
+    level_floor=0.1,
+    handover_max=0.8,
+)
 
 
 def stats(assist=(0.3, 0.3), survival=0.9, unassisted=None, tracking=0.5, unassisted_tracking=0.5):
-    return IterationStats(assist=assist, assisted_survival=survival, unassisted_survival=unassisted,
-                          tracking=tracking, unassisted_tracking=unassisted_tracking)
+    return IterationStats(
+        assist=assist,
+        assisted_survival=survival,
+        unassisted_survival=unassisted,
+        tracking=tracking,
+        unassisted_tracking=unassisted_tracking,
+    )
 
 
 def test_stage1_waits_for_minimum_then_enters_stage2_by_criterion():

@@ -13,8 +13,10 @@ from spotter.cli import main
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     runs = tmp_path_factory.mktemp("runs")
-    assert main(["train", "--iterations", "2", "--num-envs", "8", "--eval-every", "0", "--runs", str(runs),
-                 "--name", "p"]) == 0
+    assert (
+        main(["train", "--iterations", "2", "--num-envs", "8", "--eval-every", "0", "--runs", str(runs), "--name", "p"])
+        == 0
+    )
     run = runs / "p"
     assert main(["export", str(run)]) == 0
     return run
@@ -30,8 +32,19 @@ def test_onnx_matches_pytorch_on_random_observations(trained):
     obs = np.random.default_rng(0).normal(size=(1000, obs_dim)).astype(np.float32)
     np.testing.assert_allclose(runner.actions(obs), torch_actions(str(trained), obs), atol=1e-5)
     assert runner.actions(obs).shape == (1000, len(meta["action_joints"]))  # joint outputs only, no assistance
-    for key in ("robot", "joint_names", "kp", "kd", "default_pose", "action_scale", "obs_layout", "control_dt",
-                "physics_dt", "skill", "command_names"):
+    for key in (
+        "robot",
+        "joint_names",
+        "kp",
+        "kd",
+        "default_pose",
+        "action_scale",
+        "obs_layout",
+        "control_dt",
+        "physics_dt",
+        "skill",
+        "command_names",
+    ):
         assert key in meta, key
 
 
@@ -58,7 +71,7 @@ def test_runner_works_without_pytorch(trained):
 import sys
 sys.modules["torch"] = None  # any import of PyTorch fails
 from spotter.deploy import PolicyRunner
-r = PolicyRunner({str(trained / 'policy.onnx')!r})
+r = PolicyRunner({str(trained / "policy.onnx")!r})
 n = len(r.joint_names)
 t = r.act([0, 0, 0], [1, 0, 0, 0], r.home, [0.0] * n, [0.15, 0, 0])
 assert t.shape == (n,) and "torch" not in [m for m in sys.modules if sys.modules[m] is not None]
@@ -71,8 +84,12 @@ print("ok")
 
 def test_play_json_halved_dt_latency_and_video(trained, tmp_path, capsys):
     capsys.readouterr()
-    assert main(["play", str(trained / "policy.onnx"), "--duration", "1", "--sim-dt", "0.0025", "--latency", "1",
-                 "--json"]) == 0
+    assert (
+        main(
+            ["play", str(trained / "policy.onnx"), "--duration", "1", "--sim-dt", "0.0025", "--latency", "1", "--json"]
+        )
+        == 0
+    )
     result = json.loads(capsys.readouterr().out)
     assert result["substeps"] == 8 and result["physics_dt"] == 0.0025 and result["latency_steps"] == 1
     assert {"fall_rate", "success_rate", "speed_mean", "episodes"} <= set(result)

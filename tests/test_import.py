@@ -71,8 +71,15 @@ def test_config_names_and_unknown_body(tmp_path):
     path = tmp_path / "tiny.xml"
     path.write_text(TINY_BIPED)
     cfg = tmp_path / "cfg.json"
-    cfg.write_text(json.dumps({"torso": "base_link", "feet": ["left_foot", "right_foot"],
-                               "actuators": {"knee": {"kp": 7.0, "torque": 3.0}}}))
+    cfg.write_text(
+        json.dumps(
+            {
+                "torso": "base_link",
+                "feet": ["left_foot", "right_foot"],
+                "actuators": {"knee": {"kp": 7.0, "torque": 3.0}},
+            }
+        )
+    )
     r = load_robot(str(path), config_path=str(cfg))
     assert r.kp[r.joint_names.index("left_knee")] == 7.0
     cfg.write_text(json.dumps({"feet": ["left_foot", "no_such_body"]}))
@@ -80,12 +87,15 @@ def test_config_names_and_unknown_body(tmp_path):
         load_robot(str(path), config_path=str(cfg))
 
 
-@pytest.mark.parametrize("content, message", [
-    (None, "not found"),
-    ("<mujoco><worldbody>", "malformed XML"),
-    ("<robot name='x'><link name='a'/></robot>", "foot"),
-    ("<html/>", "neither MJCF"),
-])
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        (None, "not found"),
+        ("<mujoco><worldbody>", "malformed XML"),
+        ("<robot name='x'><link name='a'/></robot>", "foot"),
+        ("<html/>", "neither MJCF"),
+    ],
+)
 def test_bad_files_give_one_line_errors(tmp_path, capsys, content, message):
     path = tmp_path / "bad.xml"
     if content is not None:

@@ -31,9 +31,17 @@ SCALE = RobotScale(weight=20.0, leg_length=0.2, height=0.33, base_height=0.2)
 
 
 def ctx(state, n=2, nu=3, **kw):
-    base = dict(state=state, prev_foot_contact=np.ones((n, 2), dtype=bool), target=np.zeros((n, nu)),
-                prev_target=np.zeros((n, nu)), command=np.zeros((n, 3)), command_scale=np.array([0.2, 0.06, 0.5]),
-                assist_force=np.zeros((n, 2, 3)), scale=SCALE, dt=0.02)
+    base = dict(
+        state=state,
+        prev_foot_contact=np.ones((n, 2), dtype=bool),
+        target=np.zeros((n, nu)),
+        prev_target=np.zeros((n, nu)),
+        command=np.zeros((n, 3)),
+        command_scale=np.array([0.2, 0.06, 0.5]),
+        assist_force=np.zeros((n, 2, 3)),
+        scale=SCALE,
+        dt=0.02,
+    )
     base.update(kw)
     return RewardContext(**base)
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from spotter.robustness import (DEG, NoiseConfig, PushConfig, RandomizationConfig, RobustnessConfig)
+from spotter.robustness import DEG, NoiseConfig, PushConfig, RandomizationConfig, RobustnessConfig
 from spotter.sim.env import EnvConfig, SpotterEnv
 from spotter.skills import make_task
 
@@ -39,7 +39,9 @@ def test_initial_joint_noise(robots):
     robot = robots["kxr"]
     env = env_with(robot, n=256, noise=NoiseConfig(enabled=True, initial_joint_std=4 * DEG))
     q = env.sim.qpos[:, robot.qpos_adr] - robot.home_joint_pos
-    inside = (robot.home_joint_pos - robot.joint_range[:, 0] > 0.2) & (robot.joint_range[:, 1] - robot.home_joint_pos > 0.2)
+    inside = (robot.home_joint_pos - robot.joint_range[:, 0] > 0.2) & (
+        robot.joint_range[:, 1] - robot.home_joint_pos > 0.2
+    )
     assert abs(q[:, inside].std() / (4 * DEG) - 1.0) < 0.05
     assert abs(q[:, inside].mean()) < 0.005
 
@@ -55,8 +57,9 @@ def test_pushes_bodies_magnitude_and_gaps(robots):
         for i in active[:4]:
             body = pushes.target_bodies[pushes.target[i]]
             seen.add(int(body))
-            np.testing.assert_allclose(np.linalg.norm(env.sim.xfrc_applied[i, body, :3]), 0.15 * robot.weight,
-                                       rtol=1e-9)
+            np.testing.assert_allclose(
+                np.linalg.norm(env.sim.xfrc_applied[i, body, :3]), 0.15 * robot.weight, rtol=1e-9
+            )
     assert seen == {robot.pelvis_body, *robot.hand_bodies}
     gaps = np.array(pushes.gaps)
     assert len(gaps) > 300 and abs(gaps.mean() - 1.0) < 0.12

@@ -64,8 +64,10 @@ def assist_points(env: "SpotterEnv", points: str) -> tuple[np.ndarray, np.ndarra
     if points == "pelvis_torso":
         import mujoco
 
-        sites = [mujoco.mj_name2id(r.model, mujoco.mjtObj.mjOBJ_SITE, "imu"),
-                 mujoco.mj_name2id(r.model, mujoco.mjtObj.mjOBJ_SITE, "assist_left")]
+        sites = [
+            mujoco.mj_name2id(r.model, mujoco.mjtObj.mjOBJ_SITE, "imu"),
+            mujoco.mj_name2id(r.model, mujoco.mjtObj.mjOBJ_SITE, "assist_left"),
+        ]
         return np.array([r.torso_body, r.torso_body]), np.array(sites)
     raise ValueError(f"unknown assist points {points!r}")
 
@@ -117,8 +119,12 @@ class PDAssistant(_PointAssistant):
         """Each point: lift half the weight times the height error (PD), and push back over the hips by the tilt."""
         s, c = env.state, self.cfg
         scale = 0.1 * self.z_home  # [m] height error that asks for the full gain
-        lift = 0.5 * self.weight * (c.pd_height_gain * (self.z_home - s.torso_pos[:, 2])
-                                    - c.pd_damping * env.sim.qvel[:, 2]) / scale
+        lift = (
+            0.5
+            * self.weight
+            * (c.pd_height_gain * (self.z_home - s.torso_pos[:, 2]) - c.pd_damping * env.sim.qvel[:, 2])
+            / scale
+        )
         up = quat_z_axis(s.torso_quat)  # horizontal part = tilt direction
         f = np.empty((env.num_envs, 2, 3))
         f[:, :, 0] = (-0.5 * c.pd_tilt_gain * self.weight * up[:, 0])[:, None]

@@ -1,8 +1,8 @@
 """Robots: built-in humanoids generated from their facts, and import of a user's MJCF or URDF.
 
-    robot = load_robot("kxr")                          # built-in
-    robot = load_robot("kxr", lock=["l_knee"])         # the seed's asymmetric robot
-    robot = load_robot("my_robot.urdf", config_path="my_robot.json")   # a user's own file
+robot = load_robot("kxr")                          # built-in
+robot = load_robot("kxr", lock=["l_knee"])         # the seed's asymmetric robot
+robot = load_robot("my_robot.urdf", config_path="my_robot.json")   # a user's own file
 """
 
 from __future__ import annotations
@@ -27,17 +27,25 @@ DEFAULT_ROBOT = "kxr"
 def config_from_description(desc: RobotDescription) -> RobotConfig:
     joints = desc.joints()
     return RobotConfig(
-        name=desc.name, torso=desc.torso, pelvis=desc.pelvis, feet=desc.feet, hands=desc.hands,
+        name=desc.name,
+        torso=desc.torso,
+        pelvis=desc.pelvis,
+        feet=desc.feet,
+        hands=desc.hands,
         assist_points=desc.assist_points,
         actuators={j.name: ActuatorParams(j.kp, j.kd, j.torque, j.velocity, j.home) for j in joints},
         leg_joints=tuple(j.name for j in joints if j.group == "leg"),
-        timestep=desc.timestep, substeps=desc.substeps, foot_friction=desc.foot_friction,
+        timestep=desc.timestep,
+        substeps=desc.substeps,
+        foot_friction=desc.foot_friction,
     )
 
 
 def load_builtin(name: str, lock: list[str] | None = None) -> Robot:
     if name not in BUILTIN:
-        raise SpotterError(f"unknown robot {name!r}; built-in robots: {', '.join(BUILTIN)} (or give an .xml/.urdf path)")
+        raise SpotterError(
+            f"unknown robot {name!r}; built-in robots: {', '.join(BUILTIN)} (or give an .xml/.urdf path)"
+        )
     desc = BUILTIN[name]()
     return assemble(build_spec(desc), config_from_description(desc), lock=lock)
 

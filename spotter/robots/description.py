@@ -73,7 +73,7 @@ def mirror(name: str) -> str:
     """Left-side name to right-side name, for the usual prefixes (l_, left_, L)."""
     for left, right in (("left_", "right_"), ("l_", "r_"), ("L", "R")):
         if name.startswith(left):
-            return right + name[len(left):]
+            return right + name[len(left) :]
     raise ValueError(f"no left-side prefix in {name!r}")
 
 
@@ -98,8 +98,17 @@ def mirror_links(links: list[Link]) -> list[Link]:
             flips = abs(ax[1]) < 0.5
             lo, hi = joint.range
             joint = Joint(
-                mirror(joint.name), ax, (-hi, -lo) if flips else (lo, hi), joint.torque, joint.velocity,
-                joint.kp, joint.kd, joint.armature, joint.damping, -joint.home if flips else joint.home, joint.group,
+                mirror(joint.name),
+                ax,
+                (-hi, -lo) if flips else (lo, hi),
+                joint.torque,
+                joint.velocity,
+                joint.kp,
+                joint.kd,
+                joint.armature,
+                joint.damping,
+                -joint.home if flips else joint.home,
+                joint.group,
             )
         parent = link.parent
         if parent is not None:
@@ -107,6 +116,7 @@ def mirror_links(links: list[Link]) -> list[Link]:
                 parent = mirror(parent)
             except ValueError:
                 pass  # attached to a central body
-        out.append(Link(mirror(link.name), parent, flip_y(link.pos), link.mass,
-                        tuple(flip_geom(g) for g in link.geoms), joint))
+        out.append(
+            Link(mirror(link.name), parent, flip_y(link.pos), link.mass, tuple(flip_geom(g) for g in link.geoms), joint)
+        )
     return out

@@ -65,15 +65,19 @@ def clean_urdf(root: ET.Element, base: Path) -> tuple[str, list[str]]:
                 link.remove(col)
                 notes.append(f"dropped a collision mesh of link {link.get('name')!r}: {mesh.get('filename')} is absent")
     if visuals:
-        notes.append(f"dropped {visuals} visual elements (collision shapes are simulated; "
-                     f"{absent_meshes} of them name mesh files that are absent)")
+        notes.append(
+            f"dropped {visuals} visual elements (collision shapes are simulated; "
+            f"{absent_meshes} of them name mesh files that are absent)"
+        )
     for joint in root.findall("joint"):
         for end in ("parent", "child"):
             el = joint.find(end)
             target = None if el is None else el.get("link")
             if target not in links:
                 root.remove(joint)
-                notes.append(f"dropped joint {joint.get('name')!r}: its {end} link {target!r} is not defined in the file")
+                notes.append(
+                    f"dropped joint {joint.get('name')!r}: its {end} link {target!r} is not defined in the file"
+                )
                 break
     for tag in ("transmission", "gazebo"):
         for el in root.findall(tag):
@@ -104,8 +108,12 @@ def _mjcf_limits(spec: mujoco.MjSpec) -> dict[str, tuple[float, float]]:
         torque = 0.0
         if act.forcelimited != mujoco.mjtLimited.mjLIMITED_FALSE:
             torque = max(abs(act.forcerange[0]), abs(act.forcerange[1])) * gear
-        if torque == 0.0 and act.ctrllimited != mujoco.mjtLimited.mjLIMITED_FALSE \
-                and act.gaintype == mujoco.mjtGain.mjGAIN_FIXED and act.biastype == mujoco.mjtBias.mjBIAS_NONE:
+        if (
+            torque == 0.0
+            and act.ctrllimited != mujoco.mjtLimited.mjLIMITED_FALSE
+            and act.gaintype == mujoco.mjtGain.mjGAIN_FIXED
+            and act.biastype == mujoco.mjtBias.mjBIAS_NONE
+        ):
             torque = max(abs(act.ctrlrange[0]), abs(act.ctrlrange[1])) * gear * abs(act.gainprm[0])  # a motor
         if torque > 0:
             out[act.target] = (torque, 0.0)
@@ -117,8 +125,11 @@ def _mjcf_limits(spec: mujoco.MjSpec) -> dict[str, tuple[float, float]]:
 
 def _find(names: list[str], side: str | None, words: tuple[str, ...]) -> str | None:
     """The first name containing one of `words` (in order of preference), on the given side if any."""
-    side_pattern = {"left": r"(^|[_\-.])(l|left)([_\-.]|$)|^l(?=[A-Z_])|^left", "right":
-                    r"(^|[_\-.])(r|right)([_\-.]|$)|^r(?=[A-Z_])|^right", None: ""}[side]
+    side_pattern = {
+        "left": r"(^|[_\-.])(l|left)([_\-.]|$)|^l(?=[A-Z_])|^left",
+        "right": r"(^|[_\-.])(r|right)([_\-.]|$)|^r(?=[A-Z_])|^right",
+        None: "",
+    }[side]
     for word in words:
         for name in names:
             low = name.lower()
@@ -137,8 +148,9 @@ def _chain_joints(spec: mujoco.MjSpec, body_name: str, stop: str) -> list[str]:
     return out[::-1]
 
 
-def _resolve_config(spec: mujoco.MjSpec, user: dict, limits: dict[str, tuple[float, float]], name: str,
-                    notes: list[str]) -> RobotConfig:
+def _resolve_config(
+    spec: mujoco.MjSpec, user: dict, limits: dict[str, tuple[float, float]], name: str, notes: list[str]
+) -> RobotConfig:
     bodies = [b.name for b in spec.bodies if b.name and b != spec.worldbody]
     root = spec.worldbody.first_body()
 
@@ -146,29 +158,53 @@ def _resolve_config(spec: mujoco.MjSpec, user: dict, limits: dict[str, tuple[flo
         if key in user:
             return user[key]
         if found is None:
-            raise SpotterError(f"cannot infer the {what} body from the names in the file; give \"{key}\" in the config")
+            raise SpotterError(f'cannot infer the {what} body from the names in the file; give "{key}" in the config')
         notes.append(f"inferred {what}: {found!r}")
         return found
 
-    feet = tuple(user["feet"]) if "feet" in user else (
-        pick("left_foot", _find(bodies, "left", ("foot", "sole", "ankle")), "left foot"),
-        pick("right_foot", _find(bodies, "right", ("foot", "sole", "ankle")), "right foot"))
-    hands = tuple(user["hands"]) if "hands" in user else (
-        pick("left_hand", _find(bodies, "left", ("hand", "wrist", "palm", "farm", "forearm", "elbow")), "left hand"),
-        pick("right_hand", _find(bodies, "right", ("hand", "wrist", "palm", "farm", "forearm", "elbow")), "right hand"))
-    torso = pick("torso", _find(bodies, None, ("utorso", "upper_torso", "chest", "torso", "trunk", "body")) or root.name,
-                 "torso")
+    feet = (
+        tuple(user["feet"])
+        if "feet" in user
+        else (
+            pick("left_foot", _find(bodies, "left", ("foot", "sole", "ankle")), "left foot"),
+            pick("right_foot", _find(bodies, "right", ("foot", "sole", "ankle")), "right foot"),
+        )
+    )
+    hands = (
+        tuple(user["hands"])
+        if "hands" in user
+        else (
+            pick(
+                "left_hand", _find(bodies, "left", ("hand", "wrist", "palm", "farm", "forearm", "elbow")), "left hand"
+            ),
+            pick(
+                "right_hand",
+                _find(bodies, "right", ("hand", "wrist", "palm", "farm", "forearm", "elbow")),
+                "right hand",
+            ),
+        )
+    )
+    torso = pick(
+        "torso", _find(bodies, None, ("utorso", "upper_torso", "chest", "torso", "trunk", "body")) or root.name, "torso"
+    )
     pelvis = pick("pelvis", _find(bodies, None, ("pelvis", "waist", "hip", "base")) or root.name, "pelvis")
-    for body, role in [(feet[0], "left foot"), (feet[1], "right foot"), (hands[0], "left hand"),
-                       (hands[1], "right hand"), (torso, "torso"), (pelvis, "pelvis")]:
+    for body, role in [
+        (feet[0], "left foot"),
+        (feet[1], "right foot"),
+        (hands[0], "left hand"),
+        (hands[1], "right hand"),
+        (torso, "torso"),
+        (pelvis, "pelvis"),
+    ]:
         if spec.body(body) is None:
             raise SpotterError(f"unknown body {body!r} for the {role}; bodies in the file: {', '.join(bodies)}")
 
     hinges = [j.name for j in spec.joints if j.type == mujoco.mjtJoint.mjJNT_HINGE]
     if not hinges:
         raise SpotterError("the model has no hinge joints to actuate")
-    leg_joints = tuple(user.get("leg_joints") or
-                       _chain_joints(spec, feet[0], root.name) + _chain_joints(spec, feet[1], root.name))
+    leg_joints = tuple(
+        user.get("leg_joints") or _chain_joints(spec, feet[0], root.name) + _chain_joints(spec, feet[1], root.name)
+    )
     for j in leg_joints:
         if j not in hinges:
             raise SpotterError(f"unknown leg joint {j!r}; hinge joints in the file: {', '.join(hinges)}")
@@ -183,18 +219,29 @@ def _resolve_config(spec: mujoco.MjSpec, user: dict, limits: dict[str, tuple[flo
         effort, velocity = limits.get(j, (0.0, 0.0))
         torque = float(params.get("torque", effort or DEFAULT_TORQUE))
         kp = float(params.get("kp", torque / FULL_TORQUE_ERROR))
-        actuators[j] = ActuatorParams(kp=kp, kd=float(params.get("kd", kp / 50.0)), torque=torque,
-                                      velocity=float(params.get("velocity", velocity or DEFAULT_VELOCITY)),
-                                      home=float(params.get("home", 0.0)))
+        actuators[j] = ActuatorParams(
+            kp=kp,
+            kd=float(params.get("kd", kp / 50.0)),
+            torque=torque,
+            velocity=float(params.get("velocity", velocity or DEFAULT_VELOCITY)),
+            home=float(params.get("home", 0.0)),
+        )
     if "assist_points" in user:
         assist = tuple((b, tuple(float(x) for x in o)) for b, o in user["assist_points"])
     else:
         assist = ((torso, (0.0, 0.1, 0.0)), (torso, (0.0, -0.1, 0.0)))
         notes.append(f"assist points default to 0.1 m left and right of the torso body {torso!r}")
     return RobotConfig(
-        name=user.get("name", name), torso=torso, pelvis=pelvis, feet=feet, hands=hands,  # type: ignore[arg-type]
-        assist_points=assist, actuators=actuators, leg_joints=leg_joints,  # type: ignore[arg-type]
-        timestep=float(user.get("timestep", 0.005)), substeps=int(user.get("substeps", 4)),
+        name=user.get("name", name),
+        torso=torso,
+        pelvis=pelvis,
+        feet=feet,
+        hands=hands,  # type: ignore[arg-type]
+        assist_points=assist,
+        actuators=actuators,
+        leg_joints=leg_joints,  # type: ignore[arg-type]
+        timestep=float(user.get("timestep", 0.005)),
+        substeps=int(user.get("substeps", 4)),
         foot_friction=float(user.get("foot_friction", 0.8)),
     )
 

@@ -42,14 +42,20 @@ def build_spec(desc: RobotDescription) -> mujoco.MjSpec:
         if link.joint is not None:
             j = link.joint
             body.add_joint(
-                name=j.name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(j.axis), range=list(j.range),
-                limited=mujoco.mjtLimited.mjLIMITED_TRUE, armature=j.armature, damping=j.damping,
+                name=j.name,
+                type=mujoco.mjtJoint.mjJNT_HINGE,
+                axis=list(j.axis),
+                range=list(j.range),
+                limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                armature=j.armature,
+                damping=j.damping,
             )
         volumes = [_geom_volume(g) for g in link.geoms]
         total = sum(volumes)
         for g, vol in zip(link.geoms, volumes):
-            kwargs = dict(type=_GEOM_TYPES[g.kind], size=list(g.size) + [0.0] * (3 - len(g.size)),
-                          mass=link.mass * vol / total)
+            kwargs = dict(
+                type=_GEOM_TYPES[g.kind], size=list(g.size) + [0.0] * (3 - len(g.size)), mass=link.mass * vol / total
+            )
             if g.name:
                 kwargs["name"] = g.name
             if g.fromto is not None:

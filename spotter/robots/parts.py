@@ -45,8 +45,11 @@ def leg(prefix: str, parent: str, d: LegDims, joints: list[Joint], links: list[s
     """Left leg chain; `joints` and `links` list the six joints and six link names from the hip down."""
     r = d.radius
     sole_z = -d.sole_drop
-    foot_center = ((d.foot_front - d.foot_rear) / 2, (d.foot_outside - d.foot_inside) / 2,
-                   sole_z + d.foot_thickness / 2)
+    foot_center = (
+        (d.foot_front - d.foot_rear) / 2,
+        (d.foot_outside - d.foot_inside) / 2,
+        sole_z + d.foot_thickness / 2,
+    )
     foot_half = ((d.foot_front + d.foot_rear) / 2, (d.foot_outside + d.foot_inside) / 2, d.foot_thickness / 2)
     geoms: list[tuple[Geom, ...]] = [
         (sphere((0, 0, -d.yaw_to_roll / 2), r),),
@@ -56,8 +59,14 @@ def leg(prefix: str, parent: str, d: LegDims, joints: list[Joint], links: list[s
         (sphere((0, 0, -d.ankle_pitch_to_roll / 2), r * 0.6),),
         (box(foot_center, foot_half, name=f"{prefix}sole"),),
     ]
-    positions: list[Vec3] = [d.hip, (0, 0, -d.yaw_to_roll), (d.thigh_x, 0, 0), (-d.thigh_x, 0, -d.thigh),
-                             (0, 0, -d.shank), (0, 0, -d.ankle_pitch_to_roll)]
+    positions: list[Vec3] = [
+        d.hip,
+        (0, 0, -d.yaw_to_roll),
+        (d.thigh_x, 0, 0),
+        (-d.thigh_x, 0, -d.thigh),
+        (0, 0, -d.shank),
+        (0, 0, -d.ankle_pitch_to_roll),
+    ]
     out, up = [], parent
     for name, joint, pos, mass, g in zip(links, joints, positions, d.masses, geoms):
         out.append(Link(name, up, pos, mass, g, joint))

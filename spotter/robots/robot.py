@@ -104,16 +104,18 @@ class Robot:
         """The JSON object `spotter robots show --json` prints."""
         joints = []
         for i, name in enumerate(self.joint_names):
-            joints.append({
-                "name": name,
-                "range_rad": [float(self.joint_range[i, 0]), float(self.joint_range[i, 1])],
-                "torque_nm": float(self.torque_limit[i]),
-                "velocity_rad_s": float(self.velocity_limit[i]),
-                "kp": float(self.kp[i]),
-                "kd": float(self.kd[i]),
-                "home_rad": float(self.home_joint_pos[i]),
-                "leg": bool(self.leg_mask[i]),
-            })
+            joints.append(
+                {
+                    "name": name,
+                    "range_rad": [float(self.joint_range[i, 0]), float(self.joint_range[i, 1])],
+                    "torque_nm": float(self.torque_limit[i]),
+                    "velocity_rad_s": float(self.velocity_limit[i]),
+                    "kp": float(self.kp[i]),
+                    "kd": float(self.kd[i]),
+                    "home_rad": float(self.home_joint_pos[i]),
+                    "leg": bool(self.leg_mask[i]),
+                }
+            )
         return {
             "name": self.name,
             "mass_kg": round(self.mass, 4),
@@ -161,8 +163,13 @@ def lock_joints(spec: mujoco.MjSpec, config: RobotConfig, names: list[str]) -> R
         body.quat = quat
         spec.delete(joint)
         actuators.pop(name, None)
-    return RobotConfig(**{**config.__dict__, "actuators": actuators,
-                          "leg_joints": tuple(j for j in config.leg_joints if j not in names)})
+    return RobotConfig(
+        **{
+            **config.__dict__,
+            "actuators": actuators,
+            "leg_joints": tuple(j for j in config.leg_joints if j not in names),
+        }
+    )
 
 
 def _strip_actuators_and_sensors(spec: mujoco.MjSpec) -> None:
@@ -176,15 +183,29 @@ def _add_floor(spec: mujoco.MjSpec) -> None:
     for geom in spec.worldbody.geoms:
         if geom.type == mujoco.mjtGeom.mjGEOM_PLANE:
             spec.delete(geom)
-    spec.add_texture(name="spotter_grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
-                     builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=256, height=256,
-                     rgb1=[0.25, 0.3, 0.35], rgb2=[0.35, 0.4, 0.45])
+    spec.add_texture(
+        name="spotter_grid",
+        type=mujoco.mjtTexture.mjTEXTURE_2D,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+        width=256,
+        height=256,
+        rgb1=[0.25, 0.3, 0.35],
+        rgb2=[0.35, 0.4, 0.45],
+    )
     mat = spec.add_material(name="spotter_floor")
     mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "spotter_grid"
     mat.texrepeat = [8, 8]
-    spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
-                            material="spotter_floor", contype=_FLOOR_CONTYPE, conaffinity=_FLOOR_CONAFFINITY)
-    spec.worldbody.add_light(name="spotter_sun", pos=[0, 0, 4], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    spec.worldbody.add_geom(
+        name="floor",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[0, 0, 0.05],
+        material="spotter_floor",
+        contype=_FLOOR_CONTYPE,
+        conaffinity=_FLOOR_CONAFFINITY,
+    )
+    spec.worldbody.add_light(
+        name="spotter_sun", pos=[0, 0, 4], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+    )
 
 
 def _set_options(spec: mujoco.MjSpec, config: RobotConfig) -> None:
@@ -261,11 +282,27 @@ def _add_sites_and_sensors(spec: mujoco.MjSpec, config: RobotConfig) -> None:
             sensor(f"foot_{side}_{kind}", what, O.mjOBJ_SITE, f"foot_{side}")
     # contact counts with the floor ("found", data bit 0): per foot and for the whole robot
     for foot, side in zip(config.feet, ("left", "right")):
-        sensor(f"foot_{side}_contacts", S.mjSENS_CONTACT, O.mjOBJ_BODY, foot,
-               reftype=O.mjOBJ_GEOM, refname="floor", intprm=[1, 0, 1], dim=1)
+        sensor(
+            f"foot_{side}_contacts",
+            S.mjSENS_CONTACT,
+            O.mjOBJ_BODY,
+            foot,
+            reftype=O.mjOBJ_GEOM,
+            refname="floor",
+            intprm=[1, 0, 1],
+            dim=1,
+        )
     root = spec.worldbody.first_body()
-    sensor("robot_contacts", S.mjSENS_CONTACT, O.mjOBJ_XBODY, root.name,
-           reftype=O.mjOBJ_GEOM, refname="floor", intprm=[1, 0, 1], dim=1)
+    sensor(
+        "robot_contacts",
+        S.mjSENS_CONTACT,
+        O.mjOBJ_XBODY,
+        root.name,
+        reftype=O.mjOBJ_GEOM,
+        refname="floor",
+        intprm=[1, 0, 1],
+        dim=1,
+    )
     sensor("com_pos", S.mjSENS_SUBTREECOM, O.mjOBJ_BODY, root.name)
 
 
@@ -291,8 +328,9 @@ def _highest_point(model: mujoco.MjModel, data: mujoco.MjData) -> float:
     return max(float(data.geom_xpos[g][2]) + _z_extent(model, data, g) for g in geoms)
 
 
-def assemble(spec: mujoco.MjSpec, config: RobotConfig, lock: list[str] | None = None,
-             notes: list[str] | None = None) -> Robot:
+def assemble(
+    spec: mujoco.MjSpec, config: RobotConfig, lock: list[str] | None = None, notes: list[str] | None = None
+) -> Robot:
     """Instrument a bare kinematic spec (floating root body first under the world) into a `Robot`."""
     lock = list(lock or [])
     root = spec.worldbody.first_body()
@@ -342,19 +380,32 @@ def assemble(spec: mujoco.MjSpec, config: RobotConfig, lock: list[str] | None = 
 
     acts = [config.actuators[n] for n in joint_names]
     return Robot(
-        name=config.name, config=config, spec=spec, model=model, joint_names=joint_names,
-        kp=np.array([a.kp for a in acts]), kd=np.array([a.kd for a in acts]),
-        torque_limit=np.array([a.torque for a in acts]), velocity_limit=np.array([a.velocity for a in acts]),
-        joint_range=model.actuator_ctrlrange.copy(), home_joint_pos=home, qpos_home=qpos_home,
-        qpos_adr=qpos_adr, dof_adr=dof_adr,
+        name=config.name,
+        config=config,
+        spec=spec,
+        model=model,
+        joint_names=joint_names,
+        kp=np.array([a.kp for a in acts]),
+        kd=np.array([a.kd for a in acts]),
+        torque_limit=np.array([a.torque for a in acts]),
+        velocity_limit=np.array([a.velocity for a in acts]),
+        joint_range=model.actuator_ctrlrange.copy(),
+        home_joint_pos=home,
+        qpos_home=qpos_home,
+        qpos_adr=qpos_adr,
+        dof_adr=dof_adr,
         leg_mask=np.array([n in config.leg_joints for n in joint_names]),
-        torso_body=bid(config.torso), pelvis_body=bid(config.pelvis),
+        torso_body=bid(config.torso),
+        pelvis_body=bid(config.pelvis),
         foot_bodies=(bid(config.feet[0]), bid(config.feet[1])),
         hand_bodies=(bid(config.hands[0]), bid(config.hands[1])),
         assist_bodies=(bid(config.assist_points[0][0]), bid(config.assist_points[1][0])),
         assist_sites=(sid("assist_left"), sid("assist_right")),
-        mass=float(model.body_subtreemass[root_id(model)]), height=height, base_height=base_height,
-        locked_joints=tuple(lock), notes=list(notes or []),
+        mass=float(model.body_subtreemass[root_id(model)]),
+        height=height,
+        base_height=base_height,
+        locked_joints=tuple(lock),
+        notes=list(notes or []),
     )
 
 

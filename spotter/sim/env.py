@@ -45,8 +45,14 @@ class EnvConfig:
 class SpotterEnv(VecEnv):
     """N copies of one robot learning one skill, as an rsl_rl.env.VecEnv."""
 
-    def __init__(self, robot: Robot, task: TaskConfig, cfg: EnvConfig | None = None,
-                 assist: AssistConfig | None = None, device: str = "cpu"):
+    def __init__(
+        self,
+        robot: Robot,
+        task: TaskConfig,
+        cfg: EnvConfig | None = None,
+        assist: AssistConfig | None = None,
+        device: str = "cpu",
+    ):
         self.robot, self.task, self.env_cfg = robot, task, cfg or EnvConfig()
         self.cfg = {"robot": robot.name, "task": task.name, "env": asdict(self.env_cfg)}
         self.device = device
@@ -64,13 +70,14 @@ class SpotterEnv(VecEnv):
         self.assistant = assistant_class(self.assist_cfg, self)
         self.reader = StateReader(robot)
         self.rng = np.random.default_rng(self.env_cfg.seed)
-        self.scale = RobotScale(weight=robot.weight, leg_length=robot.base_height, height=robot.height,
-                                base_height=robot.base_height)
+        self.scale = RobotScale(
+            weight=robot.weight, leg_length=robot.base_height, height=robot.height, base_height=robot.base_height
+        )
         self.command_scale = task.command_scale()
         self._command_low = np.asarray(task.command_low, dtype=float)
         self._command_span = np.asarray(task.command_high, dtype=float) - self._command_low
         self.reward_terms = {k: replace(t, params=dict(t.params)) for k, t in task.rewards.items()}
-        n, nu = self.num_envs, robot.nu
+        n = self.num_envs
         self.home = robot.home_joint_pos
         self.lo, self.hi = robot.joint_range[:, 0], robot.joint_range[:, 1]
         self.max_target_step = robot.velocity_limit * self.dt  # servo speed limit per control step [rad]
@@ -109,13 +116,13 @@ class SpotterEnv(VecEnv):
         a[~np.isfinite(a)] = 0.0  # a NaN action (a diverged policy) holds the home pose
         np.clip(a, -self.env_cfg.action_clip, self.env_cfg.action_clip, out=a)
         self.prev_target = self.target
-        self.target = self._joint_targets(a[:, :self.num_joint_actions])
+        self.target = self._joint_targets(a[:, : self.num_joint_actions])
         self.sim.ctrl[:] = self.robust.delay(self.target)
         self.sim.xfrc_applied[:] = 0.0
-        self.assist_force = self.assistant.forces(a[:, self.num_joint_actions:], self)
+        self.assist_force = self.assistant.forces(a[:, self.num_joint_actions :], self)
         if self.robust.pushes is not None:
             self.robust.pushes.step(self)
-        self.last_action = a[:, :self.num_joint_actions]
+        self.last_action = a[:, : self.num_joint_actions]
         self.prev_foot_contact = self.state.foot_contact
         diverged = self.sim.step(self.substeps)
         self.state = self._read()
@@ -140,10 +147,8 @@ class SpotterEnv(VecEnv):
         self._resample_due_commands()
         self.episode_length_buf = torch.from_numpy(self.episode_step.copy())
         self._obs = self._observations()
-        extras = {"time_outs": torch.from_numpy(time_out), "log": log,
-                  "fallen": fallen, "diverged": diverged}
-        return (self._obs, torch.from_numpy(reward.astype(np.float32)),
-                torch.from_numpy(done.astype(np.int64)), extras)
+        extras = {"time_outs": torch.from_numpy(time_out), "log": log, "fallen": fallen, "diverged": diverged}
+        return (self._obs, torch.from_numpy(reward.astype(np.float32)), torch.from_numpy(done.astype(np.int64)), extras)
 
     # ----- pieces -----
     def _joint_targets(self, a: np.ndarray) -> np.ndarray:
@@ -159,10 +164,19 @@ class SpotterEnv(VecEnv):
         return low | tilted | s.nonfoot_contact
 
     def _rewards(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        ctx = RewardContext(state=self.state, prev_foot_contact=self.prev_foot_contact, target=self.target,
-                            prev_target=self.prev_target, command=self.command, command_scale=self.command_scale,
-                            assist_force=self.assist_force, scale=self.scale, dt=self.dt, flight=self.flight,
-                            filtered_velocity=self.filtered_velocity)
+        ctx = RewardContext(
+            state=self.state,
+            prev_foot_contact=self.prev_foot_contact,
+            target=self.target,
+            prev_target=self.prev_target,
+            command=self.command,
+            command_scale=self.command_scale,
+            assist_force=self.assist_force,
+            scale=self.scale,
+            dt=self.dt,
+            flight=self.flight,
+            filtered_velocity=self.filtered_velocity,
+        )
         total = np.zeros(self.num_envs)
         terms = {}
         for name, term in self.reward_terms.items():
@@ -175,8 +189,9 @@ class SpotterEnv(VecEnv):
         self.last_terms = terms
         return total, terms
 
-    def _episode_log(self, done: np.ndarray, fallen: np.ndarray, diverged: np.ndarray,
-                     terms: dict[str, np.ndarray]) -> dict[str, float]:
+    def _episode_log(
+        self, done: np.ndarray, fallen: np.ndarray, diverged: np.ndarray, terms: dict[str, np.ndarray]
+    ) -> dict[str, float]:
         log: dict[str, float] = {"Env/diverged_total": float(self.diverged_count.sum() + diverged.sum())}
         if done.any():
             seconds = self.task.episode_length_s
@@ -204,7 +219,7 @@ class SpotterEnv(VecEnv):
     def _sample_commands(self, ids: np.ndarray) -> None:
         draws = self.rng.random((len(ids), self.command.shape[1] + 1))
         cmd = self._command_low + draws[:, 1:] * self._command_span
-        cmd *= (draws[:, :1] >= self.task.standing_fraction)  # a share of episodes stands still
+        cmd *= draws[:, :1] >= self.task.standing_fraction  # a share of episodes stands still
         self.command[ids] = cmd
 
     def apply_curriculum(self, level: float, unassisted_share: float, penalty: float) -> None:
@@ -223,28 +238,46 @@ class SpotterEnv(VecEnv):
 
     def _observations(self) -> TensorDict:
         s = self.state
-        policy = policy_observation(s.gyro, s.euler[:, :2], s.joint_pos, s.joint_vel, self.home, self.last_action,
-                                    self.command, self.command_scale, self.env_cfg.obs_scales)
+        policy = policy_observation(
+            s.gyro,
+            s.euler[:, :2],
+            s.joint_pos,
+            s.joint_vel,
+            self.home,
+            self.last_action,
+            self.command,
+            self.command_scale,
+            self.env_cfg.obs_scales,
+        )
         leg = self.scale.leg_length
-        critic = np.concatenate([
-            policy,
-            s.torso_linvel / leg,
-            self.filtered_velocity / np.array([leg, leg, 1.0]),
-            (s.torso_pos[:, 2:3] - self.home_torso_z) / leg,
-            s.foot_contact.astype(float),
-            s.foot_pos[:, :, 2] / leg,
-            self.assist_force.reshape(self.num_envs, 6) / self.scale.weight,
-            (self.assistant.state.level * self.assistant.state.assisted)[:, None],
-        ], axis=1)
+        critic = np.concatenate(
+            [
+                policy,
+                s.torso_linvel / leg,
+                self.filtered_velocity / np.array([leg, leg, 1.0]),
+                (s.torso_pos[:, 2:3] - self.home_torso_z) / leg,
+                s.foot_contact.astype(float),
+                s.foot_pos[:, :, 2] / leg,
+                self.assist_force.reshape(self.num_envs, 6) / self.scale.weight,
+                (self.assistant.state.level * self.assistant.state.assisted)[:, None],
+            ],
+            axis=1,
+        )
         if self.robust.noise is not None:
             policy = self.robust.noise.apply(policy)  # the critic keeps the clean values
-        return TensorDict({"policy": torch.from_numpy(policy.astype(np.float32)),
-                           "critic": torch.from_numpy(critic.astype(np.float32))}, batch_size=[self.num_envs])
+        return TensorDict(
+            {
+                "policy": torch.from_numpy(policy.astype(np.float32)),
+                "critic": torch.from_numpy(critic.astype(np.float32)),
+            },
+            batch_size=[self.num_envs],
+        )
 
     def observation_layout(self) -> list[tuple[str, int, float]]:
         """(name, size, scale) of each block of the policy observation, in order (for export)."""
-        return policy_layout(self.robot.nu, self.num_joint_actions, len(self.task.command_names),
-                             self.env_cfg.obs_scales)
+        return policy_layout(
+            self.robot.nu, self.num_joint_actions, len(self.task.command_names), self.env_cfg.obs_scales
+        )
 
     def close(self) -> None:
         pass

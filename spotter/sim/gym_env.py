@@ -23,8 +23,14 @@ from spotter.skills import SKILLS, make_task
 class SpotterGymEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
 
-    def __init__(self, robot: str = "kxr", skill: str = "walk", seed: int = 0, render_mode: str | None = None,
-                 lock_joints: list[str] | None = None):
+    def __init__(
+        self,
+        robot: str = "kxr",
+        skill: str = "walk",
+        seed: int = 0,
+        render_mode: str | None = None,
+        lock_joints: list[str] | None = None,
+    ):
         self.robot = load_robot(robot, lock=lock_joints)
         self.skill = skill
         self._seed = seed
@@ -51,8 +57,11 @@ class SpotterGymEnv(gym.Env):
         obs, reward, done, extras = self.env.step(torch.as_tensor(np.asarray(action, dtype=np.float32)[None]))
         truncated = bool(extras["time_outs"][0])
         terminated = bool(done[0]) and not truncated
-        info = {"critic": obs["critic"][0].numpy(), "fallen": bool(extras["fallen"][0]),
-                "diverged": bool(extras["diverged"][0])}
+        info = {
+            "critic": obs["critic"][0].numpy(),
+            "fallen": bool(extras["fallen"][0]),
+            "diverged": bool(extras["diverged"][0]),
+        }
         return obs["policy"][0].numpy(), float(reward[0]), terminated, truncated, info
 
     def render(self):
@@ -77,8 +86,9 @@ def register_envs() -> None:
         for skill in SKILLS:
             env_id = f"Spotter/{robot}-{skill}-v0"
             if env_id not in gym.registry:
-                gym.register(id=env_id, entry_point="spotter.sim.gym_env:SpotterGymEnv",
-                             kwargs={"robot": robot, "skill": skill})
+                gym.register(
+                    id=env_id, entry_point="spotter.sim.gym_env:SpotterGymEnv", kwargs={"robot": robot, "skill": skill}
+                )
 
 
 register_envs()

@@ -14,21 +14,44 @@ import numpy as np
 OBS_SCALES = {"gyro": 0.25, "joint_vel": 0.05}
 
 
-def policy_layout(num_joints: int, num_actions: int, num_commands: int,
-                  scales: dict[str, float] = OBS_SCALES) -> list[tuple[str, int, float]]:
+def policy_layout(
+    num_joints: int, num_actions: int, num_commands: int, scales: dict[str, float] = OBS_SCALES
+) -> list[tuple[str, int, float]]:
     """(name, size, scale) of each block of the policy observation, in order."""
-    return [("gyro", 3, scales["gyro"]), ("roll_pitch", 2, 1.0), ("joint_pos_minus_home", num_joints, 1.0),
-            ("joint_vel", num_joints, scales["joint_vel"]), ("last_action", num_actions, 1.0),
-            ("command_over_range", num_commands, 1.0)]
+    return [
+        ("gyro", 3, scales["gyro"]),
+        ("roll_pitch", 2, 1.0),
+        ("joint_pos_minus_home", num_joints, 1.0),
+        ("joint_vel", num_joints, scales["joint_vel"]),
+        ("last_action", num_actions, 1.0),
+        ("command_over_range", num_commands, 1.0),
+    ]
 
 
-def policy_observation(gyro: np.ndarray, roll_pitch: np.ndarray, joint_pos: np.ndarray, joint_vel: np.ndarray,
-                       home: np.ndarray, last_action: np.ndarray, command: np.ndarray, command_scale: np.ndarray,
-                       scales: dict[str, float] = OBS_SCALES) -> np.ndarray:
+def policy_observation(
+    gyro: np.ndarray,
+    roll_pitch: np.ndarray,
+    joint_pos: np.ndarray,
+    joint_vel: np.ndarray,
+    home: np.ndarray,
+    last_action: np.ndarray,
+    command: np.ndarray,
+    command_scale: np.ndarray,
+    scales: dict[str, float] = OBS_SCALES,
+) -> np.ndarray:
     """(N, obs) from (N, 3) torso gyro [rad/s], (N, 2) roll and pitch [rad], (N, nu) joint positions [rad] and
     velocities [rad/s], the home pose, (N, na) last actions and (N, nc) commands."""
-    return np.concatenate([gyro * scales["gyro"], roll_pitch, joint_pos - home, joint_vel * scales["joint_vel"],
-                           last_action, command / command_scale], axis=1)
+    return np.concatenate(
+        [
+            gyro * scales["gyro"],
+            roll_pitch,
+            joint_pos - home,
+            joint_vel * scales["joint_vel"],
+            last_action,
+            command / command_scale,
+        ],
+        axis=1,
+    )
 
 
 def quat_to_euler(q: np.ndarray) -> np.ndarray:
@@ -40,8 +63,14 @@ def quat_to_euler(q: np.ndarray) -> np.ndarray:
     return np.stack([roll, pitch, yaw], axis=1)
 
 
-def joint_targets(actions: np.ndarray, home: np.ndarray, action_index: np.ndarray, action_scale: float,
-                  low: np.ndarray, high: np.ndarray) -> np.ndarray:
+def joint_targets(
+    actions: np.ndarray,
+    home: np.ndarray,
+    action_index: np.ndarray,
+    action_scale: float,
+    low: np.ndarray,
+    high: np.ndarray,
+) -> np.ndarray:
     """(N, nu) targets: home everywhere, plus scale * action on the driven joints, inside the joint range."""
     desired = np.tile(home, (actions.shape[0], 1))
     desired[:, action_index] += action_scale * actions

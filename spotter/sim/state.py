@@ -32,12 +32,13 @@ class SimState:
     torso_pos (N, 3) world [m]; torso_quat (N, 4); euler (N, 3) roll, pitch, yaw [rad]; gyro (N, 3) torso
     frame [rad/s]; torso_linvel (N, 3) torso frame [m/s]; base_linvel_heading (N, 3) root velocity in the
     heading frame [m/s]; yaw_rate (N,) [rad/s]; up_z (N,) torso z axis' world z (1 upright); foot_pos,
-    foot_linvel (N, 2, 3) sole sites in world; foot_tilt (N, 2) [rad]; foot_contact (N, 2) bool; nonfoot_contact (N,) bool;
-    com_pos (N, 3); joint_pos, joint_vel, torque (N, nu) [rad, rad/s, N m].
+    foot_linvel (N, 2, 3) sole sites in world; foot_tilt (N, 2) [rad]; foot_contact (N, 2) bool;
+    nonfoot_contact (N,) bool; com_pos (N, 3); joint_pos, joint_vel, torque (N, nu) [rad, rad/s, N m].
     """
 
-    def __init__(self, reader: "StateReader", sensordata: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
-                 torque: np.ndarray):
+    def __init__(
+        self, reader: "StateReader", sensordata: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, torque: np.ndarray
+    ):
         self._r = reader
         self.sd, self.qpos, self.qvel = sensordata.copy(), qpos.copy(), qvel.copy()
         self.torque = torque.copy()
@@ -124,9 +125,14 @@ class StateReader:
         s = robot.sensor
         self.robot = robot
         self.torso_quat, self.gyro, self.torso_linvel, self.torso_pos = (
-            s("torso_quat"), s("torso_gyro"), s("torso_linvel"), s("torso_pos"))
+            s("torso_quat"),
+            s("torso_gyro"),
+            s("torso_linvel"),
+            s("torso_pos"),
+        )
         self.foot_pos, self.foot_quat, self.foot_linvel, self.foot_contacts = (
-            _adjacent(s(f"foot_left_{kind}"), s(f"foot_right_{kind}")) for kind in ("pos", "quat", "linvel", "contacts"))
+            _adjacent(s(f"foot_left_{kind}"), s(f"foot_right_{kind}")) for kind in ("pos", "quat", "linvel", "contacts")
+        )
         self.robot_contacts = s("robot_contacts")
         self.com_pos = s("com_pos")
 

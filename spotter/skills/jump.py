@@ -16,8 +16,7 @@ from spotter.robots import Robot
 from spotter.skills.base import RewardTerm, TaskConfig
 
 JUMP_RISE = (0.10, 0.25)  # commanded apex rise as a share of leg length
-WHOLE_BODY = (r"hip|knee|ankle|_leg_", r"shoulder_pitch|shoulder_roll|arm_shx|arm_ely|elbow|arm_elx",
-              r"back_bk|chest")
+WHOLE_BODY = (r"hip|knee|ankle|_leg_", r"shoulder_pitch|shoulder_roll|arm_shx|arm_ely|elbow|arm_elx", r"back_bk|chest")
 HELD = (r"neck|head|wrist|gripper|shoulder_yaw|arm_shz|arm_uwy|arm_mwx|arm_lwy|collar",)
 
 
@@ -35,25 +34,47 @@ def _common_terms() -> dict[str, RewardTerm]:
 
 def jump_task(robot: Robot) -> TaskConfig:
     leg = robot.base_height
-    rewards = {"jump_height": RewardTerm("jump_height", 4.0, {"kernel": 4.0}),
-               "torso_angular_velocity": RewardTerm("torso_angular_velocity", -0.05), **_common_terms()}
+    rewards = {
+        "jump_height": RewardTerm("jump_height", 4.0, {"kernel": 4.0}),
+        "torso_angular_velocity": RewardTerm("torso_angular_velocity", -0.05),
+        **_common_terms(),
+    }
     return TaskConfig(
-        name="jump", command_names=("rise",), command_low=(JUMP_RISE[0] * leg,), command_high=(JUMP_RISE[1] * leg,),
-        rewards=rewards, episode_length_s=6.0, command_resample_s=1e9, action_scale=0.6, standing_fraction=0.0,
-        action_joints=WHOLE_BODY, held_joints=HELD,
+        name="jump",
+        command_names=("rise",),
+        command_low=(JUMP_RISE[0] * leg,),
+        command_high=(JUMP_RISE[1] * leg,),
+        rewards=rewards,
+        episode_length_s=6.0,
+        command_resample_s=1e9,
+        action_scale=0.6,
+        standing_fraction=0.0,
+        action_joints=WHOLE_BODY,
+        held_joints=HELD,
     )
 
 
 def spin_jump_task(robot: Robot, turn: float = math.pi, continuous: bool = False) -> TaskConfig:
     leg = robot.base_height
     rise = 0.15 * leg
-    rewards = {"spin_tracking": RewardTerm("spin_tracking", 3.0, {"kernel": 4.0, "continuous": continuous}),
-               "spin_rate": RewardTerm("spin_rate", 0.5, {"rate": turn / 0.3}),
-               "jump_height": RewardTerm("jump_height", 1.0, {"kernel": 2.0}),
-               "tilt_rate": RewardTerm("tilt_rate", -0.05), **_common_terms()}
+    rewards = {
+        "spin_tracking": RewardTerm("spin_tracking", 3.0, {"kernel": 4.0, "continuous": continuous}),
+        "spin_rate": RewardTerm("spin_rate", 0.5, {"rate": turn / 0.3}),
+        "jump_height": RewardTerm("jump_height", 1.0, {"kernel": 2.0}),
+        "tilt_rate": RewardTerm("tilt_rate", -0.05),
+        **_common_terms(),
+    }
     name = "spin_jump_continuous" if continuous else ("spin_jump" if turn == math.pi else "spin_jump_360")
     return TaskConfig(
-        name=name, command_names=("rise", "turn"), command_low=(rise, turn), command_high=(rise, turn),
-        rewards=rewards, episode_length_s=12.0 if continuous else 6.0, command_resample_s=1e9, action_scale=0.6,
-        standing_fraction=0.0, action_joints=WHOLE_BODY, held_joints=HELD,
+        name=name,
+        command_names=("rise", "turn"),
+        command_low=(rise, turn),
+        command_high=(rise, turn),
+        rewards=rewards,
+        episode_length_s=12.0 if continuous else 6.0,
+        command_resample_s=1e9,
+        action_scale=0.6,
+        standing_fraction=0.0,
+        action_joints=WHOLE_BODY,
+        held_joints=HELD,
     )

@@ -50,8 +50,11 @@ def _norm(x: np.ndarray, axis: int) -> np.ndarray:
 # small robot under exploration noise is mostly foot chatter, which drowned the term (measured: run round2)
 def command_tracking(ctx: RewardContext, kernel: float = 4.0) -> np.ndarray:
     s = ctx.state
-    measured = ctx.filtered_velocity if ctx.filtered_velocity is not None else np.stack(
-        [s.base_linvel_heading[:, 0], s.base_linvel_heading[:, 1], s.yaw_rate], axis=1)
+    measured = (
+        ctx.filtered_velocity
+        if ctx.filtered_velocity is not None
+        else np.stack([s.base_linvel_heading[:, 0], s.base_linvel_heading[:, 1], s.yaw_rate], axis=1)
+    )
     err = (measured - ctx.command[:, :3]) / ctx.command_scale[:3]
     return np.exp(-kernel * np.sum(err * err, axis=1))
 
@@ -143,6 +146,22 @@ def tilt_rate(ctx: RewardContext) -> np.ndarray:
     return _norm(ctx.state.gyro[:, :2], axis=1)
 
 
-TERMS = {f.__name__: f for f in (command_tracking, action_smoothness, energy, foot_parallel, contact_switch,
-                                  foot_slip, torso_angular_velocity, foot_clearance, assistance, alive, jump_height,
-                                  spin_tracking, spin_rate, tilt_rate)}
+TERMS = {
+    f.__name__: f
+    for f in (
+        command_tracking,
+        action_smoothness,
+        energy,
+        foot_parallel,
+        contact_switch,
+        foot_slip,
+        torso_angular_velocity,
+        foot_clearance,
+        assistance,
+        alive,
+        jump_height,
+        spin_tracking,
+        spin_rate,
+        tilt_rate,
+    )
+}

@@ -106,15 +106,32 @@ def rsl_config(cfg: TrainConfig) -> dict:
         "num_steps_per_env": p.num_steps_per_env,
         "save_interval": 10**9,  # checkpoints are written by the trainer, atomically
         "obs_groups": {"actor": ["policy"], "critic": ["critic"]},
-        "algorithm": {"class_name": "PPO", "learning_rate": p.learning_rate,
-                      "num_learning_epochs": p.num_learning_epochs, "num_mini_batches": p.num_mini_batches,
-                      "clip_param": p.clip_param, "gamma": p.gamma, "lam": p.lam, "entropy_coef": p.entropy_coef,
-                      "desired_kl": p.desired_kl, "max_grad_norm": p.max_grad_norm, "schedule": "adaptive"},
-        "actor": {"class_name": "MLPModel", "hidden_dims": list(p.actor_hidden), "activation": "elu",
-                  "obs_normalization": True,
-                  "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": p.init_std}},
-        "critic": {"class_name": "MLPModel", "hidden_dims": list(p.critic_hidden), "activation": "elu",
-                   "obs_normalization": True},
+        "algorithm": {
+            "class_name": "PPO",
+            "learning_rate": p.learning_rate,
+            "num_learning_epochs": p.num_learning_epochs,
+            "num_mini_batches": p.num_mini_batches,
+            "clip_param": p.clip_param,
+            "gamma": p.gamma,
+            "lam": p.lam,
+            "entropy_coef": p.entropy_coef,
+            "desired_kl": p.desired_kl,
+            "max_grad_norm": p.max_grad_norm,
+            "schedule": "adaptive",
+        },
+        "actor": {
+            "class_name": "MLPModel",
+            "hidden_dims": list(p.actor_hidden),
+            "activation": "elu",
+            "obs_normalization": True,
+            "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": p.init_std},
+        },
+        "critic": {
+            "class_name": "MLPModel",
+            "hidden_dims": list(p.critic_hidden),
+            "activation": "elu",
+            "obs_normalization": True,
+        },
     }
 
 
@@ -178,11 +195,13 @@ class StatsCollector:
         else:
             assist = (0.0, 0.0)
         tracking = self.tracking[True] or self.tracking[False]  # no assisted group (plain PPO): all envs
-        return IterationStats(assist=assist, assisted_survival=self.survival(True) if self.steps[True] else 1.0,
-                              unassisted_survival=self.survival(False),
-                              tracking=float(np.mean(tracking)) if tracking else 0.0,
-                              unassisted_tracking=float(np.mean(self.tracking[False])) if self.tracking[False]
-                              else None)
+        return IterationStats(
+            assist=assist,
+            assisted_survival=self.survival(True) if self.steps[True] else 1.0,
+            unassisted_survival=self.survival(False),
+            tracking=float(np.mean(tracking)) if tracking else 0.0,
+            unassisted_tracking=float(np.mean(self.tracking[False])) if self.tracking[False] else None,
+        )
 
 
 class StatsSmoother:
@@ -202,10 +221,13 @@ class StatsSmoother:
         return self.values[key]
 
     def smooth(self, st: IterationStats) -> IterationStats:
-        return IterationStats(assist=st.assist, assisted_survival=self._ema("assisted", st.assisted_survival),
-                              unassisted_survival=self._ema("unassisted", st.unassisted_survival),
-                              tracking=self._ema("tracking", st.tracking),
-                              unassisted_tracking=self._ema("unassisted_tracking", st.unassisted_tracking))
+        return IterationStats(
+            assist=st.assist,
+            assisted_survival=self._ema("assisted", st.assisted_survival),
+            unassisted_survival=self._ema("unassisted", st.unassisted_survival),
+            tracking=self._ema("tracking", st.tracking),
+            unassisted_tracking=self._ema("unassisted_tracking", st.unassisted_tracking),
+        )
 
 
 def _atomic_torch_save(obj: dict, path: Path) -> None:
@@ -261,12 +283,18 @@ class Trainer:
     def save(self, tag: str | None = None) -> Path:
         data = self.runner.alg.save()
         data["iter"] = self.iteration
-        data["infos"] = {"curriculum": self.curriculum.state_dict(), "env_steps": self.env_steps,
-                         "wall_s": self.wall_s, "train_config": self.cfg.to_dict(),
-                         "first_success": self.first_success, "rng": self.env.rng.bit_generator.state,
-                         "smoothed_stats": dict(self.smoother.values),
-                         "eval_command": list(self.eval_command), "robot": self.robot.name,
-                         "joint_names": self.robot.joint_names}
+        data["infos"] = {
+            "curriculum": self.curriculum.state_dict(),
+            "env_steps": self.env_steps,
+            "wall_s": self.wall_s,
+            "train_config": self.cfg.to_dict(),
+            "first_success": self.first_success,
+            "rng": self.env.rng.bit_generator.state,
+            "smoothed_stats": dict(self.smoother.values),
+            "eval_command": list(self.eval_command),
+            "robot": self.robot.name,
+            "joint_names": self.robot.joint_names,
+        }
         path = self.ckpt_dir / "latest.pt"
         _atomic_torch_save(data, path)
         if tag:
@@ -293,9 +321,11 @@ class Trainer:
 
     def _budget_done(self) -> bool:
         c = self.cfg
-        return ((c.max_iterations is not None and self.iteration >= c.max_iterations)
-                or (c.max_env_steps is not None and self.env_steps >= c.max_env_steps)
-                or (c.max_wall_s is not None and self.wall_s >= c.max_wall_s))
+        return (
+            (c.max_iterations is not None and self.iteration >= c.max_iterations)
+            or (c.max_env_steps is not None and self.env_steps >= c.max_env_steps)
+            or (c.max_wall_s is not None and self.wall_s >= c.max_wall_s)
+        )
 
     def _progress_fraction(self) -> float:
         c, fractions = self.cfg, []
@@ -354,9 +384,15 @@ class Trainer:
         final = self.periodic_eval() if cfg.eval_every else None
         self.save()
         self.writer.close()
-        return {"iterations": self.iteration, "env_steps": self.env_steps, "wall_s": self.wall_s,
-                "stage": self.curriculum.stage, "switches": self.curriculum.s.switches,
-                "first_success": self.first_success, "final_eval": final}
+        return {
+            "iterations": self.iteration,
+            "env_steps": self.env_steps,
+            "wall_s": self.wall_s,
+            "stage": self.curriculum.stage,
+            "switches": self.curriculum.s.switches,
+            "first_success": self.first_success,
+            "final_eval": final,
+        }
 
     def policy_fn(self):
         policy = self.runner.alg.get_policy()
@@ -365,9 +401,15 @@ class Trainer:
     def periodic_eval(self) -> dict:
         t0 = time.perf_counter()
         self.runner.alg.eval_mode()
-        result = evaluate(self.policy_fn(), self.robot, self.env.task, self.eval_command,
-                          episodes=self.cfg.eval_episodes, duration_s=self.cfg.eval_duration_s,
-                          seed=10_000 + self.iteration)
+        result = evaluate(
+            self.policy_fn(),
+            self.robot,
+            self.env.task,
+            self.eval_command,
+            episodes=self.cfg.eval_episodes,
+            duration_s=self.cfg.eval_duration_s,
+            seed=10_000 + self.iteration,
+        )
         self.runner.alg.train_mode()
         result["iteration"], result["env_steps"], result["wall_s"] = self.iteration, self.env_steps, self.wall_s
         result["eval_wall_s"] = time.perf_counter() - t0
@@ -380,22 +422,37 @@ class Trainer:
         for key in ("fall_rate", "success_rate", "speed_mean", "steps_per_s"):
             if result.get(key) is not None:
                 self.writer.add_scalar(f"Eval/{key}", result[key], self.env_steps)
-        self._print(f"eval (unassisted, {result['episodes']} x {result['duration_s']:.0f} s): "
-                    f"fall {result['fall_rate']:.0%}, success {result['success_rate']:.0%}, "
-                    f"speed {result['speed_mean']:.3f} / {result['speed_cmd']:.3f} m/s, "
-                    f"{result['steps_per_s']:.2f} steps/s" + ("  [meets target]" if met else ""))
+        self._print(
+            f"eval (unassisted, {result['episodes']} x {result['duration_s']:.0f} s): "
+            f"fall {result['fall_rate']:.0%}, success {result['success_rate']:.0%}, "
+            f"speed {result['speed_mean']:.3f} / {result['speed_cmd']:.3f} m/s, "
+            f"{result['steps_per_s']:.2f} steps/s" + ("  [meets target]" if met else "")
+        )
         return result
 
-    def _log_iteration(self, st: IterationStats, logs: dict, losses: dict, rewards_sum: float,
-                       steps_per_iter: int, collect_s: float, iter_s: float) -> dict:
+    def _log_iteration(
+        self,
+        st: IterationStats,
+        logs: dict,
+        losses: dict,
+        rewards_sum: float,
+        steps_per_iter: int,
+        collect_s: float,
+        iter_s: float,
+    ) -> dict:
         w, n = self.writer, self.env_steps
         cur = self.curriculum.s
         scalars = {
-            "Curriculum/stage": cur.stage, "Curriculum/assist_left_over_mg": st.assist[0],
-            "Curriculum/assist_right_over_mg": st.assist[1], "Curriculum/penalty_k_T": cur.penalty,
-            "Curriculum/level": cur.level, "Curriculum/unassisted_share": cur.unassisted_share,
-            "Curriculum/assisted_survival": st.assisted_survival, "Curriculum/tracking": st.tracking,
-            "Perf/steps_per_s": steps_per_iter / iter_s, "Perf/collect_steps_per_s": steps_per_iter / collect_s,
+            "Curriculum/stage": cur.stage,
+            "Curriculum/assist_left_over_mg": st.assist[0],
+            "Curriculum/assist_right_over_mg": st.assist[1],
+            "Curriculum/penalty_k_T": cur.penalty,
+            "Curriculum/level": cur.level,
+            "Curriculum/unassisted_share": cur.unassisted_share,
+            "Curriculum/assisted_survival": st.assisted_survival,
+            "Curriculum/tracking": st.tracking,
+            "Perf/steps_per_s": steps_per_iter / iter_s,
+            "Perf/collect_steps_per_s": steps_per_iter / collect_s,
             "Train/mean_step_reward": rewards_sum / self.cfg.ppo.num_steps_per_env,
         }
         if st.unassisted_survival is not None:
@@ -414,9 +471,11 @@ class Trainer:
         self._print(
             f"it {self.iteration:5d} | stage {cur.stage} | assist {st.assist[0]:.2f}+{st.assist[1]:.2f} mg "
             f"(cap {cur.level:.2f}, unassisted {cur.unassisted_share:.0%}, k_T {cur.penalty:.2f}) | "
-            f"reward {scalars['Train/mean_step_reward']:.4f} | ep {ep_len if ep_len is not None else float('nan'):.1f} s"
-            f" | {steps_per_iter / iter_s:,.0f} steps/s | {self.env_steps / 1e6:.2f} M | "
-            f"{_fmt_time(self.wall_s)} | ETA {_fmt_time(eta) if eta == eta else '?'}")
+            f"reward {scalars['Train/mean_step_reward']:.4f} | "
+            f"ep {ep_len if ep_len is not None else float('nan'):.1f} s | {steps_per_iter / iter_s:,.0f} steps/s | "
+            f"{self.env_steps / 1e6:.2f} M | "
+            f"{_fmt_time(self.wall_s)} | ETA {_fmt_time(eta) if eta == eta else '?'}"
+        )
         return {"iteration": self.iteration, "env_steps": n, "wall_s": self.wall_s, **scalars}
 
     def _print(self, text: str) -> None:
@@ -431,5 +490,10 @@ def meets_walk_target(result: dict, max_fall_rate: float = 0.10, tolerance: floa
         return bool(result.get("success_rate", 0.0) >= 0.7)
     cmd = result["speed_cmd"]
     err = result.get("speed_error_rel")
-    return (result["fall_rate"] <= max_fall_rate and err is not None and err <= tolerance
-            and result["steps_per_s"] >= 0.5 and cmd != 0)
+    return (
+        result["fall_rate"] <= max_fall_rate
+        and err is not None
+        and err <= tolerance
+        and result["steps_per_s"] >= 0.5
+        and cmd != 0
+    )
