@@ -153,10 +153,6 @@ class Pushes:
                 arm = env.state.com_pos[ids] - env.sim.xipos[ids, env.robot.pelvis_body]
                 xfrc[ids, env.robot.pelvis_body, 3:] += np.cross(arm, self.force[ids])
 
-    def active_force(self) -> np.ndarray:
-        """(N, 3) the force being applied now (zero where no push is active)."""
-        return self.force * (self.remaining > 0.0)[:, None]
-
 
 def load_nominal(path: str | None) -> dict:
     """Nominal values from a parameter file: {"friction": 0.8, "damping_scale": 1.2, "kp_scale": 0.95,
@@ -280,10 +276,6 @@ class Robustness:
         self.dr = DomainRandomization(cfg.randomization, env) if cfg.randomization.enabled else None
         self.latency = ActionLatency(env, cfg.randomization.latency_steps[1]) if self.dr is not None else None
         self.rng = env.rng
-
-    @property
-    def any(self) -> bool:
-        return bool(self.noise or self.initial_std or self.pushes or self.dr)
 
     def reset(self, env: "SpotterEnv", ids: np.ndarray) -> None:
         """After the home-pose reset of `ids`, before their forward pass."""

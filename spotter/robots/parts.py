@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 from spotter.robots.description import Geom, Joint, Link, Vec3
 
@@ -81,7 +81,3 @@ def chain(parent: str, items: list[tuple[str, Vec3, float, tuple[Geom, ...], Joi
         out.append(Link(name, up, pos, mass, geoms, joint))
         up = name
     return out
-
-
-def joint_set(template: Joint, **changes) -> Joint:
-    return replace(template, **changes)
