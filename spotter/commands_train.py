@@ -38,6 +38,16 @@ def _command(text: str) -> tuple[float, ...]:
         raise argparse.ArgumentTypeError(f"a command is comma-separated numbers, e.g. 0.15,0,0; got {text!r}") from None
 
 
+def _reward_weight(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    try:
+        if not sep or not name:
+            raise ValueError
+        return name, float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected TERM=WEIGHT, e.g. step_air_time=0; got {text!r}") from None
+
+
 def _train_config(args: argparse.Namespace):
     from spotter.robots import load_robot
     from spotter.skills import make_task
@@ -45,6 +55,11 @@ def _train_config(args: argparse.Namespace):
 
     robot = load_robot(args.robot, lock=args.lock_joint)  # fail early, one line, on a bad robot or joint
     task = make_task(args.skill, robot)
+    weights = dict(args.reward)
+    try:
+        task.with_weights(weights)
+    except ValueError as e:
+        raise SpotterError(str(e)) from None
     held = [] if args.keep_held_joints else task.held_joint_names(robot.joint_names)
     cfg = TrainConfig(robot=args.robot, skill=args.skill, lock_joints=list(args.lock_joint) + held, seed=args.seed)
     cfg.env = replace(cfg.env, num_envs=args.num_envs, nthread=args.threads, robustness=robustness_from_args(args))
@@ -55,6 +70,7 @@ def _train_config(args: argparse.Namespace):
     cfg.max_iterations = args.iterations
     cfg.max_env_steps = int(args.steps) if args.steps else None
     cfg.max_wall_s = args.minutes * 60.0 if args.minutes else None
+    cfg.reward_weights = weights
     cfg.eval_every = args.eval_every
     cfg.eval_episodes = args.eval_episodes
     cfg.eval_command = args.eval_command
@@ -263,6 +279,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--eval-every", type=int, default=50, help="iterations between unassisted evaluations (0: off)")
     p.add_argument("--eval-episodes", type=_positive(int), default=16)
     p.add_argument("--eval-command", type=_command, help="command for the periodic evaluations, e.g. 0.15,0,0")
+    p.add_argument(
+        "--reward",
+        type=_reward_weight,
+        action="append",
+        default=[],
+        metavar="TERM=WEIGHT",
+        help="replace a reward term's weight (repeatable), e.g. step_air_time=0",
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--runs", default="runs", help="parent folder of run folders (default runs/)")
     p.add_argument("--name", help="run folder name (default ROBOT-SKILL-ASSIST-TIMESTAMP)")

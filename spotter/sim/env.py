@@ -26,7 +26,7 @@ from spotter.sim.physics import BatchSim
 from spotter.sim.policy_io import OBS_SCALES, joint_targets, policy_layout, policy_observation, servo_slew
 from spotter.sim.state import SimState, StateReader
 from spotter.skills.base import TaskConfig
-from spotter.skills.flight import FlightTracker
+from spotter.skills.flight import FlightTracker, FootTimer
 from spotter.skills.rewards import TERMS, RewardContext, RobotScale
 
 
@@ -93,6 +93,7 @@ class SpotterEnv(VecEnv):
         self.episode_length_buf = torch.zeros(n, dtype=torch.long)
         self.last_terms: dict[str, np.ndarray] = {}
         self.flight = FlightTracker(n, _com_height_at_home(robot), self.dt)
+        self.feet = FootTimer(n, self.dt)
         self.filtered_velocity = np.zeros((n, 3))  # heading-frame vx, vy, yaw rate, low-pass filtered
         self._filter_alpha = min(1.0, self.dt / max(self.env_cfg.velocity_filter_s, 1e-9))
         self.robust = Robustness(self.env_cfg.robustness, self)
@@ -127,6 +128,7 @@ class SpotterEnv(VecEnv):
         diverged = self.sim.step(self.substeps)
         self.state = self._read()
         self.flight.update(self.state)
+        self.feet.update(self.state)
         s = self.state
         measured = np.stack([s.base_linvel_heading[:, 0], s.base_linvel_heading[:, 1], s.yaw_rate], axis=1)
         self.filtered_velocity += self._filter_alpha * (measured - self.filtered_velocity)
@@ -175,6 +177,7 @@ class SpotterEnv(VecEnv):
             scale=self.scale,
             dt=self.dt,
             flight=self.flight,
+            feet=self.feet,
             filtered_velocity=self.filtered_velocity,
         )
         total = np.zeros(self.num_envs)
@@ -211,6 +214,7 @@ class SpotterEnv(VecEnv):
         self.assist_force[ids] = 0.0
         self.episode_step[ids] = 0
         self.flight.reset(ids)
+        self.feet.reset(ids)
         self.filtered_velocity[ids] = 0.0
         for v in self.episode_sums.values():
             v[ids] = 0.0

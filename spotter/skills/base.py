@@ -39,6 +39,16 @@ class TaskConfig:
     # recorded in the run's lock_joints, so eval and export rebuild the same robot). Empty: weld nothing.
     held_joints: tuple[str, ...] = ()
 
+    def with_weights(self, weights: dict[str, float]) -> "TaskConfig":
+        """A copy with some reward weights replaced (ablations: `spotter train --reward step_air_time=0`)."""
+        from dataclasses import replace
+
+        unknown = sorted(set(weights) - set(self.rewards))
+        if unknown:
+            raise ValueError(f"skill {self.name!r} has no reward term {unknown[0]!r}; terms: {', '.join(self.rewards)}")
+        rewards = {k: replace(t, weight=float(weights.get(k, t.weight))) for k, t in self.rewards.items()}
+        return replace(self, rewards=rewards)
+
     def held_joint_names(self, joint_names: list[str]) -> list[str]:
         import re
 

@@ -44,3 +44,27 @@ class FlightTracker:
         self.yaw_in_air[ids] = 0.0
         self.since_landing[ids] = np.inf
         self.just_landed[ids] = False
+
+
+class FootTimer:
+    """Per-foot swing bookkeeping for walking: time in the air, and the swing that just ended at a touchdown."""
+
+    def __init__(self, num_envs: int, dt: float):
+        self.dt = dt
+        self.air_time = np.zeros((num_envs, 2))  # [s] the foot has been off the floor (0 while in contact)
+        self.touchdown = np.zeros((num_envs, 2), dtype=bool)  # landed this step
+        self.last_swing = np.zeros((num_envs, 2))  # [s] duration of the swing that ended at the touchdown
+        self.contact = np.zeros((num_envs, 2), dtype=bool)
+
+    def update(self, s: SimState) -> None:
+        contact = s.foot_contact
+        self.touchdown = contact & ~self.contact
+        self.last_swing = np.where(self.touchdown, self.air_time, self.last_swing)
+        self.air_time = np.where(contact, 0.0, self.air_time + self.dt)
+        self.contact = contact.copy()
+
+    def reset(self, ids: np.ndarray) -> None:
+        self.air_time[ids] = 0.0
+        self.touchdown[ids] = False
+        self.last_swing[ids] = 0.0
+        self.contact[ids] = True  # episodes start standing on both feet

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from spotter.sim.state import SimState
-from spotter.skills.flight import FlightTracker
+from spotter.skills.flight import FlightTracker, FootTimer
 
 
 @dataclass(frozen=True)
@@ -39,6 +39,7 @@ class RewardContext:
     flight: "FlightTracker | None" = None  # jumping skills: airborne phases, apex, yaw turned in the air
     # (N, 3) heading-frame vx, vy and yaw rate, low-pass filtered (see SpotterEnv.velocity_filter_s)
     filtered_velocity: np.ndarray | None = None
+    feet: "FootTimer | None" = None  # per-foot swing times (walking)
 
 
 def _norm(x: np.ndarray, axis: int) -> np.ndarray:
@@ -99,11 +100,32 @@ def torso_angular_velocity(ctx: RewardContext, exclude_yaw: bool = False) -> np.
 
 
 # eq. 8: foot clearance sum_i exp(-k |f_d_i - h_d|^2) over feet in the air (a foot on the floor is not
-# "dragging"; paying both feet always would pay hopping); h_d as a fraction of leg length
-def foot_clearance(ctx: RewardContext, height: float = 0.08, kernel: float = 400.0) -> np.ndarray:
+# "dragging"; paying both feet always would pay hopping); h_d as a fraction of leg length. Paid for the first
+# `max_swing_s` of each swing only: paid for as long as a foot stays up, the term taught standing on one leg
+# with the other at h_d (measured: round 4 stood in single support 99 % of the time, speed 0)
+def foot_clearance(
+    ctx: RewardContext, height: float = 0.08, kernel: float = 400.0, max_swing_s: float | None = None
+) -> np.ndarray:
     s = ctx.state
     h = s.foot_pos[:, :, 2] / ctx.scale.leg_length
-    return np.sum(np.exp(-kernel * (h - height) ** 2) * ~s.foot_contact, axis=1)
+    paid = ~s.foot_contact
+    if max_swing_s is not None and ctx.feet is not None:
+        paid = paid & (ctx.feet.air_time <= max_swing_s)
+    return np.sum(np.exp(-kernel * (h - height) ** 2) * paid, axis=1)
+
+
+# not in the seed: a step reward paid once per touchdown, min(swing, max_s) - min_s, for a foot landing while
+# the other stands (a step, not a hop), when a motion is commanded. Reason: nothing else in eq. 1-9 pays for
+# taking steps; without it every run so far settled on standing or on one leg (rounds 1-4). Short swings
+# (foot chatter) pay negative. Value per touchdown (divided by dt, since the env multiplies every term by dt).
+def step_air_time(ctx: RewardContext, min_s: float = 0.15, max_s: float = 0.4) -> np.ndarray:
+    f = ctx.feet
+    if f is None:
+        return np.zeros(ctx.state.joint_pos.shape[0])
+    other_standing = ctx.state.foot_contact[:, ::-1]
+    swing = np.minimum(f.last_swing, max_s) - min_s
+    moving = np.linalg.norm(ctx.command[:, :2], axis=1) > 1e-3
+    return np.sum(swing * (f.touchdown & other_standing), axis=1) * moving / ctx.dt
 
 
 # eq. 9: assistance (|F_T[0:3]| + |F_T[3:6]|) / (m g)
@@ -157,6 +179,7 @@ TERMS = {
         foot_slip,
         torso_angular_velocity,
         foot_clearance,
+        step_air_time,
         assistance,
         alive,
         jump_height,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from spotter.robots import Robot
 from spotter.skills.base import RewardTerm, TaskConfig
 
@@ -10,12 +12,15 @@ from spotter.skills.base import RewardTerm, TaskConfig
 MAX_FORWARD_SPEED = {"kxr": 0.2, "jaxon": 0.3, "atlas": 0.3}
 LOCOMOTION_JOINTS = (r"hip|knee|ankle|_leg_", r"shoulder_pitch|shoulder_roll|arm_shx|arm_ely|elbow|arm_elx")
 HELD_JOINTS = (r"neck|head|wrist|gripper|shoulder_yaw|arm_shz|arm_uwy|arm_mwx|arm_lwy|collar",)
+GRAVITY = 9.81
 DEFAULT_FORWARD_PER_LEG = 1.0  # [1/s]: max forward speed = leg length per second for other robots
 
 
 def walk_task(robot: Robot) -> TaskConfig:
     leg = leg_length(robot)
     vmax = MAX_FORWARD_SPEED.get(robot.name, DEFAULT_FORWARD_PER_LEG * leg)
+    pendulum_s = math.sqrt(leg / GRAVITY)  # time scale of a leg as an inverted pendulum (kxr 0.14 s, atlas 0.29 s)
+    swing = {"min_s": 1.0 * pendulum_s, "max_s": 2.5 * pendulum_s}
     return TaskConfig(
         name="walk",
         command_names=("vx", "vy", "wz"),
@@ -33,7 +38,11 @@ def walk_task(robot: Robot) -> TaskConfig:
             "foot_slip": RewardTerm("foot_slip", -0.1),
             "torso_angular_velocity": RewardTerm("torso_angular_velocity", -0.05),
             # eq. 8 weighted up: swing phases at the desired height are worth exploring
-            "foot_clearance": RewardTerm("foot_clearance", 1.0, {"height": 0.1, "kernel": 400.0}),
+            "foot_clearance": RewardTerm(
+                "foot_clearance", 1.0, {"height": 0.1, "kernel": 400.0, "max_swing_s": swing["max_s"]}
+            ),
+            # not in the seed (reason at the function): a reward per step taken, for swings of a natural length
+            "step_air_time": RewardTerm("step_air_time", 1.0, swing),
             "assistance": RewardTerm("assistance", 0.0),  # k_T: set by the assist curriculum
             "alive": RewardTerm("alive", 0.5),
         },

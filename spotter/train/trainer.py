@@ -64,6 +64,7 @@ class TrainConfig:
     max_iterations: int | None = None
     max_env_steps: int | None = None
     max_wall_s: float | None = None
+    reward_weights: dict[str, float] = field(default_factory=dict)  # overrides of the skill's reward weights
     eval_every: int = 50  # iterations between unassisted evaluations (0: never)
     eval_episodes: int = 16
     eval_duration_s: float = 20.0
@@ -149,7 +150,8 @@ def make_runner(env: SpotterEnv, cfg: TrainConfig):
 def build_env(cfg: TrainConfig, robot: Robot | None = None) -> SpotterEnv:
     robot = robot or load_robot(cfg.robot, lock=cfg.lock_joints)
     assist = AssistConfig(**{**asdict(cfg.assist), "mode": cfg.curriculum.mode})
-    return SpotterEnv(robot, make_task(cfg.skill, robot), replace(cfg.env, seed=cfg.seed), assist=assist)
+    task = make_task(cfg.skill, robot).with_weights(cfg.reward_weights)
+    return SpotterEnv(robot, task, replace(cfg.env, seed=cfg.seed), assist=assist)
 
 
 class StatsCollector:
