@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from spotter.errors import SpotterError
-from spotter.sim.policy_io import joint_targets, policy_observation, quat_to_euler
+from spotter.sim.policy_io import gait_clock, joint_targets, policy_observation, quat_to_euler
 
 METADATA_KEY = "spotter"
 
@@ -55,6 +55,7 @@ class PolicyRunner:
 
     def reset(self) -> None:
         self.last_action = np.zeros((1, len(self.action_index)))
+        self.steps = 0  # control steps since reset (the gait clock's time, where the policy has one)
 
     def observation(self, gyro, imu_quat, joint_pos, joint_vel, command) -> np.ndarray:
         """(1, obs) float32 from one robot's signals: gyro (3) [rad/s], IMU w-x-y-z quaternion (4), joint
@@ -70,8 +71,13 @@ class PolicyRunner:
             np.asarray(command, dtype=float)[None],
             self.command_scale,
             self.scales,
+            clock=self._clock(),
         )
         return obs.astype(np.float32)
+
+    def _clock(self) -> np.ndarray | None:
+        period = self.meta.get("gait_period_s")
+        return None if period is None else gait_clock(np.array([self.steps * self.meta["control_dt"]]), period)
 
     def actions(self, obs: np.ndarray) -> np.ndarray:
         return self.session.run(None, {"obs": np.asarray(obs, dtype=np.float32)})[0]
@@ -82,4 +88,5 @@ class PolicyRunner:
         clip = self.meta["action_clip"]
         a = np.clip(np.nan_to_num(a), -clip, clip)
         self.last_action = a
+        self.steps += 1
         return joint_targets(a, self.home, self.action_index, self.meta["action_scale"], self.low, self.high)[0]

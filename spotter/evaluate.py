@@ -63,7 +63,7 @@ def evaluate(
     ep = {k: np.concatenate([b[k] for b in per_episode]) for k in per_episode[0]}
     metrics = (
         _walk_metrics(ep, command, duration_s, speed_tolerance)
-        if task.name == "walk"
+        if task.name.startswith("walk")
         else _jump_metrics(ep, task.name, command)
     )
     return metrics | {"skill": task.name, "robot": robot.name, "episodes": int(episodes), "duration_s": duration_s}

@@ -93,7 +93,7 @@ def play(
         for k in range(episodes)
     ]
     ep = {key: np.array([r[key] for r in rows]) for key in rows[0]}
-    if meta["skill"] == "walk":
+    if meta["skill"].startswith("walk"):
         metrics = _walk_metrics(ep, command, duration_s, 0.25)
     else:  # flights are not tracked in the replay loop: jump success comes from `spotter eval`
         metrics = {

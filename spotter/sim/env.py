@@ -23,7 +23,14 @@ from spotter.assist import ASSISTANTS, AssistConfig
 from spotter.robots import Robot
 from spotter.robustness import Robustness, RobustnessConfig
 from spotter.sim.physics import BatchSim
-from spotter.sim.policy_io import OBS_SCALES, joint_targets, policy_layout, policy_observation, servo_slew
+from spotter.sim.policy_io import (
+    OBS_SCALES,
+    gait_clock,
+    joint_targets,
+    policy_layout,
+    policy_observation,
+    servo_slew,
+)
 from spotter.sim.state import SimState, StateReader
 from spotter.skills.base import TaskConfig
 from spotter.skills.flight import FlightTracker, FootTimer
@@ -178,6 +185,7 @@ class SpotterEnv(VecEnv):
             dt=self.dt,
             flight=self.flight,
             feet=self.feet,
+            episode_time=self.episode_step * self.dt,
             filtered_velocity=self.filtered_velocity,
         )
         total = np.zeros(self.num_envs)
@@ -252,6 +260,7 @@ class SpotterEnv(VecEnv):
             self.command,
             self.command_scale,
             self.env_cfg.obs_scales,
+            clock=self._clock(),
         )
         leg = self.scale.leg_length
         critic = np.concatenate(
@@ -277,10 +286,18 @@ class SpotterEnv(VecEnv):
             batch_size=[self.num_envs],
         )
 
+    def _clock(self) -> np.ndarray | None:
+        period = self.task.gait_period_s
+        return None if period is None else gait_clock(self.episode_step * self.dt, period)
+
     def observation_layout(self) -> list[tuple[str, int, float]]:
         """(name, size, scale) of each block of the policy observation, in order (for export)."""
         return policy_layout(
-            self.robot.nu, self.num_joint_actions, len(self.task.command_names), self.env_cfg.obs_scales
+            self.robot.nu,
+            self.num_joint_actions,
+            len(self.task.command_names),
+            self.env_cfg.obs_scales,
+            gait_clock=self.task.gait_period_s is not None,
         )
 
     def close(self) -> None:

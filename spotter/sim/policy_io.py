@@ -15,9 +15,14 @@ OBS_SCALES = {"gyro": 0.25, "joint_vel": 0.05}
 
 
 def policy_layout(
-    num_joints: int, num_actions: int, num_commands: int, scales: dict[str, float] = OBS_SCALES
+    num_joints: int,
+    num_actions: int,
+    num_commands: int,
+    scales: dict[str, float] = OBS_SCALES,
+    gait_clock: bool = False,
 ) -> list[tuple[str, int, float]]:
     """(name, size, scale) of each block of the policy observation, in order."""
+    clock = [("gait_clock_sin_cos", 2, 1.0)] if gait_clock else []
     return [
         ("gyro", 3, scales["gyro"]),
         ("roll_pitch", 2, 1.0),
@@ -25,7 +30,13 @@ def policy_layout(
         ("joint_vel", num_joints, scales["joint_vel"]),
         ("last_action", num_actions, 1.0),
         ("command_over_range", num_commands, 1.0),
-    ]
+    ] + clock
+
+
+def gait_clock(time_s: np.ndarray, period_s: float) -> np.ndarray:
+    """(N, 2) sin and cos of the gait phase 2 pi t / T (the labelled gait-clock variant only)."""
+    phase = 2 * np.pi * np.asarray(time_s, dtype=float) / period_s
+    return np.stack([np.sin(phase), np.cos(phase)], axis=1)
 
 
 def policy_observation(
@@ -38,6 +49,7 @@ def policy_observation(
     command: np.ndarray,
     command_scale: np.ndarray,
     scales: dict[str, float] = OBS_SCALES,
+    clock: np.ndarray | None = None,
 ) -> np.ndarray:
     """(N, obs) from (N, 3) torso gyro [rad/s], (N, 2) roll and pitch [rad], (N, nu) joint positions [rad] and
     velocities [rad/s], the home pose, (N, na) last actions and (N, nc) commands."""
@@ -49,7 +61,8 @@ def policy_observation(
             joint_vel * scales["joint_vel"],
             last_action,
             command / command_scale,
-        ],
+        ]
+        + ([clock] if clock is not None else []),
         axis=1,
     )
 

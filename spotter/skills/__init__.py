@@ -10,10 +10,11 @@ from spotter.skills.base import RewardTerm, TaskConfig
 import math
 
 from spotter.skills.jump import jump_task, spin_jump_task
-from spotter.skills.walk import walk_task
+from spotter.skills.walk import walk_clock_task, walk_task
 
 SKILLS: dict[str, Callable[[Robot], TaskConfig]] = {
     "walk": walk_task,
+    "walk_clock": walk_clock_task,  # labelled variant with a gait clock: not reference-free
     "jump": jump_task,
     "spin_jump": spin_jump_task,  # 180 degrees
     "spin_jump_360": lambda robot: spin_jump_task(robot, turn=2 * math.pi),

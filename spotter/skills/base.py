@@ -38,6 +38,9 @@ class TaskConfig:
     # regexes of joints the skill holds still: `spotter train` welds them at home (fewer DoF, faster physics;
     # recorded in the run's lock_joints, so eval and export rebuild the same robot). Empty: weld nothing.
     held_joints: tuple[str, ...] = ()
+    # the labelled gait-clock variant: (sin, cos) of the phase of this period in the policy observation. None
+    # (every default skill): no clock, reference-free
+    gait_period_s: float | None = None
 
     def with_weights(self, weights: dict[str, float]) -> "TaskConfig":
         """A copy with some reward weights replaced (ablations: `spotter train --reward step_air_time=0`)."""

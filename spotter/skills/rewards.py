@@ -40,6 +40,7 @@ class RewardContext:
     # (N, 3) heading-frame vx, vy and yaw rate, low-pass filtered (see SpotterEnv.velocity_filter_s)
     filtered_velocity: np.ndarray | None = None
     feet: "FootTimer | None" = None  # per-foot swing times (walking)
+    episode_time: np.ndarray | None = None  # (N,) [s] since the episode began
 
 
 def _norm(x: np.ndarray, axis: int) -> np.ndarray:
@@ -130,6 +131,19 @@ def step_air_time(ctx: RewardContext, min_s: float = 0.15, max_s: float = 0.4) -
     return np.sum(swing * (f.touchdown & other_standing), axis=1) * moving / ctx.dt
 
 
+# not in the seed, and not reference-free: the labelled gait-clock variant (`walk_clock`) only. The share of
+# feet whose contact matches a fixed alternating schedule (left stands in the first half of each period, right
+# in the second), paid when a motion is commanded. METHOD.md section 8: with it plain PPO walked in 15 minutes.
+def gait_schedule(ctx: RewardContext, period_s: float = 0.5) -> np.ndarray:
+    n = ctx.state.joint_pos.shape[0]
+    if ctx.episode_time is None:
+        return np.zeros(n)
+    left_stance = (ctx.episode_time / period_s) % 1.0 < 0.5
+    wanted = np.stack([left_stance, ~left_stance], axis=1)
+    moving = np.linalg.norm(ctx.command[:, :2], axis=1) > 1e-3
+    return np.mean(ctx.state.foot_contact == wanted, axis=1) * moving
+
+
 # eq. 9: assistance (|F_T[0:3]| + |F_T[3:6]|) / (m g)
 def assistance(ctx: RewardContext) -> np.ndarray:
     return _norm(ctx.assist_force, axis=2).sum(axis=1) / ctx.scale.weight
@@ -182,6 +196,7 @@ TERMS = {
         torso_angular_velocity,
         foot_clearance,
         step_air_time,
+        gait_schedule,
         assistance,
         alive,
         jump_height,

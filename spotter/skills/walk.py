@@ -58,6 +58,20 @@ def walk_task(robot: Robot) -> TaskConfig:
     )
 
 
+GAIT_PERIOD_S = {"kxr": 0.5}  # a full left-right cycle; larger robots step slower (pendulum time scale)
+
+
+def walk_clock_task(robot: Robot) -> TaskConfig:
+    """`walk` plus a gait clock in the observation and a contact-schedule reward: NOT reference-free (a periodic
+    prior), a labelled comparison variant (METHOD.md section 8), never a default."""
+    task = walk_task(robot)
+    period = GAIT_PERIOD_S.get(robot.name, 3.5 * math.sqrt(leg_length(robot) / GRAVITY))
+    task.name = "walk_clock"
+    task.gait_period_s = period
+    task.rewards["gait_schedule"] = RewardTerm("gait_schedule", 1.0, {"period_s": period})
+    return task
+
+
 def leg_length(robot: Robot) -> float:
     """Root height in the home pose: hip-to-sole length plus the small pelvis offset [m]."""
     return robot.base_height

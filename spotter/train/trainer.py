@@ -90,7 +90,9 @@ class TrainConfig:
         return TrainConfig(**d)
 
 
-DEFAULT_EVAL_COMMAND = {"walk": lambda robot: (0.15 if robot.name == "kxr" else 0.2, 0.0, 0.0)}
+DEFAULT_EVAL_COMMAND = {
+    skill: (lambda robot: (0.15 if robot.name == "kxr" else 0.2, 0.0, 0.0)) for skill in ("walk", "walk_clock")
+}
 
 
 def default_eval_command(skill: str, robot: Robot) -> tuple[float, ...]:
@@ -488,7 +490,7 @@ class Trainer:
 def meets_walk_target(result: dict, max_fall_rate: float = 0.10, tolerance: float = 0.25) -> bool:
     """The walk target: falls in at most 10 % of episodes, mean forward speed within 25 % of the command (net
     displacement), and real stepping. Other skills: a success rate of at least 70 %."""
-    if result.get("skill") != "walk":
+    if not str(result.get("skill", "")).startswith("walk"):
         return bool(result.get("success_rate", 0.0) >= 0.7)
     cmd = result["speed_cmd"]
     err = result.get("speed_error_rel")

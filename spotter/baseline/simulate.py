@@ -1,0 +1,195 @@
+"""Run the capture-point walker in a MuJoCo simulation: pushes, fall detection, a joint log, a video.
+
+Log format (`--log PATH`, CSV or NPZ by the extension; the calibration reads either), one row per control
+step, SI units (s, rad, N m, m, m/s):
+  time; q_<joint> measured joint positions; target_<joint> joint targets sent; tau_<joint> actuator torques;
+  base_x, base_y, base_z, base_qw, base_qx, base_qy, base_qz, base_vx, base_vy, base_vz (root body, world);
+  contact_left, contact_right (0/1); cmd_vx, cmd_vy, cmd_wz (the velocity command the controller followed).
+NPZ holds the same columns as arrays under those names plus `robot` (its name).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from spotter.baseline.walker import CapturePointWalker, WalkerConfig
+from spotter.robots import Robot
+
+
+@dataclass(frozen=True)
+class Push:
+    force: float  # [N]
+    start_s: float
+    duration_s: float = 0.1
+    direction: tuple[float, float] = (-1.0, 0.0)  # world xy, normalised; (-1, 0): backward
+    body: str = "torso"  # "torso" or "pelvis"
+
+
+@dataclass
+class WalkResult:
+    robot: str
+    speed_cmd: float
+    duration_s: float  # simulated until the end or the fall
+    falls: int
+    fall_time_s: float | None
+    distance_m: float  # net forward displacement of the CoM along the command
+    speed_mean: float
+    lateral_m: float
+    steps: int
+    footstep_adjustments: int
+    shortened_steps: int
+    falling_detected: list[dict]
+    wall_s: float
+    real_time_factor: float
+    pushes: list[dict] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        from dataclasses import asdict
+
+        return asdict(self)
+
+
+def walk(
+    robot: Robot,
+    speed: float,
+    duration_s: float,
+    pushes: tuple[Push, ...] = (),
+    lateral: float = 0.0,
+    turn: float = 0.0,
+    config: WalkerConfig | None = None,
+    log: str | None = None,
+    video: str | None = None,
+    video_size: tuple[int, int] = (320, 240),
+) -> WalkResult:
+    m = robot.model
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    mujoco.mj_forward(m, d)
+    walker = CapturePointWalker(robot, config)
+    walker.reset(d)
+    substeps, dt = robot.config.substeps, robot.control_dt
+    command = (speed, lateral, turn)
+    sensors = {k: robot.sensor(k) for k in ("foot_left_contacts", "foot_right_contacts", "robot_contacts")}
+    start_com = d.subtree_com[1].copy()
+    home_z = float(d.xpos[robot.torso_body, 2])
+    push_bodies = {"torso": robot.torso_body, "pelvis": robot.pelvis_body}
+    rows: list[np.ndarray] = []
+    frames: list[np.ndarray] = []
+    renderer = None
+    if video:
+        from spotter.render import open_renderer
+
+        renderer = open_renderer(m, *video_size)
+    fall_time = None
+    steps = int(round(duration_s / dt))
+    wall0 = time.perf_counter()
+    try:
+        for k in range(steps):
+            t = k * dt
+            target = walker.control(d, command) if walker.time < duration_s + 1 else None
+            d.ctrl[:] = target
+            d.xfrc_applied[:] = 0.0
+            for p in pushes:
+                if p.start_s <= t < p.start_s + p.duration_s:
+                    direction = np.array([*p.direction, 0.0])
+                    d.xfrc_applied[push_bodies[p.body], :3] += p.force * direction / np.linalg.norm(direction)
+            mujoco.mj_step(m, d, nstep=substeps)
+            if log:
+                rows.append(_log_row(robot, d, t + dt, target, sensors, command))
+            if renderer is not None and k % max(1, int(round(1 / (30 * dt)))) == 0:
+                from spotter.render import render_frame
+
+                frames.append(render_frame(m, d, robot.height, renderer=renderer))
+            if _fallen(robot, d, sensors, home_z):
+                fall_time = t + dt
+                break
+    finally:
+        if renderer is not None:
+            renderer.close()
+    wall = time.perf_counter() - wall0
+    simulated = (k + 1) * dt
+    moved = d.subtree_com[1] - start_com
+    heading = np.array([1.0, 0.0])
+    events = walker.events
+    result = WalkResult(
+        robot=robot.name,
+        speed_cmd=speed,
+        duration_s=round(simulated, 4),
+        falls=int(fall_time is not None),
+        fall_time_s=fall_time,
+        distance_m=float(moved[:2] @ heading),
+        speed_mean=float(moved[:2] @ heading / simulated),
+        lateral_m=float(moved[1]),
+        steps=walker.steps_taken,
+        footstep_adjustments=walker.adjustments,
+        shortened_steps=sum(e.kind == "shorten" for e in events),
+        falling_detected=[{"time_s": round(e.time, 3), **e.detail} for e in events if e.kind == "falling"],
+        wall_s=wall,
+        real_time_factor=simulated / max(wall, 1e-9),
+        pushes=[{"force_n": p.force, "start_s": p.start_s, "duration_s": p.duration_s, "direction": p.direction}
+                for p in pushes],
+    )
+    if log:
+        write_log(log, robot, rows)
+    if video and frames:
+        from spotter.play import write_video
+
+        write_video(frames, video, fps=30)
+    return result
+
+
+def _fallen(robot: Robot, d: mujoco.MjData, sensors: dict, home_z: float) -> bool:
+    torso_z = d.xpos[robot.torso_body, 2]
+    up_z = d.xmat[robot.torso_body, 8]
+    feet = sum(d.sensordata[sensors[k]][0] for k in ("foot_left_contacts", "foot_right_contacts"))
+    nonfoot = d.sensordata[sensors["robot_contacts"]][0] > feet
+    return bool(torso_z < 0.6 * home_z or up_z < 0.5 or nonfoot)
+
+
+def log_columns(robot: Robot) -> list[str]:
+    names = robot.joint_names
+    base = ["base_x", "base_y", "base_z", "base_qw", "base_qx", "base_qy", "base_qz", "base_vx", "base_vy", "base_vz"]
+    return (
+        ["time"]
+        + [f"q_{n}" for n in names]
+        + [f"target_{n}" for n in names]
+        + [f"tau_{n}" for n in names]
+        + base
+        + ["contact_left", "contact_right", "cmd_vx", "cmd_vy", "cmd_wz"]
+    )
+
+
+def _log_row(robot: Robot, d: mujoco.MjData, t: float, target, sensors: dict, command) -> np.ndarray:
+    contacts = [float(d.sensordata[sensors[k]][0] > 0) for k in ("foot_left_contacts", "foot_right_contacts")]
+    return np.concatenate(
+        [
+            [t],
+            d.qpos[robot.qpos_adr],
+            target,
+            d.actuator_force,
+            d.qpos[:7],
+            d.qvel[:3],
+            contacts,
+            command,
+        ]
+    )
+
+
+def write_log(path: str, robot: Robot, rows: list[np.ndarray]) -> Path:
+    """CSV or NPZ by the extension, written atomically."""
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    table = np.asarray(rows)
+    columns = log_columns(robot)
+    tmp = out.with_name(out.stem + ".tmp" + out.suffix)
+    if out.suffix == ".npz":
+        np.savez_compressed(tmp, robot=robot.name, **{c: table[:, i] for i, c in enumerate(columns)})
+    else:
+        np.savetxt(tmp, table, delimiter=",", header=",".join(columns), comments="", fmt="%.6g")
+    tmp.replace(out)
+    return out

@@ -1,0 +1,412 @@
+"""Capture-point walking controller with footstep modification (after Kojio et al., IROS 2019, simplified).
+
+Per control step:
+1. the DCM reference of the current step, built backwards from the next planned footsteps (`lipm`);
+2. DCM feedback to a desired ZMP, clamped to the support foot's sole (both soles before the first step);
+3. a commanded CoM that follows the LIPM under that ZMP, pulled towards the measured CoM each step so that
+   the kinematic command stays with the real robot;
+4. when the DCM predicted at touchdown cannot be held from the planned next footstep, the footstep moves
+   (within the stride limits) and, if that is not enough, the step ends earlier; a falling detector says when
+   even the shortest step to the farthest reachable point cannot capture the DCM, and which way;
+5. swing foot: minimum-jerk horizontal path to the (possibly moved) target and a raised sine for height;
+6. joint targets for both legs by inverse kinematics, arms and the rest at the home pose.
+
+It writes the same position targets a learned policy writes, so the torques of the two compare.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from spotter.baseline.footsteps import LEFT, RIGHT, Footstep, StepLimits, plan_footsteps
+from spotter.baseline.ik import LegIK, quat_mul, yaw_quat
+from spotter.baseline.lipm import (
+    capture_point,
+    dcm_after,
+    dcm_end_of_steps,
+    dcm_in_step,
+    lipm_step,
+    natural_frequency,
+    zmp_from_dcm_feedback,
+)
+from spotter.robots import Robot
+
+
+@dataclass
+class WalkerConfig:
+    step_time: float  # [s] single support per step
+    step_height: float  # [m] swing apex over the floor
+    width: float  # [m] foot centre to centre
+    limits: StepLimits
+    dcm_gain: float = 3.0  # [1/s] DCM error decay rate of the ZMP feedback
+    com_pull: float = 0.02  # share of the gap from the CoM reference to the measured CoM closed per control step
+    com_feedback: float = 0.5  # CoM command offset per unit DCM error (negative feedback through the legs)
+    sole_margin: float = 0.1  # share of the sole's half size kept free when clamping the ZMP
+    deadband: float = 0.15  # share of the step width the predicted landing may miss before the footstep moves
+    adjust_tolerance: float = 0.25  # footstep moves above this share of the step width count as adjustments
+    min_step_time: float = 0.5  # share of step_time: the earliest touchdown of a shortened step
+    start_time: float = 0.0  # [s] initial shift of the weight onto the first stance foot (0: 3 / omega)
+    horizon: int = 4  # planned footsteps ahead
+    max_accel: float = 0.2  # [m/s^2, rad/s^2] the followed command ramps towards the given one
+    attitude_gain: float = 1.0  # base roll/pitch command opposite to the measured tilt, per unit tilt
+    modify_footsteps: bool = True  # off: the plain DCM tracker on fixed footsteps (an ablation)
+
+    @staticmethod
+    def for_robot(robot: Robot, foot_width: float, leg: float) -> "WalkerConfig":
+        omega = natural_frequency(com_height_at_home(robot))
+        width = foot_width
+        return WalkerConfig(
+            step_time=float(np.clip(2.2 / omega, 0.25, 0.8)),
+            step_height=0.06 * leg,
+            width=width,
+            limits=StepLimits(
+                max_forward=0.5 * leg, max_backward=0.35 * leg, min_width=0.8 * width, max_width=width + 0.4 * leg
+            ),
+        )
+
+
+@dataclass
+class StepEvent:
+    time: float
+    kind: str  # "adjust" (footstep moved), "shorten" (earlier touchdown), "falling"
+    detail: dict = field(default_factory=dict)
+
+
+def com_height_at_home(robot: Robot) -> float:
+    d = mujoco.MjData(robot.model)
+    d.qpos[:] = robot.qpos_home
+    mujoco.mj_kinematics(robot.model, d)
+    mujoco.mj_comPos(robot.model, d)
+    return float(d.subtree_com[1, 2])
+
+
+def sole_rect(model: mujoco.MjModel, foot_body: int) -> tuple[np.ndarray, np.ndarray]:
+    """Centre (2,) and half size (2,) of the foot's collision geoms in the foot frame (x forward)."""
+    lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
+    for g in range(model.ngeom):
+        if model.geom_bodyid[g] != foot_body or model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0:
+            continue
+        center, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, model.geom_quat[g])
+        rot = rot.reshape(3, 3)
+        for corner in np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).T.reshape(-1, 3):
+            p = model.geom_pos[g] + rot @ (center + corner * half)
+            lo, hi = np.minimum(lo, p[:2]), np.maximum(hi, p[:2])
+    if not np.all(np.isfinite(lo)):
+        raise ValueError(f"foot body {model.body(foot_body).name!r} has no collision geoms")
+    return (lo + hi) / 2, (hi - lo) / 2
+
+
+def _rot2(yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+def _tilt(rot: np.ndarray) -> np.ndarray:
+    """Roll and pitch [rad] of a rotation matrix (world z axis seen in the body frame)."""
+    up = rot[2]  # world z in body coordinates is the third row
+    return np.array([np.arctan2(up[1], up[2]), np.arctan2(-up[0], np.hypot(up[1], up[2]))])
+
+
+def _yaw(rot: np.ndarray) -> float:
+    return float(np.arctan2(rot[1, 0], rot[0, 0]))
+
+
+def _hermite(p: np.ndarray, v: np.ndarray, goal: np.ndarray, duration: float, dt: float):
+    """Position and velocity `dt` along the cubic from (p, v) to (goal, 0) in `duration` seconds."""
+    if duration <= dt:
+        return goal.copy(), np.zeros_like(p)
+    s = dt / duration
+    h00, h10, h01 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2
+    d00, d10, d01 = (6 * s**2 - 6 * s) / duration, 3 * s**2 - 4 * s + 1, (-6 * s**2 + 6 * s) / duration
+    return h00 * p + h10 * duration * v + h01 * goal, d00 * p + d10 * v + d01 * goal
+
+
+def _min_jerk(phase: float) -> float:
+    p = min(max(phase, 0.0), 1.0)
+    return p * p * p * (10 - 15 * p + 6 * p * p)
+
+
+class CapturePointWalker:
+    """Call `reset(data)` once, then `control(data, command)` every control period; it returns joint targets."""
+
+    def __init__(self, robot: Robot, config: WalkerConfig | None = None):
+        self.robot, self.model = robot, robot.model
+        self.ik = LegIK(robot)
+        self.dt = robot.control_dt
+        home = mujoco.MjData(self.model)
+        home.qpos[:] = robot.qpos_home
+        mujoco.mj_kinematics(self.model, home)
+        mujoco.mj_comPos(self.model, home)
+        self.feet = robot.foot_bodies
+        self.com_height = float(home.subtree_com[1, 2])
+        self.omega = natural_frequency(self.com_height)
+        self.base_home_pos = home.qpos[:3].copy()
+        self.base_home_quat = home.qpos[3:7].copy()
+        self.com_to_base = home.qpos[:3] - home.subtree_com[1]  # base position relative to the CoM
+        self.foot_home_quat = [home.xquat[f].copy() for f in self.feet]
+        self.foot_height = [float(home.xpos[f, 2]) for f in self.feet]  # foot origin over the floor, standing
+        self.base_home_tilt = _tilt(home.xmat[1].reshape(3, 3))
+        self.foot_home_yaw = [_yaw(home.xmat[f].reshape(3, 3)) for f in self.feet]
+        self.contact_sensors = [robot.sensor("foot_left_contacts"), robot.sensor("foot_right_contacts")]
+        self.soles = [sole_rect(self.model, f) for f in self.feet]
+        width = float(abs(home.xpos[self.feet[0], 1] - home.xpos[self.feet[1], 1]))
+        self.config = config or WalkerConfig.for_robot(robot, width, self.com_height)
+        if self.config.start_time <= 0:
+            self.config.start_time = 3.0 / self.omega
+        self.q_home = robot.home_joint_pos.copy()
+
+    # ----- state -----
+    def reset(self, data: mujoco.MjData) -> None:
+        mujoco.mj_comPos(self.model, data)
+        self.time = 0.0
+        self.q_target = self.q_home.copy()
+        self.com_ref = data.subtree_com[1, :2].copy()
+        self.com_cmd = self.com_ref.copy()
+        self.foot_xy = [data.xpos[f, :2].copy() for f in self.feet]
+        self.foot_yaw = [0.0, 0.0]
+        self.starting = True  # the weight shift before the first step
+        self.step_elapsed = 0.0
+        self.step_duration = self.config.start_time
+        self.stance = RIGHT  # the first swing is the left foot
+        self.swing_start = (self.foot_xy[LEFT].copy(), 0.0)
+        self.swing_target: Footstep | None = None
+        self.swing_pos, self.swing_vel = np.zeros(3), np.zeros(3)
+        self.events: list[StepEvent] = []
+        self.adjustments = 0
+        self.falling = False
+        self.falling_direction = np.zeros(2)
+        self.steps_taken = 0
+        self._adjusted_this_step = False
+        self._stance_latched = False
+        self.dcm, self.dcm_ref, self.zmp = self.com_cmd.copy(), self.com_cmd.copy(), self.com_cmd.copy()
+        self.saturated = False
+        self.command = np.zeros(3)  # the command followed now, ramped
+        self.tilt = np.zeros(2)
+
+    def sole_center(self, side: int, xy: np.ndarray | None = None, yaw: float | None = None) -> np.ndarray:
+        xy = self.foot_xy[side] if xy is None else xy
+        yaw = self.foot_yaw[side] if yaw is None else yaw
+        return xy + _rot2(yaw) @ self.soles[side][0]
+
+    # ----- planning -----
+    def _plan(self, command: tuple[float, float, float]) -> list[Footstep]:
+        c = self.config
+        stance = Footstep(self.stance, self.foot_xy[self.stance], self.foot_yaw[self.stance])
+        return plan_footsteps(stance, command, c.step_time, c.width, c.horizon)
+
+    # ----- the control step -----
+    def control(self, data: mujoco.MjData, command: tuple[float, float, float]) -> np.ndarray:
+        c, w, dt = self.config, self.omega, self.dt
+        mujoco.mj_subtreeVel(self.model, data)
+        com, com_vel = data.subtree_com[1, :2].copy(), data.subtree_linvel[1, :2].copy()
+        self.dcm = capture_point(com, com_vel, w)
+        self.tilt = _tilt(data.xmat[1].reshape(3, 3)) - self.base_home_tilt
+        self._touchdown_from(data)
+
+        step = c.max_accel * dt
+        self.command = self.command + np.clip(np.asarray(command, dtype=float) - self.command, -step, step)
+        plan = self._plan(tuple(self.command))
+        if self.swing_target is None:
+            self.swing_target = plan[0]
+        zmps, eos = self._reference([self.swing_target] + plan[1:])
+        self._track(zmps, eos)
+        # the DCM predicted at touchdown is off the plan (the support cannot hold it): move the next footstep
+        if not self.starting and c.modify_footsteps and self._modify_footstep(zmps, eos):
+            zmps, eos = self._reference([self.swing_target] + plan[1:])
+            self._track(zmps, eos)
+
+        # the CoM reference follows the DCM reference (c' = omega (xi_ref - c)), drawn a little towards the
+        # measured CoM; the command leans against the DCM error: a stiff position-controlled leg turns that
+        # offset into ankle torque, which moves the real ZMP the way the feedback ZMP asks
+        self.com_ref += w * (self.dcm_ref - self.com_ref) * dt
+        self.com_ref += c.com_pull * (com - self.com_ref)
+        self.com_cmd = self.com_ref + c.com_feedback * (self.dcm_ref - self.dcm)
+
+        self._advance(dt)
+        return self._joint_targets()
+
+    def _touchdown_from(self, data: mujoco.MjData) -> None:
+        """The stance foot is where it really landed (joint compliance moves landings off their targets): its
+        position is read at the first control step of the step on which it touches the floor, then held."""
+        if self.starting or self._stance_latched:
+            return
+        foot = self.feet[self.stance]
+        if data.sensordata[self.contact_sensors[self.stance]][0] > 0:
+            self.foot_xy[self.stance] = data.xpos[foot, :2].copy()
+            self.foot_yaw[self.stance] = _yaw(data.xmat[foot].reshape(3, 3)) - self.foot_home_yaw[self.stance]
+            self._stance_latched = True
+
+    def _track(self, zmps: np.ndarray, eos: np.ndarray) -> None:
+        """The DCM reference now and the feedback ZMP, clamped to the support (`saturated` when clamped)."""
+        c, w = self.config, self.omega
+        time_left = max(self.step_duration - self.step_elapsed, 0.0)
+        self.dcm_ref = dcm_in_step(zmps[0], eos[0], time_left, w)
+        wanted = zmp_from_dcm_feedback(zmps[0], self.dcm, self.dcm_ref, w, c.dcm_gain)
+        self.zmp = self._clamp_to_support(wanted)
+        self.saturated = bool(np.linalg.norm(wanted - self.zmp) > 0.02 * c.width)
+
+    def _reference(self, steps: list[Footstep]) -> tuple[np.ndarray, np.ndarray]:
+        """ZMP of the current step and the planned ones, and the DCM at the end of each (built backwards).
+
+        Before the first step the ZMP rests between the feet while the DCM moves towards the first stance foot.
+        """
+        c = self.config
+        if self.starting:
+            zmps = [0.5 * (self.sole_center(LEFT) + self.sole_center(RIGHT)), self.sole_center(self.stance)]
+        else:
+            zmps = [self.sole_center(self.stance)]
+        zmps += [self.sole_center(f.side, f.xy, f.yaw) for f in steps]
+        durations = [self.step_duration] + [c.step_time] * (len(zmps) - 1)
+        zmps = np.asarray(zmps)
+        return zmps, dcm_end_of_steps(zmps, np.asarray(durations), self.omega)
+
+    def _clamp_to_support(self, zmp: np.ndarray) -> np.ndarray:
+        m = 1.0 - self.config.sole_margin
+        if self.starting:
+            pts = []
+            for side in (LEFT, RIGHT):
+                center, half = self.soles[side]
+                for sx in (-1, 1):
+                    for sy in (-1, 1):
+                        local = center + m * half * np.array([sx, sy])
+                        pts.append(self.foot_xy[side] + _rot2(self.foot_yaw[side]) @ local)
+            pts = np.asarray(pts)
+            return np.clip(zmp, pts.min(axis=0), pts.max(axis=0))
+        side = self.stance
+        rot = _rot2(self.foot_yaw[side])
+        center, half = self.soles[side]
+        local = rot.T @ (zmp - self.foot_xy[side])
+        local = np.clip(local, center - m * half, center + m * half)
+        return self.foot_xy[side] + rot @ local
+
+    def _modify_footstep(self, zmps: np.ndarray, eos: np.ndarray) -> bool:
+        """Move the next footstep (and end the step earlier) so that the DCM predicted at touchdown is held.
+
+        Returns whether the footstep or its timing changed."""
+        c, w = self.config, self.omega
+        time_left = max(self.step_duration - self.step_elapsed, 0.0)
+        changed = False
+        target = self.swing_target
+        offset = eos[0] - zmps[1]  # the nominal DCM offset from the next ZMP at touchdown
+        sole_offset = _rot2(target.yaw) @ self.soles[target.side][0]
+        stance_xy, stance_yaw = self.foot_xy[self.stance], self.foot_yaw[self.stance]
+
+        def landing_for(seconds: float) -> tuple[np.ndarray, np.ndarray]:
+            wanted = self._predict_dcm(zmps[0], eos[0], seconds) - offset - sole_offset
+            return wanted, c.limits.clamp(stance_xy, stance_yaw, target.side, wanted)
+
+        wanted, reachable = landing_for(time_left)
+        tolerance = 0.05 * c.width
+        if np.linalg.norm(wanted - target.xy) <= c.deadband * c.width:
+            return False  # on track: the planned footstep holds the DCM
+        earliest = max(c.min_step_time * c.step_time - self.step_elapsed, self.dt)
+        if np.linalg.norm(wanted - reachable) > tolerance and time_left > earliest:
+            for seconds in np.linspace(time_left, earliest, 6)[1:]:
+                wanted, reachable = landing_for(seconds)
+                if np.linalg.norm(wanted - reachable) <= tolerance:
+                    break
+            self.step_duration = self.step_elapsed + seconds
+            changed = True
+            self.events.append(StepEvent(self.time, "shorten", {"time_left": round(float(seconds), 3)}))
+        capturable = np.linalg.norm(wanted - reachable) <= 2 * tolerance
+        if not capturable and not self.falling:
+            self.falling = True
+            direction = self.dcm - self.sole_center(self.stance)
+            self.falling_direction = direction / max(np.linalg.norm(direction), 1e-9)
+            self.events.append(StepEvent(self.time, "falling", {"direction": self.falling_direction.round(3).tolist()}))
+        moved = float(np.linalg.norm(reachable - target.xy))
+        if moved > 1e-4:
+            if moved > c.adjust_tolerance * c.width and not self._adjusted_this_step:
+                self.adjustments += 1
+                self._adjusted_this_step = True
+                self.events.append(StepEvent(self.time, "adjust", {"moved_m": round(moved, 4)}))
+            self.swing_target = Footstep(target.side, reachable, target.yaw)
+            changed = True
+        return changed
+
+    def _predict_dcm(self, zmp_ref: np.ndarray, dcm_eos: np.ndarray, seconds: float, substeps: int = 8) -> np.ndarray:
+        """The DCM `seconds` ahead under the same feedback ZMP, clamped to the support as it goes."""
+        c, w = self.config, self.omega
+        dcm, h = self.dcm.copy(), seconds / substeps
+        for i in range(substeps):
+            time_left = self.step_duration - self.step_elapsed - i * h
+            ref = dcm_in_step(zmp_ref, dcm_eos, max(time_left, 0.0), w)
+            zmp = self._clamp_to_support(zmp_from_dcm_feedback(zmp_ref, dcm, ref, w, c.dcm_gain))
+            dcm = dcm_after(dcm, zmp, h, w)
+        return dcm
+
+    def _advance(self, dt: float) -> None:
+        self._move_swing_foot(dt)
+        self.time += dt
+        self.step_elapsed += dt
+        if self.step_elapsed < self.step_duration - 1e-9:
+            return
+        if not self.starting:  # touchdown: the swing foot is where it was sent; it becomes the stance foot
+            t = self.swing_target
+            self.foot_xy[t.side], self.foot_yaw[t.side] = t.xy.copy(), t.yaw
+            self.stance = t.side
+            self.steps_taken += 1
+        self.starting = False
+        self.step_elapsed = 0.0
+        self.step_duration = self.config.step_time
+        swing = RIGHT if self.stance == LEFT else LEFT
+        self.swing_start = (self.foot_xy[swing].copy(), self.foot_yaw[swing])
+        self.swing_pos = np.array([*self.foot_xy[swing], self.foot_height[swing]])
+        self.swing_vel = np.zeros(3)
+        self.swing_target = None
+        self._adjusted_this_step = False
+        self._stance_latched = False
+        if self.falling and np.linalg.norm(self.dcm - self.sole_center(self.stance)) < self.config.width:
+            self.falling = False
+
+    # ----- kinematics -----
+    def _foot_poses(self) -> tuple[list[np.ndarray], list[float]]:
+        pos, yaw = [], []
+        for side in (LEFT, RIGHT):
+            if self.starting or side == self.stance or self.swing_target is None:
+                pos.append(np.array([*self.foot_xy[side], self.foot_height[side]]))
+                yaw.append(self.foot_yaw[side])
+                continue
+            pos.append(self.swing_pos.copy())
+            phase = min(self.step_elapsed / max(self.step_duration, 1e-6), 1.0)
+            start_yaw = self.swing_start[1]
+            yaw.append(start_yaw + _min_jerk(phase) * (self.swing_target.yaw - start_yaw))
+        return pos, yaw
+
+    def _move_swing_foot(self, dt: float) -> None:
+        """Cubic (Hermite) segments from the foot's current position and velocity: up to the apex by mid-step,
+        then down onto the target at touchdown. A target or touchdown time that changes mid-swing bends the
+        path smoothly instead of making it jump."""
+        if self.starting or self.swing_target is None:
+            return
+        time_left = max(self.step_duration - self.step_elapsed, 0.0)
+        ground = self.foot_height[self.swing_target.side]
+        goal = np.array([*self.swing_target.xy, ground])
+        to_apex = 0.5 * self.config.step_time - self.step_elapsed
+        xy, vxy = _hermite(self.swing_pos[:2], self.swing_vel[:2], goal[:2], time_left, dt)
+        if to_apex > dt and to_apex < time_left:
+            z, vz = _hermite(self.swing_pos[2:], self.swing_vel[2:], np.array([ground + self.config.step_height]), to_apex, dt)
+        else:
+            z, vz = _hermite(self.swing_pos[2:], self.swing_vel[2:], goal[2:], time_left, dt)
+        self.swing_pos = np.concatenate([xy, z])
+        self.swing_vel = np.concatenate([vxy, vz])
+
+    def _joint_targets(self) -> np.ndarray:
+        foot_pos, foot_yaw = self._foot_poses()
+        base_yaw = 0.5 * (foot_yaw[0] + foot_yaw[1])
+        roll, pitch = -self.config.attitude_gain * self.tilt
+        correction = np.zeros(4)
+        mujoco.mju_euler2Quat(correction, np.array([roll, pitch, 0.0]), "xyz")
+        base_quat = quat_mul(yaw_quat(base_yaw), quat_mul(correction, self.base_home_quat))
+        offset = np.zeros(3)
+        offset[:2] = _rot2(base_yaw) @ self.com_to_base[:2]
+        base_pos = np.array([*self.com_cmd, self.com_height]) + offset
+        base_pos[2] = self.base_home_pos[2]
+        foot_quat = [quat_mul(yaw_quat(y), q) for y, q in zip(foot_yaw, self.foot_home_quat)]
+        self.q_target = self.ik.solve(self.q_target, base_pos, base_quat, foot_pos, foot_quat)
+        return self.q_target
