@@ -158,6 +158,9 @@ def build_parser() -> argparse.ArgumentParser:
     from spotter import commands_train
 
     commands_train.register(sub)
+    from spotter import commands_baseline
+
+    commands_baseline.register(sub)
     return parser
 
 

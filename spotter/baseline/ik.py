@@ -40,7 +40,7 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 class LegIK:
     """Solves both legs for a floating base pose: `solve(base_pos, base_quat, foot_pos, foot_quat)`."""
 
-    def __init__(self, robot: Robot, iterations: int = 8, damping: float = 1e-3, tolerance: float = 1e-5):
+    def __init__(self, robot: Robot, iterations: int = 6, damping: float = 1e-3, tolerance: float = 1e-4):
         self.robot, self.model = robot, robot.model
         self.data = mujoco.MjData(self.model)
         self.data.qpos[:] = robot.qpos_home
@@ -78,27 +78,26 @@ class LegIK:
         q = q.copy()
         d.qpos[self.robot.qpos_adr] = q
         d.qpos[:3], d.qpos[3:7] = base_pos, base_quat
-        err = np.zeros(6)
         rot = np.zeros(3)
-        frame = np.zeros(9)
         for _ in range(self.iterations):
             mujoco.mj_kinematics(m, d)
             mujoco.mj_comPos(m, d)  # the Jacobians read cdof
-            worst = 0.0
+            errors = []
             for side, foot in enumerate(self.feet):
+                err = np.empty(6)
                 err[:3] = foot_pos[side] - d.xpos[foot]
                 mujoco.mju_subQuat(rot, foot_quat[side], d.xquat[foot])
-                mujoco.mju_quat2Mat(frame, d.xquat[foot])
-                err[3:] = frame.reshape(3, 3) @ rot
-                worst = max(worst, float(np.abs(err[:3]).max()))
+                err[3:] = d.xmat[foot].reshape(3, 3) @ rot
+                errors.append(err)
+            self.residual = max(float(np.abs(e[:3]).max()) for e in errors)
+            if self.residual < self.tolerance and max(float(np.abs(e[3:]).max()) for e in errors) < 10 * self.tolerance:
+                break
+            for side, foot in enumerate(self.feet):
                 mujoco.mj_jacBody(m, d, self._jacp, self._jacr, foot)
                 jac = np.vstack([self._jacp[:, self.dadr[side]], self._jacr[:, self.dadr[side]]])
-                step = jac.T @ np.linalg.solve(jac @ jac.T + self.damping * np.eye(6), err)
+                step = jac.T @ np.linalg.solve(jac @ jac.T + self.damping * np.eye(6), errors[side])
                 adr = self.qadr[side]
                 d.qpos[adr] = np.clip(d.qpos[adr] + step, self.lo[side], self.hi[side])
-            self.residual = worst
-            if worst < self.tolerance:
-                break
         for side in range(2):
             q[self.legs[side]] = d.qpos[self.qadr[side]]
         return q

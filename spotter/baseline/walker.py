@@ -16,6 +16,7 @@ It writes the same position targets a learned policy writes, so the torques of t
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import mujoco
@@ -45,11 +46,12 @@ class WalkerConfig:
     com_pull: float = 0.02  # share of the gap from the CoM reference to the measured CoM closed per control step
     com_feedback: float = 0.5  # CoM command offset per unit DCM error (negative feedback through the legs)
     sole_margin: float = 0.1  # share of the sole's half size kept free when clamping the ZMP
-    deadband: float = 0.15  # share of the step width the predicted landing may miss before the footstep moves
+    deadband: float = 0.3  # share of the step width the predicted landing may miss before the footstep moves
     adjust_tolerance: float = 0.25  # footstep moves above this share of the step width count as adjustments
     min_step_time: float = 0.5  # share of step_time: the earliest touchdown of a shortened step
     start_time: float = 0.0  # [s] initial shift of the weight onto the first stance foot (0: 3 / omega)
     horizon: int = 4  # planned footsteps ahead
+    measured_landing: bool = False  # plan from where the stance foot landed, not where it was sent
     max_accel: float = 0.2  # [m/s^2, rad/s^2] the followed command ramps towards the given one
     attitude_gain: float = 1.0  # base roll/pitch command opposite to the measured tilt, per unit tilt
     modify_footsteps: bool = True  # off: the plain DCM tracker on fixed footsteps (an ablation)
@@ -108,12 +110,12 @@ def _rot2(yaw: float) -> np.ndarray:
 
 def _tilt(rot: np.ndarray) -> np.ndarray:
     """Roll and pitch [rad] of a rotation matrix (world z axis seen in the body frame)."""
-    up = rot[2]  # world z in body coordinates is the third row
-    return np.array([np.arctan2(up[1], up[2]), np.arctan2(-up[0], np.hypot(up[1], up[2]))])
+    x, y, z = (float(v) for v in rot[2])  # world z in body coordinates is the third row
+    return np.array([math.atan2(y, z), math.atan2(-x, math.hypot(y, z))])
 
 
 def _yaw(rot: np.ndarray) -> float:
-    return float(np.arctan2(rot[1, 0], rot[0, 0]))
+    return math.atan2(float(rot[1, 0]), float(rot[0, 0]))
 
 
 def _hermite(p: np.ndarray, v: np.ndarray, goal: np.ndarray, duration: float, dt: float):
@@ -216,7 +218,8 @@ class CapturePointWalker:
         zmps, eos = self._reference([self.swing_target] + plan[1:])
         self._track(zmps, eos)
         # the DCM predicted at touchdown is off the plan (the support cannot hold it): move the next footstep
-        if not self.starting and c.modify_footsteps and self._modify_footstep(zmps, eos):
+        off_track = self.saturated or np.linalg.norm(self.dcm - self.dcm_ref) > 0.1 * c.deadband * c.width
+        if off_track and not self.starting and c.modify_footsteps and self._modify_footstep(zmps, eos):
             zmps, eos = self._reference([self.swing_target] + plan[1:])
             self._track(zmps, eos)
 
@@ -233,7 +236,7 @@ class CapturePointWalker:
     def _touchdown_from(self, data: mujoco.MjData) -> None:
         """The stance foot is where it really landed (joint compliance moves landings off their targets): its
         position is read at the first control step of the step on which it touches the floor, then held."""
-        if self.starting or self._stance_latched:
+        if self.starting or self._stance_latched or not self.config.measured_landing:
             return
         foot = self.feet[self.stance]
         if data.sensordata[self.contact_sensors[self.stance]][0] > 0:
@@ -329,7 +332,7 @@ class CapturePointWalker:
             changed = True
         return changed
 
-    def _predict_dcm(self, zmp_ref: np.ndarray, dcm_eos: np.ndarray, seconds: float, substeps: int = 8) -> np.ndarray:
+    def _predict_dcm(self, zmp_ref: np.ndarray, dcm_eos: np.ndarray, seconds: float, substeps: int = 4) -> np.ndarray:
         """The DCM `seconds` ahead under the same feedback ZMP, clamped to the support as it goes."""
         c, w = self.config, self.omega
         dcm, h = self.dcm.copy(), seconds / substeps

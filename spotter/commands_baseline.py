@@ -1,0 +1,121 @@
+"""`spotter baseline walk` and `spotter baseline bench`: the capture-point walking controller."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from spotter.errors import SpotterError
+
+DIRECTIONS = {"backward": (-1.0, 0.0), "forward": (1.0, 0.0), "left": (0.0, 1.0), "right": (0.0, -1.0)}
+
+
+def _push(text: str) -> tuple[float, float]:
+    force, sep, start = text.partition("@")
+    try:
+        if not sep:
+            raise ValueError
+        value = (float(force), float(start))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a push is FORCE@SECONDS, e.g. 500@5.0; got {text!r}") from None
+    if value[0] <= 0 or value[1] < 0:
+        raise argparse.ArgumentTypeError(f"push force must be positive and its time not negative: {text!r}")
+    return value
+
+
+def _direction(text: str) -> tuple[float, float]:
+    if text in DIRECTIONS:
+        return DIRECTIONS[text]
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"direction: one of {', '.join(DIRECTIONS)} or X,Y in the world frame; got {text!r}"
+        ) from None
+    if x == 0 and y == 0:
+        raise argparse.ArgumentTypeError("direction X,Y must not be zero")
+    return x, y
+
+
+def cmd_baseline_walk(args: argparse.Namespace) -> int:
+    from spotter.baseline.simulate import Push, walk
+    from spotter.robots import load_robot
+
+    for path, suffixes in ((args.log, (".csv", ".npz")), (args.video, (".mp4",))):
+        if path and not path.lower().endswith(suffixes):
+            raise SpotterError(f"{path}: expected a file ending in {' or '.join(suffixes)}")
+    robot = load_robot(args.robot, lock=[])
+    pushes = tuple(
+        Push(force, start, args.push_duration, args.push_dir, args.push_body) for force, start in args.push
+    )
+    try:
+        result = walk(robot, args.speed, args.duration, pushes, args.lateral, args.turn, log=args.log, video=args.video)
+    except ValueError as err:
+        raise SpotterError(str(err)) from None
+    d = result.to_dict()
+    if args.json:
+        print(json.dumps(d, indent=2))
+        return 0
+    fell = f"fell at {d['fall_time_s']:.2f} s" if d["falls"] else "no fall"
+    print(
+        f"{robot.name}: {d['duration_s']:.1f} s at {args.speed:.2f} m/s: {fell}; distance {d['distance_m']:.2f} m, "
+        f"mean speed {d['speed_mean']:.3f} m/s, {d['steps']} steps, {d['footstep_adjustments']} footstep "
+        f"adjustments, {d['shortened_steps']} shortened steps; real-time factor {d['real_time_factor']:.0f}"
+    )
+    for event in d["falling_detected"]:
+        print(f"  falling detected at {event['time_s']:.2f} s towards {event['direction']}")
+    if args.log:
+        print(f"wrote {args.log}")
+    if args.video:
+        print(f"wrote {args.video}")
+    return 0
+
+
+def cmd_baseline_bench(args: argparse.Namespace) -> int:
+    """Real-time factor on one core (simulated seconds per wall second), per robot."""
+    from spotter.baseline.simulate import walk
+    from spotter.robots import BUILTIN, load_robot
+
+    robots = [args.robot] if args.robot else list(BUILTIN)
+    rows = []
+    for name in robots:
+        robot = load_robot(name, lock=[])
+        speed = 0.1 if robot.name == "kxr" else 0.2
+        rows.append(walk(robot, speed, args.duration).to_dict())
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    print(f"{'robot':8} {'speed':>6} {'sim s':>6} {'wall s':>7} {'real-time factor':>17} {'falls':>6}")
+    for r in rows:
+        print(
+            f"{r['robot']:8} {r['speed_cmd']:6.2f} {r['duration_s']:6.1f} {r['wall_s']:7.2f} "
+            f"{r['real_time_factor']:17.1f} {r['falls']:6d}"
+        )
+    return 0
+
+
+def register(sub) -> None:
+    from spotter.commands_train import _positive
+
+    base = sub.add_parser("baseline", help="the model-based baseline: capture-point walking with footstep changes")
+    bsub = base.add_subparsers(dest="baseline_command", required=True)
+    p = bsub.add_parser("walk", help="walk a robot with the capture-point controller; report distance and falls")
+    p.add_argument("--robot", default="jaxon", help="built-in robot or MJCF/URDF path (default jaxon)")
+    p.add_argument("--speed", type=float, default=0.2, help="forward speed command [m/s] (default 0.2)")
+    p.add_argument("--lateral", type=float, default=0.0, help="sideways speed command [m/s]")
+    p.add_argument("--turn", type=float, default=0.0, help="yaw rate command [rad/s]")
+    p.add_argument("--duration", type=_positive(float), default=20.0, help="simulated seconds (default 20)")
+    p.add_argument("--push", type=_push, action="append", default=[], metavar="N@S", help="push of N newtons at S s")
+    p.add_argument("--push-dir", type=_direction, default=DIRECTIONS["backward"], help="backward (default), "
+                   "forward, left, right, or X,Y")
+    p.add_argument("--push-duration", type=_positive(float), default=0.1, help="seconds each push lasts (0.1)")
+    p.add_argument("--push-body", choices=("torso", "pelvis"), default="torso")
+    p.add_argument("--log", metavar="PATH", help="joint log, CSV or NPZ by the extension (columns: see the docs)")
+    p.add_argument("--video", metavar="MP4", help="render the walk offscreen to this MP4")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=cmd_baseline_walk)
+    p = bsub.add_parser("bench", help="real-time factor of the controller and simulation on one core")
+    p.add_argument("--robot", help="one robot (default: every built-in)")
+    p.add_argument("--duration", type=_positive(float), default=10.0, help="simulated seconds per robot")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_baseline_bench)
