@@ -45,9 +45,7 @@ def cmd_baseline_walk(args: argparse.Namespace) -> int:
         if path and not path.lower().endswith(suffixes):
             raise SpotterError(f"{path}: expected a file ending in {' or '.join(suffixes)}")
     robot = load_robot(args.robot, lock=[])
-    pushes = tuple(
-        Push(force, start, args.push_duration, args.push_dir, args.push_body) for force, start in args.push
-    )
+    pushes = tuple(Push(force, start, args.push_duration, args.push_dir, args.push_body) for force, start in args.push)
     try:
         result = walk(robot, args.speed, args.duration, pushes, args.lateral, args.turn, log=args.log, video=args.video)
     except ValueError as err:
@@ -106,8 +104,12 @@ def register(sub) -> None:
     p.add_argument("--turn", type=float, default=0.0, help="yaw rate command [rad/s]")
     p.add_argument("--duration", type=_positive(float), default=20.0, help="simulated seconds (default 20)")
     p.add_argument("--push", type=_push, action="append", default=[], metavar="N@S", help="push of N newtons at S s")
-    p.add_argument("--push-dir", type=_direction, default=DIRECTIONS["backward"], help="backward (default), "
-                   "forward, left, right, or X,Y")
+    p.add_argument(
+        "--push-dir",
+        type=_direction,
+        default=DIRECTIONS["backward"],
+        help="backward (default), forward, left, right, or X,Y",
+    )
     p.add_argument("--push-duration", type=_positive(float), default=0.1, help="seconds each push lasts (0.1)")
     p.add_argument("--push-body", choices=("torso", "pelvis"), default="torso")
     p.add_argument("--log", metavar="PATH", help="joint log, CSV or NPZ by the extension (columns: see the docs)")

@@ -89,7 +89,10 @@ def test_a_push_moves_the_next_footstep():
 
 def test_cli_walk_json_log_and_errors(tmp_path, capsys):
     log = tmp_path / "walk.csv"
-    assert main(["baseline", "walk", "--robot", "kxr", "--speed", "0.1", "--duration", "1", "--json", "--log", str(log)]) == 0
+    assert (
+        main(["baseline", "walk", "--robot", "kxr", "--speed", "0.1", "--duration", "1", "--json", "--log", str(log)])
+        == 0
+    )
     import json
 
     out = json.loads(capsys.readouterr().out)

@@ -47,8 +47,12 @@ def test_bad_values_exit_2(capsys):
     assert main(["robots", "show", "nobody"]) == 2
     assert main(["robots", "show", "kxr", "--lock-joint", "nope"]) == 2
     assert main(["bench", "--num-envs", "0"]) == 2
+    assert main(["train", "--reward", "no_such_term=1", "--iterations", "1"]) == 2
     err = capsys.readouterr().err
-    assert err.count("spotter: error:") == 3 and "Traceback" not in err
+    assert err.count("spotter: error:") == 4 and "Traceback" not in err
+    with pytest.raises(SystemExit) as bad:
+        main(["train", "--reward", "alive"])
+    assert bad.value.code == 2
 
 
 def test_bench_json_keys(capsys):

@@ -95,3 +95,18 @@ def test_gymnasium_registration():
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample() * 0.0)
     assert np.isfinite(obs).all() and isinstance(reward, float)
     env.close()
+
+
+def test_walk_clock_variant_adds_a_gait_clock_and_the_default_has_none(robots):
+    robot = robots["kxr"]
+    plain = make_env(robot, num_envs=2)
+    clock = SpotterEnv(robot, make_task("walk_clock", robot), EnvConfig(num_envs=2, seed=0))
+    assert "gait_clock_sin_cos" not in [name for name, _, _ in plain.observation_layout()]
+    assert plain.task.gait_period_s is None and "gait_schedule" not in plain.task.rewards
+    assert clock.observation_layout()[-1][:2] == ("gait_clock_sin_cos", 2)
+    obs = clock.get_observations()["policy"]
+    np.testing.assert_allclose(obs[:, -2:].numpy(), [[0.0, 1.0], [0.0, 1.0]], atol=1e-6)  # phase 0 at reset
+    for _ in range(6):
+        obs = clock.step(torch.zeros(2, clock.num_actions))[0]["policy"]
+    phase = 2 * np.pi * clock.episode_step * clock.dt / clock.task.gait_period_s
+    np.testing.assert_allclose(obs[:, -2:].numpy(), np.stack([np.sin(phase), np.cos(phase)], 1), atol=1e-6)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from spotter.skills import rewards as R
-from spotter.skills.flight import FlightTracker
+from spotter.skills.flight import FlightTracker, FootTimer
 from spotter.skills.rewards import RewardContext, RobotScale
 
 
@@ -107,6 +107,48 @@ def test_foot_clearance_eq8_swing_feet():
     s.foot_pos[0, 1, 2] = 0.02
     got = R.foot_clearance(ctx(s), height=0.1, kernel=400.0)
     np.testing.assert_allclose(got, [1.0, 0.0])
+
+
+def test_foot_clearance_is_paid_for_the_first_part_of_a_swing_only():
+    s = FakeState()
+    s.foot_contact[:] = [[False, True], [False, True]]
+    s.foot_pos[:, 0, 2] = 0.02
+    feet = FootTimer(2, 0.02)
+    feet.air_time[:, 0] = [0.2, 0.5]  # env 1 has held its foot up too long
+    got = R.foot_clearance(ctx(s, feet=feet), height=0.1, kernel=400.0, max_swing_s=0.36)
+    np.testing.assert_allclose(got, [1.0, 0.0])
+
+
+def test_step_air_time_pays_per_touchdown_from_single_support():
+    # env 0: the left foot swings 0.3 s while the right stands, then lands (a step); env 1: both feet in the
+    # air, then both land (a hop); env 2: the step of env 0 under a standing command
+    feet, s = FootTimer(3, 0.02), FakeState(n=3)
+    feet.reset(np.arange(3))
+    s.foot_contact[:] = [[False, True], [False, False], [False, True]]
+    for _ in range(15):
+        feet.update(s)
+    s.foot_contact[:] = True
+    feet.update(s)
+    command = np.array([[0.1, 0, 0], [0.1, 0, 0], [0.0, 0, 0]])
+    got = R.step_air_time(ctx(s, n=3, command=command, feet=feet), min_s=0.1, max_s=0.25)
+    # 0.3 s of swing capped at 0.25, minus 0.1: 0.15 per touchdown, as a rate (the env multiplies by dt)
+    np.testing.assert_allclose(got, [0.15 / 0.02, 0.0, 0.0])
+    feet.update(s)  # no new touchdown, nothing more
+    np.testing.assert_allclose(R.step_air_time(ctx(s, n=3, command=command, feet=feet)), 0.0)
+    # a swing shorter than min_s pays nothing, not a penalty
+    feet.last_swing[:] = 0.05
+    feet.touchdown[:] = [True, False]
+    s.foot_contact[:] = True
+    np.testing.assert_allclose(R.step_air_time(ctx(s, n=3, command=command, feet=feet), min_s=0.1), 0.0)
+
+
+def test_gait_schedule_matches_contacts_to_the_clock():
+    s = FakeState(n=3)
+    s.foot_contact[:] = [[True, False], [True, False], [True, True]]
+    t = np.array([0.1, 0.3, 0.1])  # period 0.4: left stands for t mod 0.4 < 0.2
+    command = np.tile([0.1, 0.0, 0.0], (3, 1))
+    got = R.gait_schedule(ctx(s, n=3, command=command, episode_time=t), period_s=0.4)
+    np.testing.assert_allclose(got, [1.0, 0.0, 0.5])
 
 
 def test_assistance_eq9_normalised_by_weight():

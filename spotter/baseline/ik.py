@@ -57,7 +57,9 @@ class LegIK:
         self._jacr = np.zeros((3, self.model.nv))
         self.residual = 0.0  # largest position error of the last solve [m]
 
-    def forward(self, q: np.ndarray, base_pos: np.ndarray, base_quat: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    def forward(
+        self, q: np.ndarray, base_pos: np.ndarray, base_quat: np.ndarray
+    ) -> list[tuple[np.ndarray, np.ndarray]]:
         """Foot (position, quaternion) for actuated joint angles `q` (nu,) and a base pose."""
         d = self.data
         d.qpos[self.robot.qpos_adr] = q

@@ -131,8 +131,10 @@ def walk(
         falling_detected=[{"time_s": round(e.time, 3), **e.detail} for e in events if e.kind == "falling"],
         wall_s=wall,
         real_time_factor=simulated / max(wall, 1e-9),
-        pushes=[{"force_n": p.force, "start_s": p.start_s, "duration_s": p.duration_s, "direction": p.direction}
-                for p in pushes],
+        pushes=[
+            {"force_n": p.force, "start_s": p.start_s, "duration_s": p.duration_s, "direction": p.direction}
+            for p in pushes
+        ],
     )
     if log:
         write_log(log, robot, rows)

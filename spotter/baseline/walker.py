@@ -51,6 +51,7 @@ class WalkerConfig:
     min_step_time: float = 0.5  # share of step_time: the earliest touchdown of a shortened step
     start_time: float = 0.0  # [s] initial shift of the weight onto the first stance foot (0: 3 / omega)
     horizon: int = 4  # planned footsteps ahead
+    predict_with_feedback: bool = True  # DCM at touchdown under the clamped feedback ZMP (else: ZMP at the centre)
     measured_landing: bool = False  # plan from where the stance foot landed, not where it was sent
     max_accel: float = 0.2  # [m/s^2, rad/s^2] the followed command ramps towards the given one
     attitude_gain: float = 1.0  # base roll/pitch command opposite to the measured tilt, per unit tilt
@@ -300,7 +301,11 @@ class CapturePointWalker:
         stance_xy, stance_yaw = self.foot_xy[self.stance], self.foot_yaw[self.stance]
 
         def landing_for(seconds: float) -> tuple[np.ndarray, np.ndarray]:
-            wanted = self._predict_dcm(zmps[0], eos[0], seconds) - offset - sole_offset
+            if c.predict_with_feedback:
+                predicted = self._predict_dcm(zmps[0], eos[0], seconds)
+            else:  # the ZMP held at the support foot's centre
+                predicted = dcm_after(self.dcm, zmps[0], seconds, w)
+            wanted = predicted - offset - sole_offset
             return wanted, c.limits.clamp(stance_xy, stance_yaw, target.side, wanted)
 
         wanted, reachable = landing_for(time_left)
@@ -393,7 +398,9 @@ class CapturePointWalker:
         to_apex = 0.5 * self.config.step_time - self.step_elapsed
         xy, vxy = _hermite(self.swing_pos[:2], self.swing_vel[:2], goal[:2], time_left, dt)
         if to_apex > dt and to_apex < time_left:
-            z, vz = _hermite(self.swing_pos[2:], self.swing_vel[2:], np.array([ground + self.config.step_height]), to_apex, dt)
+            z, vz = _hermite(
+                self.swing_pos[2:], self.swing_vel[2:], np.array([ground + self.config.step_height]), to_apex, dt
+            )
         else:
             z, vz = _hermite(self.swing_pos[2:], self.swing_vel[2:], goal[2:], time_left, dt)
         self.swing_pos = np.concatenate([xy, z])

@@ -125,7 +125,7 @@ def step_air_time(ctx: RewardContext, min_s: float = 0.15, max_s: float = 0.4) -
     f = ctx.feet
     if f is None:
         return np.zeros(ctx.state.joint_pos.shape[0])
-    other_standing = ctx.state.foot_contact[:, ::-1]
+    other_standing = ctx.state.foot_contact[:, ::-1] & ~f.touchdown[:, ::-1]  # stood before: not a hop landing
     swing = np.maximum(np.minimum(f.last_swing, max_s) - min_s, 0.0)
     moving = np.linalg.norm(ctx.command[:, :2], axis=1) > 1e-3
     return np.sum(swing * (f.touchdown & other_standing), axis=1) * moving / ctx.dt
