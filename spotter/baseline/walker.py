@@ -29,7 +29,6 @@ from spotter.baseline.lipm import (
     dcm_after,
     dcm_end_of_steps,
     dcm_in_step,
-    lipm_step,
     natural_frequency,
     zmp_from_dcm_feedback,
 )
