@@ -3,12 +3,15 @@
 Per control step:
 1. the DCM reference of the current step, built backwards from the next planned footsteps (`lipm`);
 2. DCM feedback to a desired ZMP, clamped to the support foot's sole (both soles before the first step);
-3. a commanded CoM that follows the LIPM under that ZMP, pulled towards the measured CoM each step so that
-   the kinematic command stays with the real robot;
-4. when the DCM predicted at touchdown cannot be held from the planned next footstep, the footstep moves
-   (within the stride limits) and, if that is not enough, the step ends earlier; a falling detector says when
-   even the shortest step to the farthest reachable point cannot capture the DCM, and which way;
-5. swing foot: minimum-jerk horizontal path to the (possibly moved) target and a raised sine for height;
+3. a CoM reference that follows the DCM reference (c' = omega (xi_ref - c)) and a CoM command that leans
+   against the DCM error (a stiff position-controlled leg turns that offset into ankle torque); the base's
+   roll and pitch are fed back the same way;
+4. when the DCM predicted at touchdown (under the clamped feedback ZMP) misses the plan by more than a
+   deadband, the next footstep moves (within the stride limits) and, if that is not enough, the step ends
+   earlier; a falling detector says when even the shortest step to the farthest reachable point cannot
+   capture the DCM, and which way;
+5. swing foot: cubic segments from its current position and velocity, to the apex by mid-step and down onto
+   the (possibly moved) target at touchdown;
 6. joint targets for both legs by inverse kinematics, arms and the rest at the home pose.
 
 It writes the same position targets a learned policy writes, so the torques of the two compare.
