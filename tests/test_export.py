@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -107,3 +108,17 @@ def test_play_bad_inputs(tmp_path, trained, capsys):
     assert main(["play", str(trained / "policy.onnx"), "--sim-dt", "0.003"]) == 2
     assert main(["play", str(trained / "policy.onnx"), "--command", "1,2"]) == 2
     assert capsys.readouterr().err.count("spotter: error:") == 3
+
+
+COMMITTED_WALK = Path(__file__).resolve().parent.parent / "results" / "kxr-walk-clock-round6" / "learned"
+
+
+def test_committed_walk_policy_onnx_matches_its_checkpoint():
+    from spotter.deploy import PolicyRunner
+    from spotter.export import torch_actions
+
+    runner = PolicyRunner(COMMITTED_WALK / "policy.onnx")
+    obs_dim = sum(block["size"] for block in runner.meta["obs_layout"])
+    assert runner.meta["skill"] == "walk_clock" and runner.meta["gait_period_s"] == 0.5
+    obs = np.random.default_rng(1).normal(size=(1000, obs_dim)).astype(np.float32)
+    np.testing.assert_allclose(runner.actions(obs), torch_actions(str(COMMITTED_WALK / "checkpoint.pt"), obs), atol=1e-5)
