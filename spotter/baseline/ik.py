@@ -40,10 +40,13 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 class LegIK:
     """Solves both legs for a floating base pose: `solve(base_pos, base_quat, foot_pos, foot_quat)`."""
 
-    def __init__(self, robot: Robot, iterations: int = 6, damping: float = 1e-3, tolerance: float = 1e-4):
+    def __init__(self, robot: Robot, iterations: int = 6, damping: float | None = None, tolerance: float = 1e-4):
         self.robot, self.model = robot, robot.model
         self.data = mujoco.MjData(self.model)
         self.data.qpos[:] = robot.qpos_home
+        # damping in units of the Jacobian's position rows squared (leg lengths): the same convergence for a
+        # 0.3 m kit robot and a 1.8 m humanoid
+        damping = 1e-3 * robot.height**2 if damping is None else damping
         self.iterations, self.damping, self.tolerance = iterations, damping, tolerance
         self.feet = robot.foot_bodies
         self.legs = [leg_joint_indices(robot, f) for f in self.feet]
@@ -83,7 +86,6 @@ class LegIK:
         rot = np.zeros(3)
         for _ in range(self.iterations):
             mujoco.mj_kinematics(m, d)
-            mujoco.mj_comPos(m, d)  # the Jacobians read cdof
             errors = []
             for side, foot in enumerate(self.feet):
                 err = np.empty(6)
@@ -94,6 +96,7 @@ class LegIK:
             self.residual = max(float(np.abs(e[:3]).max()) for e in errors)
             if self.residual < self.tolerance and max(float(np.abs(e[3:]).max()) for e in errors) < 10 * self.tolerance:
                 break
+            mujoco.mj_comPos(m, d)  # the Jacobians read cdof
             for side, foot in enumerate(self.feet):
                 mujoco.mj_jacBody(m, d, self._jacp, self._jacr, foot)
                 jac = np.vstack([self._jacp[:, self.dadr[side]], self._jacr[:, self.dadr[side]]])
