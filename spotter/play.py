@@ -183,8 +183,6 @@ def _episode(
             contact = np.array(
                 [d.sensordata[sens["foot_left_contacts"]][0] > 0, d.sensordata[sens["foot_right_contacts"]][0] > 0]
             )
-            foot_count = d.sensordata[sens["foot_left_contacts"]][0] + d.sensordata[sens["foot_right_contacts"]][0]
-            nonfoot = d.sensordata[sens["robot_contacts"]][0] > foot_count
             for side, on in zip(("left", "right"), contact):
                 if on:
                     slip += float(np.linalg.norm(d.sensordata[sens[f"foot_{side}_linvel"]][:2]))
@@ -196,8 +194,7 @@ def _episode(
             prev_contact = contact
             n = int(contact.sum())
             single, double, flight = single + (n == 1), double + (n == 2), flight + (n == 0)
-            up_z = 1 - 2 * (d.xquat[robot.torso_body][1] ** 2 + d.xquat[robot.torso_body][2] ** 2)
-            if d.xpos[robot.torso_body][2] < 0.6 * home_torso_z or up_z < 0.5 or nonfoot:
+            if robot_fallen(robot, d, home_torso_z, sens):
                 fell_at = (k + 1) * control_dt
                 break
             if renderer is not None and k % 2 == 0:
@@ -231,6 +228,18 @@ def _episode(
         "double": double / steps_done,
         "flight": flight / steps_done,
     }
+
+
+def robot_fallen(
+    robot: Robot, d: mujoco.MjData, home_torso_z: float, sensors: dict, fall_height: float = 0.6, fall_up_z: float = 0.5
+) -> bool:
+    """The training env's fall test for one simulation: torso under `fall_height` of its home height, its z axis
+    under `fall_up_z` of world z, or a body other than the feet on the floor. `sensors` maps the contact sensor
+    names (foot_left_contacts, foot_right_contacts, robot_contacts) to their sensordata slices."""
+    feet = d.sensordata[sensors["foot_left_contacts"]][0] + d.sensordata[sensors["foot_right_contacts"]][0]
+    nonfoot = d.sensordata[sensors["robot_contacts"]][0] > feet
+    torso_z, up_z = d.xpos[robot.torso_body, 2], d.xmat[robot.torso_body, 8]
+    return bool(torso_z < fall_height * home_torso_z or up_z < fall_up_z or nonfoot)
 
 
 def write_video(frames: list[np.ndarray], path: str, fps: int) -> Path:

@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 
 from spotter.baseline.walker import CapturePointWalker, WalkerConfig
+from spotter.play import robot_fallen, write_video
 from spotter.robots import Robot
 
 
@@ -91,7 +92,7 @@ def walk(
     try:
         for k in range(steps):
             t = k * dt
-            target = walker.control(d, command) if walker.time < duration_s + 1 else None
+            target = walker.control(d, command)
             d.ctrl[:] = target
             d.xfrc_applied[:] = 0.0
             for p in pushes:
@@ -105,7 +106,7 @@ def walk(
                 from spotter.render import render_frame
 
                 frames.append(render_frame(m, d, robot.height, renderer=renderer))
-            if _fallen(robot, d, sensors, home_z):
+            if robot_fallen(robot, d, home_z, sensors):
                 fall_time = t + dt
                 break
     finally:
@@ -139,18 +140,8 @@ def walk(
     if log:
         write_log(log, robot, rows)
     if video and frames:
-        from spotter.play import write_video
-
         write_video(frames, video, fps=30)
     return result
-
-
-def _fallen(robot: Robot, d: mujoco.MjData, sensors: dict, home_z: float) -> bool:
-    torso_z = d.xpos[robot.torso_body, 2]
-    up_z = d.xmat[robot.torso_body, 8]
-    feet = sum(d.sensordata[sensors[k]][0] for k in ("foot_left_contacts", "foot_right_contacts"))
-    nonfoot = d.sensordata[sensors["robot_contacts"]][0] > feet
-    return bool(torso_z < 0.6 * home_z or up_z < 0.5 or nonfoot)
 
 
 def log_columns(robot: Robot) -> list[str]:

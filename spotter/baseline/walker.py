@@ -60,9 +60,9 @@ class WalkerConfig:
     modify_footsteps: bool = True  # off: the plain DCM tracker on fixed footsteps (an ablation)
 
     @staticmethod
-    def for_robot(robot: Robot, foot_width: float, leg: float) -> "WalkerConfig":
-        omega = natural_frequency(com_height_at_home(robot))
-        width = foot_width
+    def for_robot(com_height: float, width: float) -> "WalkerConfig":
+        """Step timing from the pendulum's frequency, lengths from the CoM height (standing in for leg length)."""
+        omega, leg = natural_frequency(com_height), com_height
         return WalkerConfig(
             step_time=float(np.clip(2.2 / omega, 0.25, 0.8)),
             step_height=0.06 * leg,
@@ -78,14 +78,6 @@ class StepEvent:
     time: float
     kind: str  # "adjust" (footstep moved), "shorten" (earlier touchdown), "falling"
     detail: dict = field(default_factory=dict)
-
-
-def com_height_at_home(robot: Robot) -> float:
-    d = mujoco.MjData(robot.model)
-    d.qpos[:] = robot.qpos_home
-    mujoco.mj_kinematics(robot.model, d)
-    mujoco.mj_comPos(robot.model, d)
-    return float(d.subtree_com[1, 2])
 
 
 def sole_rect(model: mujoco.MjModel, foot_body: int) -> tuple[np.ndarray, np.ndarray]:
@@ -160,7 +152,7 @@ class CapturePointWalker:
         self.contact_sensors = [robot.sensor("foot_left_contacts"), robot.sensor("foot_right_contacts")]
         self.soles = [sole_rect(self.model, f) for f in self.feet]
         width = float(abs(home.xpos[self.feet[0], 1] - home.xpos[self.feet[1], 1]))
-        self.config = config or WalkerConfig.for_robot(robot, width, self.com_height)
+        self.config = config or WalkerConfig.for_robot(self.com_height, width)
         if self.config.start_time <= 0:
             self.config.start_time = 3.0 / self.omega
         self.q_home = robot.home_joint_pos.copy()
