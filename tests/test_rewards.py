@@ -55,6 +55,11 @@ def test_command_tracking_eq1():
     expected0 = math.exp(-4.0 * (0.1 / 0.5) ** 2)
     expected1 = math.exp(-4.0 * (0.15 / 0.2) ** 2)  # standing still at a 0.15 m/s command
     np.testing.assert_allclose(got, [expected0, expected1])
+    # the walk's split: linear axes ignore the yaw error, the yaw axis ignores the linear one
+    linear = R.command_tracking(ctx(s, command=cmd), kernel=4.0, axes=(0, 1))
+    np.testing.assert_allclose(linear, [1.0, expected1])
+    yaw = R.command_tracking(ctx(s, command=cmd), kernel=4.0, axes=[2])
+    np.testing.assert_allclose(yaw, [expected0, 1.0])
 
 
 def test_action_smoothness_eq2():

@@ -27,7 +27,9 @@ class CurriculumConfig:
     stage1_min_iterations: int = 30
     stage1_max_iterations: int = 250
     entry_survival: float = 0.8  # assisted episodes without a fall, to enter Stage 2
-    entry_tracking: float = 0.35  # command tracking term over its weight (1 = perfect), to enter Stage 2
+    # command tracking term over its weight (1 = perfect), to enter Stage 2. With the walk's kernel (4 on the linear
+    # velocity) standing at the sampled commands pays 0.35 and half the commanded speed 0.63
+    entry_tracking: float = 0.6
     ramp_iterations: int = 300  # Stage-2 schedule length
     level_floor: float = 0.1  # the cap at the end of the ramp (0.1 x beta x m g per force)
     handover_max: float = 0.75  # unassisted share of environments at the end of the ramp
@@ -36,7 +38,7 @@ class CurriculumConfig:
     stage3_survival: float = 0.6  # unassisted episodes without a fall, to switch to Stage 3
     # unassisted command tracking (term / weight), also needed for Stage 3: standing survives too (round 4 of
     # results/README.md switched on survival alone and stood)
-    stage3_tracking: float = 0.3
+    stage3_tracking: float = 0.55
     stage2_max_iterations: int = 600  # force the switch after this many Stage-2 iterations
     pd_decay_iterations: int = 200  # pd mode: the hold decays linearly to zero over this many iterations
 

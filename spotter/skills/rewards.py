@@ -50,14 +50,16 @@ def _norm(x: np.ndarray, axis: int) -> np.ndarray:
 # eq. 1: command tracking k_cmd * exp(-k_e_cmd * |delta s_cmd|^2), each error in units of its kernel width.
 # s is the base velocity low-pass filtered over ~0.2 s where the env provides it: the instantaneous velocity of a
 # small robot under exploration noise is mostly foot chatter, which drowned the term (measured: run round2)
-def command_tracking(ctx: RewardContext, kernel: float = 4.0) -> np.ndarray:
+def command_tracking(ctx: RewardContext, kernel: float = 4.0, axes: tuple[int, ...] = (0, 1, 2)) -> np.ndarray:
+    """exp(-kernel |err|^2) over the chosen command axes (0 vx, 1 vy, 2 yaw rate), each error over its width."""
     s = ctx.state
     measured = (
         ctx.filtered_velocity
         if ctx.filtered_velocity is not None
         else np.stack([s.base_linvel_heading[:, 0], s.base_linvel_heading[:, 1], s.yaw_rate], axis=1)
     )
-    err = (measured - ctx.command[:, :3]) / ctx.command_scale[:3]
+    idx = list(axes)
+    err = (measured[:, idx] - ctx.command[:, idx]) / ctx.command_scale[idx]
     return np.exp(-kernel * np.sum(err * err, axis=1))
 
 

@@ -29,8 +29,12 @@ def walk_task(robot: Robot) -> TaskConfig:
         command_low=(0.25 * vmax, -0.15 * vmax, -0.25),
         command_high=(vmax, 0.15 * vmax, 0.25),
         rewards={
-            # a sharp kernel: standing still at a moving command pays little (round 3 settled on standing)
-            "command_tracking": RewardTerm("command_tracking", 4.0, {"kernel": 8.0}),
+            # eq. 1 split in two (the seed's single kernel over vx, vy and yaw rate multiplies the errors: until the
+            # small robot also turns on command, walking forward paid almost nothing, and rounds 1-5 stood or
+            # stepped in place, even assisted). Linear velocity, kernel 4: standing at the mean command pays 0.2,
+            # half its speed 0.68, so there is a slope towards walking from standing.
+            "command_tracking": RewardTerm("command_tracking", 4.0, {"kernel": 4.0, "axes": (0, 1)}),
+            "yaw_tracking": RewardTerm("command_tracking", 1.0, {"kernel": 4.0, "axes": (2,)}),
             "action_smoothness": RewardTerm("action_smoothness", -0.05),
             "energy": RewardTerm("energy", -0.02),
             "foot_parallel": RewardTerm("foot_parallel", 0.1),
