@@ -161,6 +161,9 @@ def build_parser() -> argparse.ArgumentParser:
     from spotter import commands_baseline
 
     commands_baseline.register(sub)
+    from spotter import commands_calibrate
+
+    commands_calibrate.register(sub)
     return parser
 
 

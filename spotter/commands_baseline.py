@@ -37,6 +37,21 @@ def _direction(text: str) -> tuple[float, float]:
     return x, y
 
 
+def physical_params(path: str) -> dict[str, float]:
+    """The physical parameters of a parameter file (`spotter calibrate` writes them), checked."""
+    from spotter.robustness import PHYSICAL, load_nominal
+
+    params = load_nominal(path)
+    known = (*PHYSICAL, "latency_steps")
+    unknown = sorted(set(params) - set(known))
+    if unknown:
+        raise SpotterError(f"{path}: unknown parameter {unknown[0]!r}; parameters: {', '.join(known)}")
+    bad = [k for k, v in params.items() if not isinstance(v, (int, float)) or v < 0]
+    if bad:
+        raise SpotterError(f"{path}: parameter {bad[0]!r} must be a number >= 0")
+    return {k: float(v) for k, v in params.items()}
+
+
 def cmd_baseline_walk(args: argparse.Namespace) -> int:
     from spotter.baseline.simulate import Push, walk
     from spotter.robots import load_robot
@@ -45,9 +60,27 @@ def cmd_baseline_walk(args: argparse.Namespace) -> int:
         if path and not path.lower().endswith(suffixes):
             raise SpotterError(f"{path}: expected a file ending in {' or '.join(suffixes)}")
     robot = load_robot(args.robot, lock=[])
+    sim_params = physical_params(args.params) if args.params else {}
+    file_latency = sim_params.pop("latency_steps", 0.0)
+    latency = args.latency if args.latency is not None else int(round(file_latency))
+    if latency < 0 or args.sensor_noise < 0:
+        raise SpotterError("--latency and --sensor-noise must not be negative")
     pushes = tuple(Push(force, start, args.push_duration, args.push_dir, args.push_body) for force, start in args.push)
     try:
-        result = walk(robot, args.speed, args.duration, pushes, args.lateral, args.turn, log=args.log, video=args.video)
+        result = walk(
+            robot,
+            args.speed,
+            args.duration,
+            pushes,
+            args.lateral,
+            args.turn,
+            log=args.log,
+            video=args.video,
+            sim_params=sim_params or None,
+            latency_steps=latency,
+            log_noise_deg=args.sensor_noise,
+            seed=args.seed,
+        )
     except ValueError as err:
         raise SpotterError(str(err)) from None
     d = result.to_dict()
@@ -114,6 +147,12 @@ def register(sub) -> None:
     p.add_argument("--push-body", choices=("torso", "pelvis"), default="torso")
     p.add_argument("--log", metavar="PATH", help="joint log, CSV or NPZ by the extension (columns: see the docs)")
     p.add_argument("--video", metavar="MP4", help="render the walk offscreen to this MP4")
+    p.add_argument("--params", metavar="JSON", help="simulate with these physical parameters (spotter calibrate)")
+    p.add_argument("--latency", type=int, metavar="STEPS", help="control steps between a target and the servo")
+    p.add_argument(
+        "--sensor-noise", type=float, default=0.0, metavar="DEG", help="N(0, DEG) noise on the logged joint positions"
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=cmd_baseline_walk)
     p = bsub.add_parser("bench", help="real-time factor of the controller and simulation on one core")

@@ -87,13 +87,16 @@ def robustness_from_args(args: argparse.Namespace):
         enabled=robust or noise_level is not None, level=noise_level if noise_level is not None else 1.0
     )
     pushes = PushConfig(enabled=robust or getattr(args, "pushes", False))
-    randomization = RandomizationConfig(
-        enabled=robust or getattr(args, "randomize", False), nominal_file=getattr(args, "params", None)
-    )
-    if randomization.nominal_file:
-        from spotter.robustness import load_nominal
+    params = getattr(args, "params", None)
+    randomize = robust or getattr(args, "randomize", False)
+    if params:
+        from spotter.commands_baseline import physical_params
 
-        load_nominal(randomization.nominal_file)  # one-line error now rather than mid-run
+        physical_params(params)  # one-line error now rather than mid-run
+    if params and not randomize:  # the simulator at the parameter file's values (a calibration), not randomised
+        randomization = RandomizationConfig.fixed(params)
+    else:
+        randomization = RandomizationConfig(enabled=randomize, nominal_file=params)
     return RobustnessConfig(noise, pushes, randomization)
 
 
@@ -123,7 +126,12 @@ def _add_robustness_args(p: argparse.ArgumentParser, train: bool) -> None:
         help=f"{what} domain randomisation (friction, masses, "
         "CoM, damping, friction loss, armature, gains, motor strength, latency)",
     )
-    p.add_argument("--params", metavar="JSON", help="nominal parameter file the randomisation ranges centre on")
+    p.add_argument(
+        "--params",
+        metavar="JSON",
+        help="parameter file (spotter calibrate): the simulator's values, or with --randomize/--robust the centres "
+        "of the randomisation ranges",
+    )
 
 
 def cmd_train(args: argparse.Namespace) -> int:

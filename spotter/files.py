@@ -17,3 +17,13 @@ def read_json(path: str | Path, what: str) -> object:
         return json.loads(p.read_text())
     except json.JSONDecodeError as err:
         raise SpotterError(f"malformed JSON in {p}: {err}") from None
+
+
+def atomic_write_text(path: str | Path, text: str) -> Path:
+    """Write through a temporary file beside `path` and rename it: readers never see half a file."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    tmp = p.with_name(p.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(p)
+    return p

@@ -48,7 +48,8 @@ class PushConfig:
 @dataclass
 class RandomizationConfig:
     enabled: bool = False
-    friction: tuple[float, float] = (0.3, 1.6)  # foot/ground friction coefficient: slippery to rubber soles
+    # foot/ground friction coefficient: slippery to rubber soles (None: the robot's own, not randomised)
+    friction: tuple[float, float] | None = (0.3, 1.6)
     mass_scale: tuple[float, float] = (0.9, 1.1)  # every link
     com_offset: float = 0.02  # [share of the leg length] CoM shift of the torso, each axis
     damping_scale: tuple[float, float] = (0.5, 1.5)
@@ -60,6 +61,27 @@ class RandomizationConfig:
     strength_scale: tuple[float, float] = (0.85, 1.0)  # motor torque limit
     latency_steps: tuple[int, int] = (0, 1)  # control steps of action delay, inclusive
     nominal_file: str | None = None  # JSON of nominal values (see `load_nominal`)
+
+    @staticmethod
+    def fixed(nominal_file: str) -> "RandomizationConfig":
+        """No randomisation: every environment simulates the parameter file's values (the others as built)."""
+        nominal = load_nominal(nominal_file)
+
+        def at(key: str) -> tuple[float, float]:
+            v = float(nominal.get(key, IDENTITY[key]))
+            return v, v
+
+        friction = at("friction") if "friction" in nominal else None
+        ranges = {k: at(k) for k in IDENTITY if k not in ("latency_steps",)}
+        latency = int(round(float(nominal.get("latency_steps", 0))))
+        return RandomizationConfig(
+            enabled=True,
+            friction=friction,
+            com_offset=0.0,
+            latency_steps=(latency, latency),
+            nominal_file=nominal_file,
+            **ranges,
+        )
 
 
 @dataclass
@@ -165,6 +187,86 @@ def load_nominal(path: str | None) -> dict:
     return data.get("params", data)
 
 
+# the physical parameters a parameter file, domain randomisation and calibration share; their identity values
+# (the model as built; friction: the robot's own foot friction)
+PHYSICAL = ("friction", "mass_scale", "damping_scale", "armature_scale", "kp_scale", "strength_scale", "frictionloss")
+IDENTITY = {
+    "mass_scale": 1.0,
+    "damping_scale": 1.0,
+    "armature_scale": 1.0,
+    "kp_scale": 1.0,
+    "strength_scale": 1.0,
+    "frictionloss": 0.0,
+    "latency_steps": 0,
+}
+FIELDS = (
+    "geom_friction",
+    "body_mass",
+    "body_inertia",
+    "dof_damping",
+    "dof_frictionloss",
+    "dof_armature",
+    "actuator_gainprm",
+    "actuator_biasprm",
+    "actuator_forcerange",
+)
+
+
+def model_base(model) -> dict[str, np.ndarray]:
+    """Copies of the model fields the physical parameters scale, as built."""
+    return {name: getattr(model, name).copy() for name in FIELDS}
+
+
+def physical_fields(base: dict[str, np.ndarray], robot, values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Model fields for n parameter sets (`values[k]` of shape (n,), every key of PHYSICAL): (n, ...) arrays.
+    friction: the robot geoms' sliding friction; *_scale: multipliers (mass scales inertia too; kp scales the
+    position servo's gain and its bias alike); frictionloss: a share of each actuated joint's torque limit."""
+    n = len(values["friction"])
+
+    def tiled(name: str) -> np.ndarray:
+        return np.repeat(base[name][None], n, axis=0)
+
+    model = robot.model
+    out = {}
+    friction = tiled("geom_friction")
+    robot_geoms = np.flatnonzero(model.geom_bodyid != 0)
+    friction[:, robot_geoms, 0] = values["friction"][:, None]
+    out["geom_friction"] = friction
+    out["body_mass"] = base["body_mass"] * values["mass_scale"][:, None]
+    out["body_inertia"] = base["body_inertia"] * values["mass_scale"][:, None, None]
+    out["dof_damping"] = base["dof_damping"] * values["damping_scale"][:, None]
+    out["dof_armature"] = base["dof_armature"] * values["armature_scale"][:, None]
+    loss = tiled("dof_frictionloss")
+    loss[:, robot.dof_adr] = values["frictionloss"][:, None] * robot.torque_limit
+    out["dof_frictionloss"] = loss
+    kp = base["actuator_gainprm"][:, 0] * values["kp_scale"][:, None]
+    gain, bias = tiled("actuator_gainprm"), tiled("actuator_biasprm")
+    gain[:, :, 0] = kp
+    bias[:, :, 1] = -kp
+    out["actuator_gainprm"], out["actuator_biasprm"] = gain, bias
+    out["actuator_forcerange"] = base["actuator_forcerange"] * values["strength_scale"][:, None, None]
+    return out
+
+
+def identity_params(robot) -> dict[str, float]:
+    return {"friction": float(robot.config.foot_friction), **IDENTITY}
+
+
+def with_params(robot, params: dict[str, float]):
+    """A copy of `robot.model` with physical parameters set (unnamed ones as built); derived constants updated."""
+    import copy
+
+    import mujoco
+
+    values = {**identity_params(robot), **params}
+    model = copy.deepcopy(robot.model)
+    fields = physical_fields(model_base(robot.model), robot, {k: np.array([float(values[k])]) for k in PHYSICAL})
+    for name, arr in fields.items():
+        getattr(model, name)[:] = arr[0]
+    mujoco.mj_setConst(model, mujoco.MjData(model))
+    return model
+
+
 class DomainRandomization:
     """Per-environment model parameters through `mujoco.batch`'s expanded fields, redrawn at each reset."""
 
@@ -175,41 +277,19 @@ class DomainRandomization:
         model, b = env.robot.model, env.sim.batch
         nominal = load_nominal(cfg.nominal_file)
         # each range is centred on the parameter file's nominal value, else on its own middle
+        self.ranges = {k: getattr(cfg, k) for k in PHYSICAL}
+        if self.ranges["friction"] is None:  # the robot's own friction, held
+            own = float(env.robot.config.foot_friction)
+            self.ranges["friction"] = (own, own)
         self.center = {
-            k: float(nominal.get(k, 0.5 * sum(getattr(cfg, k))))
-            for k in ("friction", *self.SCALED, "frictionloss", "latency_steps")
+            k: float(nominal.get(k, 0.5 * sum(self.ranges.get(k, cfg.latency_steps)))) for k in (*PHYSICAL, "latency_steps")
         }
-        self.base = {
-            "mass": model.body_mass.copy(),
-            "ipos": model.body_ipos.copy(),
-            "inertia": model.body_inertia.copy(),
-            "damping": model.dof_damping.copy(),
-            "armature": model.dof_armature.copy(),
-            "gainprm": model.actuator_gainprm.copy(),
-            "biasprm": model.actuator_biasprm.copy(),
-            "forcerange": model.actuator_forcerange.copy(),
-            "friction": model.geom_friction.copy(),
-        }
-        self.robot_geoms = np.flatnonzero(model.geom_bodyid != 0)
-        self.fields = {
-            name: b.expand(name)
-            for name in (
-                "body_mass",
-                "body_ipos",
-                "body_inertia",
-                "dof_damping",
-                "dof_frictionloss",
-                "dof_armature",
-                "actuator_gainprm",
-                "actuator_biasprm",
-                "actuator_forcerange",
-                "geom_friction",
-            )
-        }
+        self.base = model_base(model)
+        self.base_ipos = model.body_ipos.copy()
+        self.fields = {name: b.expand(name) for name in (*FIELDS, "body_ipos")}
         n = env.num_envs
-        self.values = {k: np.ones(n) for k in ("friction", *self.SCALED, "frictionloss")}
+        self.values = {k: np.ones(n) for k in PHYSICAL}
         self.latency = np.zeros(n, dtype=np.int64)
-        self.torque_limit = env.robot.torque_limit
 
     def _draw(self, key: str, lo_hi: tuple[float, float], n: int) -> np.ndarray:
         lo, hi = lo_hi
@@ -217,30 +297,16 @@ class DomainRandomization:
         return np.clip(self.center[key] + self.rng.uniform(-half, half, n), 0.0, None)
 
     def reset(self, ids: np.ndarray) -> None:
-        c, n, f, base = self.cfg, len(ids), self.fields, self.base
-        v = {k: self._draw(k, getattr(c, k), n) for k in ("friction", *self.SCALED, "frictionloss")}
+        c, n, f = self.cfg, len(ids), self.fields
+        v = {k: self._draw(k, self.ranges[k], n) for k in PHYSICAL}
         for k, arr in v.items():
             self.values[k][ids] = arr
-        f["geom_friction"][np.ix_(ids, self.robot_geoms, [0])] = v["friction"][:, None, None]
-        f["body_mass"][ids] = base["mass"] * v["mass_scale"][:, None]
-        f["body_inertia"][ids] = base["inertia"] * v["mass_scale"][:, None, None]
+        for name, arr in physical_fields(self.base, self.env.robot, v).items():
+            f[name][ids] = arr
         leg = self.env.robot.base_height
-        ipos = np.repeat(base["ipos"][None], n, axis=0)
+        ipos = np.repeat(self.base_ipos[None], n, axis=0)
         ipos[:, self.env.robot.torso_body] += self.rng.uniform(-1, 1, (n, 3)) * c.com_offset * leg
         f["body_ipos"][ids] = ipos
-        f["dof_damping"][ids] = base["damping"] * v["damping_scale"][:, None]
-        f["dof_armature"][ids] = base["armature"] * v["armature_scale"][:, None]
-        loss = np.zeros((n, self.env.robot.model.nv))
-        loss[:, self.env.robot.dof_adr] = v["frictionloss"][:, None] * self.torque_limit
-        f["dof_frictionloss"][ids] = loss
-        kp = base["gainprm"][:, 0] * v["kp_scale"][:, None]
-        gain = np.repeat(base["gainprm"][None], n, axis=0)
-        bias = np.repeat(base["biasprm"][None], n, axis=0)
-        gain[:, :, 0] = kp
-        bias[:, :, 1] = -kp
-        f["actuator_gainprm"][ids] = gain
-        f["actuator_biasprm"][ids] = bias
-        f["actuator_forcerange"][ids] = base["forcerange"] * v["strength_scale"][:, None, None]
         lo, hi = c.latency_steps
         center = self.center["latency_steps"]
         self.latency[ids] = np.clip(
@@ -295,9 +361,15 @@ class Robustness:
 
 
 def summarize(cfg: RobustnessConfig) -> str:
+    r = cfg.randomization
+    fixed = r.enabled and r.com_offset == 0 and all(
+        v is None or v[0] == v[1] for v in (r.friction, *(getattr(r, k) for k in IDENTITY))
+    )
     on = [
         name
         for name, part in (("noise", cfg.noise), ("pushes", cfg.pushes), ("randomization", cfg.randomization))
-        if part.enabled
+        if part.enabled and not (name == "randomization" and fixed)
     ]
+    if fixed:
+        on.append(f"parameters from {r.nominal_file}")
     return ", ".join(on) if on else "off"

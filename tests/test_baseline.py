@@ -97,9 +97,10 @@ def test_cli_walk_json_log_and_errors(tmp_path, capsys):
 
     out = json.loads(capsys.readouterr().out)
     assert {"falls", "distance_m", "speed_mean", "duration_s", "real_time_factor"} <= set(out)
-    header = log.read_text().splitlines()[0].split(",")
-    assert header == log_columns(load_builtin("kxr"))
-    assert len(log.read_text().splitlines()) == 1 + 50  # one row per control step
+    lines = log.read_text().splitlines()
+    assert lines[0] == "# spotter log, robot=kxr"
+    assert lines[1].split(",") == log_columns(load_builtin("kxr"))
+    assert len(lines) == 2 + 50  # one row per control step
     with pytest.raises(SystemExit) as err:
         main(["baseline", "walk", "--push", "500"])
     assert err.value.code == 2

@@ -5,7 +5,8 @@ step, SI units (s, rad, N m, m, m/s):
   time; q_<joint> measured joint positions; target_<joint> joint targets sent; tau_<joint> actuator torques;
   base_x, base_y, base_z, base_qw, base_qx, base_qy, base_qz, base_vx, base_vy, base_vz (root body, world);
   contact_left, contact_right (0/1); cmd_vx, cmd_vy, cmd_wz (the velocity command the controller followed).
-NPZ holds the same columns as arrays under those names plus `robot` (its name).
+CSV: a first line `# spotter log, robot=NAME` (optional for logs from elsewhere), then the column names, then
+one row per line. NPZ holds the same columns as arrays under those names plus `robot` (its name).
 """
 
 from __future__ import annotations
@@ -48,11 +49,14 @@ class WalkResult:
     wall_s: float
     real_time_factor: float
     pushes: list[dict] = field(default_factory=list)
+    table: np.ndarray | None = field(default=None, repr=False)  # the log rows, with `walk(record=True)`
 
     def to_dict(self) -> dict:
         from dataclasses import asdict
 
-        return asdict(self)
+        d = asdict(self)
+        d.pop("table")
+        return d
 
 
 def walk(
@@ -66,10 +70,29 @@ def walk(
     log: str | None = None,
     video: str | None = None,
     video_size: tuple[int, int] = (320, 240),
+    sim_params: dict[str, float] | None = None,
+    latency_steps: int = 0,
+    commands: np.ndarray | None = None,
+    initial: tuple[np.ndarray, np.ndarray] | None = None,
+    stop_on_fall: bool = True,
+    record: bool = False,
+    log_noise_deg: float = 0.0,
+    seed: int = 0,
 ) -> WalkResult:
-    m = robot.model
+    """Walk from the home pose (or `initial` = (qpos, qvel)) at a constant command, or at `commands[k]` (vx, vy,
+    wz) on control step k. `sim_params` (physical parameters, see `spotter.robustness.with_params`) and
+    `latency_steps` (control steps between a target and the servo) change the simulated robot only: the
+    controller keeps its nominal model, as on a real robot. `record` keeps the log table in `result.table`;
+    `log_noise_deg` adds N(0, std) encoder noise to the logged joint positions only (synthetic "real" logs)."""
+    from collections import deque
+
+    from spotter.robustness import with_params
+
+    m = with_params(robot, sim_params) if sim_params else robot.model
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)
+    if initial is not None:
+        d.qpos[:], d.qvel[:] = initial
     mujoco.mj_forward(m, d)
     walker = CapturePointWalker(robot, config)
     walker.reset(d)
@@ -81,6 +104,7 @@ def walk(
     push_bodies = {"torso": robot.torso_body, "pelvis": robot.pelvis_body}
     rows: list[np.ndarray] = []
     frames: list[np.ndarray] = []
+    pending = deque([d.ctrl.copy()] * latency_steps)  # targets on their way to the servos
     renderer = None
     if video:
         from spotter.render import open_renderer
@@ -92,23 +116,27 @@ def walk(
     try:
         for k in range(steps):
             t = k * dt
+            if commands is not None:
+                command = tuple(commands[min(k, len(commands) - 1)])
             target = walker.control(d, command)
-            d.ctrl[:] = target
+            pending.append(target)
+            d.ctrl[:] = pending.popleft()
             d.xfrc_applied[:] = 0.0
             for p in pushes:
                 if p.start_s <= t < p.start_s + p.duration_s:
                     direction = np.array([*p.direction, 0.0])
                     d.xfrc_applied[push_bodies[p.body], :3] += p.force * direction / np.linalg.norm(direction)
             mujoco.mj_step(m, d, nstep=substeps)
-            if log:
+            if log or record:
                 rows.append(_log_row(robot, d, t + dt, target, sensors, command))
             if renderer is not None and k % max(1, int(round(1 / (30 * dt)))) == 0:
                 from spotter.render import render_frame
 
                 frames.append(render_frame(m, d, robot.height, renderer=renderer))
-            if robot_fallen(robot, d, home_z, sensors):
+            if fall_time is None and robot_fallen(robot, d, home_z, sensors):
                 fall_time = t + dt
-                break
+                if stop_on_fall:
+                    break
     finally:
         if renderer is not None:
             renderer.close()
@@ -137,8 +165,14 @@ def walk(
             for p in pushes
         ],
     )
+    table = np.asarray(rows)
+    if log_noise_deg > 0 and len(rows):
+        noise = np.random.default_rng(seed).normal(0.0, np.radians(log_noise_deg), (len(rows), robot.nu))
+        table[:, 1 : 1 + robot.nu] += noise
+    if record:
+        result.table = table
     if log:
-        write_log(log, robot, rows)
+        write_log(log, robot, table)
     if video and frames:
         write_video(frames, video, fps=30)
     return result
@@ -173,7 +207,7 @@ def _log_row(robot: Robot, d: mujoco.MjData, t: float, target, sensors: dict, co
     )
 
 
-def write_log(path: str, robot: Robot, rows: list[np.ndarray]) -> Path:
+def write_log(path: str, robot: Robot, rows: list[np.ndarray] | np.ndarray) -> Path:
     """CSV or NPZ by the extension, written atomically."""
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -183,6 +217,7 @@ def write_log(path: str, robot: Robot, rows: list[np.ndarray]) -> Path:
     if out.suffix == ".npz":
         np.savez_compressed(tmp, robot=robot.name, **{c: table[:, i] for i, c in enumerate(columns)})
     else:
-        np.savetxt(tmp, table, delimiter=",", header=",".join(columns), comments="", fmt="%.6g")
+        header = f"# spotter log, robot={robot.name}\n" + ",".join(columns)
+        np.savetxt(tmp, table, delimiter=",", header=header, comments="", fmt="%.8g")
     tmp.replace(out)
     return out
