@@ -69,7 +69,6 @@ def main() -> None:
         results[method] = json.loads(printed)
     table = {"robot": args.robot, "hidden": HIDDEN, "loss_at_hidden": truth_loss, "log_s": args.duration,
              "noise_deg": args.noise_deg, "budget": args.budget, "results": results}  # fmt: skip
-    (out / "table.json").write_text(json.dumps(table, indent=2))
     methods = list(results)
     print(f"| parameter | hidden | {' | '.join(f'{m} best | {m} sensitivity' for m in methods)} |")
     print("|---|---|" + "---|---|" * len(methods))
@@ -86,6 +85,7 @@ def main() -> None:
     row("loss / loss at hidden", "loss_ratio", ".3f")
     row("evaluations", "evaluations", "d")
     row("wall [s]", "wall_s", ".1f")
+    (out / "table.json").write_text(json.dumps(table, indent=2))
     print(f"wrote {out / 'table.json'}")
 
 

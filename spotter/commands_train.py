@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 from dataclasses import replace
@@ -45,7 +46,7 @@ def _reward_weight(text: str) -> tuple[str, float]:
             raise ValueError
         return name, float(value)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected TERM=WEIGHT, e.g. step_air_time=0; got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected NAME=NUMBER, e.g. step_air_time=0; got {text!r}") from None
 
 
 def _train_config(args: argparse.Namespace):
@@ -64,6 +65,14 @@ def _train_config(args: argparse.Namespace):
     cfg = TrainConfig(robot=args.robot, skill=args.skill, lock_joints=list(args.lock_joint) + held, seed=args.seed)
     cfg.env = replace(cfg.env, num_envs=args.num_envs, nthread=args.threads, robustness=robustness_from_args(args))
     cfg.curriculum = replace(cfg.curriculum, mode=args.assist, threshold=args.threshold)
+    fields = {f.name: f for f in dataclasses.fields(cfg.curriculum) if f.name not in ("mode", "statistic")}
+    for name, value in args.curriculum:
+        if name not in fields:
+            raise SpotterError(f"no curriculum setting {name!r}; settings: {', '.join(fields)}")
+        kind = int if fields[name].type in (int, "int") else float
+        if value < 0 or (kind is int and value != int(value)):
+            raise SpotterError(f"curriculum setting {name} needs a {'whole ' if kind is int else ''}number >= 0")
+        cfg.curriculum = replace(cfg.curriculum, **{name: kind(value)})
     cfg.assist = replace(cfg.assist, mode=args.assist, points=args.assist_points, beta=args.beta)
     if args.iterations is None and args.steps is None and args.minutes is None:
         args.minutes = 30.0
@@ -294,6 +303,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=[],
         metavar="TERM=WEIGHT",
         help="replace a reward term's weight (repeatable), e.g. step_air_time=0",
+    )
+    p.add_argument(
+        "--curriculum",
+        type=_reward_weight,
+        action="append",
+        default=[],
+        metavar="SETTING=VALUE",
+        help="replace a curriculum setting (repeatable), e.g. stage1_penalty=2 stage1_max_iterations=100",
     )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--runs", default="runs", help="parent folder of run folders (default runs/)")

@@ -48,11 +48,29 @@ def test_bad_values_exit_2(capsys):
     assert main(["robots", "show", "kxr", "--lock-joint", "nope"]) == 2
     assert main(["bench", "--num-envs", "0"]) == 2
     assert main(["train", "--reward", "no_such_term=1", "--iterations", "1"]) == 2
+    assert main(["train", "--curriculum", "no_such_setting=1", "--iterations", "1"]) == 2
+    assert main(["train", "--curriculum", "stage1_max_iterations=2.5", "--iterations", "1"]) == 2
     err = capsys.readouterr().err
-    assert err.count("spotter: error:") == 4 and "Traceback" not in err
+    assert err.count("spotter: error:") == 6 and "Traceback" not in err
+    assert "settings: stage1_penalty" in err and "whole number" in err
     with pytest.raises(SystemExit) as bad:
         main(["train", "--reward", "alive"])
     assert bad.value.code == 2
+
+
+def test_curriculum_settings_reach_the_run_config():
+    import argparse
+
+    from spotter.commands_train import _train_config
+    from spotter.cli import build_parser
+
+    args = build_parser().parse_args(
+        ["train", "--curriculum", "stage1_penalty=2", "--curriculum", "stage1_max_iterations=100", "--iterations", "1"]
+    )
+    assert isinstance(args, argparse.Namespace)
+    cfg = _train_config(args)
+    assert cfg.curriculum.stage1_penalty == 2.0 and cfg.curriculum.stage1_max_iterations == 100
+    assert isinstance(cfg.curriculum.stage1_max_iterations, int)
 
 
 def test_bench_json_keys(capsys):
