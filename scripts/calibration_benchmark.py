@@ -44,7 +44,20 @@ def main() -> None:
     ap.add_argument("--budget", type=int, default=160)
     ap.add_argument("--methods", default="random,cma")
     ap.add_argument("--out", default="runs/calibration-benchmark")
+    ap.add_argument(
+        "--known",
+        default="",
+        help="comma-separated parameters known on the robot (say mass_scale, from a scale): the hidden robot has "
+        "them at their nominal value and they are not calibrated",
+    )
     args = ap.parse_args()
+    from spotter.robots import load_robot
+    from spotter.robustness import identity_params
+
+    robot = load_robot(args.robot, lock=[])
+    for name in filter(None, args.known.split(",")):
+        HIDDEN[name] = identity_params(robot)[name]
+    calibrated = [n for n in HIDDEN if n not in args.known.split(",")]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     hidden_file = out / "hidden.json"
@@ -56,25 +69,25 @@ def main() -> None:
     )  # fmt: skip
     from spotter.calibrate.joint_log import read_log
     from spotter.calibrate.rollout import Problem, evaluate
-    from spotter.robots import load_robot
 
-    robot = load_robot(args.robot, lock=[])
     truth_loss = evaluate(Problem(robot, read_log(str(log), robot)), HIDDEN)
     results = {}
     for method in args.methods.split(","):
         printed = spotter(
-            "calibrate", "--robot", args.robot, "--log", str(log), "--params", ",".join(HIDDEN), "--method", method,
+            "calibrate", "--robot", args.robot, "--log", str(log), "--params", ",".join(calibrated), "--method", method,
             "--budget", str(args.budget), "--out", str(out / method), "--json",
         )  # fmt: skip
         results[method] = json.loads(printed)
-    table = {"robot": args.robot, "hidden": HIDDEN, "loss_at_hidden": truth_loss, "log_s": args.duration,
+    table = {"robot": args.robot, "hidden": HIDDEN, "calibrated": calibrated, "loss_at_hidden": truth_loss, "log_s": args.duration,
              "noise_deg": args.noise_deg, "budget": args.budget, "results": results}  # fmt: skip
     methods = list(results)
     print(f"| parameter | hidden | {' | '.join(f'{m} best | {m} sensitivity' for m in methods)} |")
     print("|---|---|" + "---|---|" * len(methods))
-    for name, value in HIDDEN.items():
+    for name in calibrated:
+        value = HIDDEN[name]
         cells = [f"{results[m]['best_params'][name]:.3g} | {results[m]['sensitivity'][name]:+.1%}" for m in methods]
         print(f"| {name} | {value:g} | {' | '.join(cells)} |")
+
     def row(label: str, key: str, fmt: str) -> None:
         cells = " | ".join(format(results[m][key], fmt) + " |" for m in methods)
         print(f"| {label} | | {cells}")

@@ -282,7 +282,8 @@ class DomainRandomization:
             own = float(env.robot.config.foot_friction)
             self.ranges["friction"] = (own, own)
         self.center = {
-            k: float(nominal.get(k, 0.5 * sum(self.ranges.get(k, cfg.latency_steps)))) for k in (*PHYSICAL, "latency_steps")
+            k: float(nominal.get(k, 0.5 * sum(self.ranges.get(k, cfg.latency_steps))))
+            for k in (*PHYSICAL, "latency_steps")
         }
         self.base = model_base(model)
         self.base_ipos = model.body_ipos.copy()
@@ -362,8 +363,10 @@ class Robustness:
 
 def summarize(cfg: RobustnessConfig) -> str:
     r = cfg.randomization
-    fixed = r.enabled and r.com_offset == 0 and all(
-        v is None or v[0] == v[1] for v in (r.friction, *(getattr(r, k) for k in IDENTITY))
+    fixed = (
+        r.enabled
+        and r.com_offset == 0
+        and all(v is None or v[0] == v[1] for v in (r.friction, *(getattr(r, k) for k in IDENTITY)))
     )
     on = [
         name

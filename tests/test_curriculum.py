@@ -11,6 +11,7 @@ CFG = CurriculumConfig(
     stage2_max_iterations=20,
     threshold=0.1,
     stage3_survival=0.6,
+    stage3_tracking=0.3,
     stage1_penalty=0.5,
     penalty_max=4.0,
     level_floor=0.1,

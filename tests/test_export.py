@@ -121,4 +121,6 @@ def test_committed_walk_policy_onnx_matches_its_checkpoint():
     obs_dim = sum(block["size"] for block in runner.meta["obs_layout"])
     assert runner.meta["skill"] == "walk_clock" and runner.meta["gait_period_s"] == 0.5
     obs = np.random.default_rng(1).normal(size=(1000, obs_dim)).astype(np.float32)
-    np.testing.assert_allclose(runner.actions(obs), torch_actions(str(COMMITTED_WALK / "checkpoint.pt"), obs), atol=1e-5)
+    np.testing.assert_allclose(
+        runner.actions(obs), torch_actions(str(COMMITTED_WALK / "checkpoint.pt"), obs), atol=1e-5
+    )

@@ -119,7 +119,7 @@ def run_search(
 ) -> None:
     """Spend `budget` evaluations (the start point included) with `method`; results land in evaluator.history."""
     x0 = np.clip(to_unit(params, start), 0.0, 1.0)
-    evaluator([from_unit(params, x0)])
+    (x0_loss,) = evaluator([from_unit(params, x0)])
     left = budget - 1
     if method == "random":
         rng = np.random.default_rng(seed)
@@ -129,6 +129,20 @@ def run_search(
     elif method == "cma":
         import cma
 
+        # integer parameters first, one at a time over their values (the others at the start): CMA-ES on a
+        # rounded coordinate sits on plateaus (measured: 150 of 600 evaluations at the wrong latency on jaxon)
+        for i, p in enumerate(params):
+            if not p.integer or left <= 0:
+                continue
+            candidates = [x0.copy() for _ in range(int(p.high - p.low) + 1)]
+            for k, x in enumerate(candidates):
+                x[i] = k / (p.high - p.low)
+            candidates = [x for x in candidates if from_unit(params, x) != from_unit(params, x0)][:left]
+            losses = evaluator([from_unit(params, x) for x in candidates])
+            left -= len(candidates)
+            best = int(np.argmin(losses)) if losses else 0
+            if losses and losses[best] < x0_loss:
+                x0, x0_loss = candidates[best], losses[best]
         popsize = max(4 + int(3 * math.log(len(params))), evaluator.workers)
         es = cma.CMAEvolutionStrategy(
             x0.tolist(), 0.3, {"bounds": [0.0, 1.0], "popsize": popsize, "seed": seed + 1, "verbose": -9}
