@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 
-def train_both(minutes: float, runs: Path, tag: str, robot: str, skill: str) -> list[Path]:
+def train_both(minutes: float, runs: Path, tag: str, robot: str, skill: str, seed: int = 0) -> list[Path]:
     procs, dirs = [], []
     for assist in ("learned", "none"):
         name = f"{tag}-{robot}-{skill}-{assist}"
@@ -49,6 +49,8 @@ def train_both(minutes: float, runs: Path, tag: str, robot: str, skill: str) -> 
                     str(runs),
                     "--name",
                     name,
+                    "--seed",
+                    str(seed),
                 ],
                 stdout=log,
                 stderr=subprocess.STDOUT,
@@ -116,6 +118,7 @@ def main() -> int:
     ap.add_argument("--skill", default="walk")
     ap.add_argument("--runs", default="runs")
     ap.add_argument("--tag", default="bench")
+    ap.add_argument("--seed", type=int, default=0, help="training seed of both runs")
     ap.add_argument("--episodes", type=int, default=32, help="final unassisted evaluation episodes")
     ap.add_argument("--collect", nargs=2, metavar="RUN", help="skip training: evaluate these two run folders")
     args = ap.parse_args()
@@ -124,7 +127,7 @@ def main() -> int:
     dirs = (
         [Path(d) for d in args.collect]
         if args.collect
-        else train_both(args.minutes, runs, args.tag, args.robot, args.skill)
+        else train_both(args.minutes, runs, args.tag, args.robot, args.skill, args.seed)
     )
     rows = [row(d, evaluate_run(d, args.episodes)) for d in dirs]
     print(table(rows))

@@ -42,7 +42,9 @@ PARAMETERS = {
         Parameter("latency_steps", 0, 3, integer=True, unit="control steps"),
     )
 }
-DEFAULT_PARAMS = ("damping_scale", "armature_scale", "kp_scale", "mass_scale", "latency_steps")
+# mass is left out by default: a robot can be weighed, and a walking log fixes only the ratio mass / kp (a servo's
+# sag under load; results/README.md, calibration on jaxon)
+DEFAULT_PARAMS = ("kp_scale", "frictionloss", "armature_scale", "damping_scale", "latency_steps")
 
 
 def parse_params(text: str) -> list[Parameter]:
