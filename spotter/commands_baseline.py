@@ -37,30 +37,16 @@ def _direction(text: str) -> tuple[float, float]:
     return x, y
 
 
-def physical_params(path: str) -> dict[str, float]:
-    """The physical parameters of a parameter file (`spotter calibrate` writes them), checked."""
-    from spotter.robustness import PHYSICAL, load_nominal
-
-    params = load_nominal(path)
-    known = (*PHYSICAL, "latency_steps")
-    unknown = sorted(set(params) - set(known))
-    if unknown:
-        raise SpotterError(f"{path}: unknown parameter {unknown[0]!r}; parameters: {', '.join(known)}")
-    bad = [k for k, v in params.items() if not isinstance(v, (int, float)) or v < 0]
-    if bad:
-        raise SpotterError(f"{path}: parameter {bad[0]!r} must be a number >= 0")
-    return {k: float(v) for k, v in params.items()}
-
-
 def cmd_baseline_walk(args: argparse.Namespace) -> int:
     from spotter.baseline.simulate import Push, walk
     from spotter.robots import load_robot
+    from spotter.robustness import load_physical_params
 
     for path, suffixes in ((args.log, (".csv", ".npz")), (args.video, (".mp4",))):
         if path and not path.lower().endswith(suffixes):
             raise SpotterError(f"{path}: expected a file ending in {' or '.join(suffixes)}")
     robot = load_robot(args.robot, lock=[])
-    sim_params = physical_params(args.params) if args.params else {}
+    sim_params = load_physical_params(args.params) if args.params else {}
     file_latency = sim_params.pop("latency_steps", 0.0)
     latency = args.latency if args.latency is not None else int(round(file_latency))
     if latency < 0 or args.sensor_noise < 0:

@@ -39,7 +39,7 @@ def _command(text: str) -> tuple[float, ...]:
         raise argparse.ArgumentTypeError(f"a command is comma-separated numbers, e.g. 0.15,0,0; got {text!r}") from None
 
 
-def _reward_weight(text: str) -> tuple[str, float]:
+def _name_number(text: str) -> tuple[str, float]:
     name, sep, value = text.partition("=")
     try:
         if not sep or not name:
@@ -99,9 +99,9 @@ def robustness_from_args(args: argparse.Namespace):
     params = getattr(args, "params", None)
     randomize = robust or getattr(args, "randomize", False)
     if params:
-        from spotter.commands_baseline import physical_params
+        from spotter.robustness import load_physical_params
 
-        physical_params(params)  # one-line error now rather than mid-run
+        load_physical_params(params)  # one-line error now rather than mid-run
     if params and not randomize:  # the simulator at the parameter file's values (a calibration), not randomised
         randomization = RandomizationConfig.fixed(params)
     else:
@@ -202,9 +202,9 @@ def cmd_eval(args: argparse.Namespace) -> int:
     result["checkpoint_iteration"] = infos.get("curriculum", {}).get("state", {}).get("iteration")
     out = Path(args.out) if args.out else (Path(args.run) / "eval.json" if Path(args.run).is_dir() else None)
     if out is not None:
-        tmp = out.with_name(out.name + ".tmp")
-        tmp.write_text(json.dumps(result, indent=2))
-        tmp.replace(out)
+        from spotter.files import atomic_write_text
+
+        atomic_write_text(out, json.dumps(result, indent=2))
     if args.json:
         print(json.dumps(result, indent=2))
     else:
@@ -298,7 +298,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--eval-command", type=_command, help="command for the periodic evaluations, e.g. 0.15,0,0")
     p.add_argument(
         "--reward",
-        type=_reward_weight,
+        type=_name_number,
         action="append",
         default=[],
         metavar="TERM=WEIGHT",
@@ -306,7 +306,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--curriculum",
-        type=_reward_weight,
+        type=_name_number,
         action="append",
         default=[],
         metavar="SETTING=VALUE",

@@ -248,6 +248,19 @@ def physical_fields(base: dict[str, np.ndarray], robot, values: dict[str, np.nda
     return out
 
 
+def load_physical_params(path: str) -> dict[str, float]:
+    """The physical parameters of a parameter file (`spotter calibrate` writes them), checked: one-line errors."""
+    params = load_nominal(path)
+    known = (*PHYSICAL, "latency_steps")
+    unknown = sorted(set(params) - set(known))
+    if unknown:
+        raise SpotterError(f"{path}: unknown parameter {unknown[0]!r}; parameters: {', '.join(known)}")
+    bad = [k for k, v in params.items() if not isinstance(v, (int, float)) or v < 0]
+    if bad:
+        raise SpotterError(f"{path}: parameter {bad[0]!r} must be a number >= 0")
+    return {k: float(v) for k, v in params.items()}
+
+
 def identity_params(robot) -> dict[str, float]:
     return {"friction": float(robot.config.foot_friction), **IDENTITY}
 
@@ -269,8 +282,6 @@ def with_params(robot, params: dict[str, float]):
 
 class DomainRandomization:
     """Per-environment model parameters through `mujoco.batch`'s expanded fields, redrawn at each reset."""
-
-    SCALED = ("mass_scale", "damping_scale", "armature_scale", "kp_scale", "strength_scale")
 
     def __init__(self, cfg: RandomizationConfig, env: "SpotterEnv"):
         self.cfg, self.rng, self.env = cfg, env.rng, env

@@ -73,13 +73,12 @@ def walk(
     sim_params: dict[str, float] | None = None,
     latency_steps: int = 0,
     commands: np.ndarray | None = None,
-    initial: tuple[np.ndarray, np.ndarray] | None = None,
     stop_on_fall: bool = True,
     record: bool = False,
     log_noise_deg: float = 0.0,
     seed: int = 0,
 ) -> WalkResult:
-    """Walk from the home pose (or `initial` = (qpos, qvel)) at a constant command, or at `commands[k]` (vx, vy,
+    """Walk from the home pose at a constant command, or at `commands[k]` (vx, vy,
     wz) on control step k. `sim_params` (physical parameters, see `spotter.robustness.with_params`) and
     `latency_steps` (control steps between a target and the servo) change the simulated robot only: the
     controller keeps its nominal model, as on a real robot. `record` keeps the log table in `result.table`;
@@ -91,8 +90,6 @@ def walk(
     m = with_params(robot, sim_params) if sim_params else robot.model
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)
-    if initial is not None:
-        d.qpos[:], d.qvel[:] = initial
     mujoco.mj_forward(m, d)
     walker = CapturePointWalker(robot, config)
     walker.reset(d)
