@@ -1,8 +1,10 @@
 #!/usr/bin/env python
-"""Learning benchmark: kxr walk with the full assistive-force curriculum against plain PPO (--assist none),
-same rewards, same wall-time budget, trained side by side (one core each), then both evaluated unassisted.
+"""Learning benchmark: a skill (default kxr walk) with the full assistive-force curriculum against plain PPO
+(--assist none), same rewards, same wall-time budget, trained side by side (one core each), then both evaluated
+unassisted with the skill's success criteria (walk: 20 s at the evaluation command; jumps: one episode).
 
     .venv/bin/python scripts/learning_benchmark.py --minutes 45            # train both, then evaluate
+    .venv/bin/python scripts/learning_benchmark.py --minutes 30 --skill jump --tag r9
     .venv/bin/python scripts/learning_benchmark.py --collect RUN_A RUN_B   # only evaluate and tabulate
 
 Prints a Markdown table (wall time, env steps, stage-switch iterations, first sample count meeting the walk
@@ -77,8 +79,9 @@ def row(run: Path, final: dict) -> dict:
     config = json.loads((run / "config.json").read_text())
     switches = {s["stage"]: s["iteration"] for s in summary["switches"]}
     first = summary.get("first_success")
-    return {
+    out = {
         "run": run.name,
+        "skill": final["skill"],
         "assist": config["curriculum"]["mode"],
         "wall_min": round(summary["wall_s"] / 60, 1),
         "env_steps": summary["env_steps"],
@@ -87,26 +90,35 @@ def row(run: Path, final: dict) -> dict:
         "stage3_it": switches.get(3),
         "first_target_env_steps": first["env_steps"] if first else None,
         "fall_rate": final["fall_rate"],
-        "speed_mean": final["speed_mean"],
-        "speed_cmd": final["speed_cmd"],
-        "steps_per_s": final["steps_per_s"],
         "success_rate": final["success_rate"],
-        "meets_target": final.get("meets_walk_target"),
+        "meets_target": final.get("meets_target", final.get("meets_walk_target")),
     }
+    keys = ("speed_mean", "speed_cmd", "steps_per_s", "apex_rise_mean_m", "apex_rise_cmd_m", "landed_yaw_error_deg")
+    return out | {k: final[k] for k in keys if k in final}
+
+
+def _skill_cells(r: dict) -> tuple[str, str]:
+    """The skill's own columns: walk speed and steps per second; jump apex rise; spin jump landed yaw error."""
+    if r["skill"].startswith("walk"):
+        return f"{r['speed_mean']:.3f} / {r['speed_cmd']:.2f}", f"{r['steps_per_s']:.2f}"
+    yaw = r.get("landed_yaw_error_deg")
+    return f"{r['apex_rise_mean_m']:.3f} / {r['apex_rise_cmd_m']:.3f}", "-" if yaw is None else f"{yaw:.0f}"
 
 
 def table(rows: list[dict]) -> str:
+    walk = rows[0]["skill"].startswith("walk")
+    extra = "speed / cmd [m/s] | steps/s" if walk else "apex rise / cmd [m] | landed yaw error [deg]"
     head = (
-        "| assist | wall [min] | env steps | stage 2 / 3 at it. | first meets target at | fall rate | "
-        "speed / cmd [m/s] | steps/s | meets target |"
+        "| assist | wall [min] | env steps | stage 2 / 3 at it. | first meets target at | fall rate | success | "
+        f"{extra} | meets target |"
     )
-    lines = [head, "|" + "---|" * 9]
+    lines = [head, "|" + "---|" * 10]
     for r in rows:
         first = f"{r['first_target_env_steps']:,}" if r["first_target_env_steps"] else "not reached"
+        a, b = _skill_cells(r)
         lines.append(
             f"| {r['assist']} | {r['wall_min']} | {r['env_steps']:,} | {r['stage2_it']} / {r['stage3_it']} | "
-            f"{first} | {r['fall_rate']:.0%} | {r['speed_mean']:.3f} / {r['speed_cmd']:.2f} | "
-            f"{r['steps_per_s']:.2f} | {r['meets_target']} |"
+            f"{first} | {r['fall_rate']:.0%} | {r['success_rate']:.0%} | {a} | {b} | {r['meets_target']} |"
         )
     return "\n".join(lines)
 

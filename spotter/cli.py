@@ -164,6 +164,9 @@ def build_parser() -> argparse.ArgumentParser:
     from spotter import commands_calibrate
 
     commands_calibrate.register(sub)
+    from spotter import commands_experiment
+
+    commands_experiment.register(sub)
     return parser
 
 

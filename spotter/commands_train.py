@@ -175,7 +175,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def cmd_eval(args: argparse.Namespace) -> int:
     from spotter.evaluate import evaluate
-    from spotter.train.trainer import default_eval_command, meets_walk_target
+    from spotter.train.trainer import default_eval_command, meets_target
 
     from spotter.train.checkpoint import load_policy
 
@@ -195,7 +195,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
         )
     except ValueError as err:
         raise SpotterError(str(err)) from None
-    result["meets_walk_target"] = meets_walk_target(result)
+    result["meets_target"] = meets_target(result)
     from spotter.robustness import summarize
 
     result["robustness"] = summarize(robustness_from_args(args))
@@ -219,7 +219,12 @@ def cmd_eval(args: argparse.Namespace) -> int:
 def cmd_plot(args: argparse.Namespace) -> int:
     from spotter.plot import plot_run
 
-    for path in plot_run(Path(args.run)):
+    paths = plot_run(Path(args.run))
+    if args.torques:
+        from spotter.plot import plot_run_torques
+
+        paths += plot_run_torques(Path(args.run), args.command, args.duration)
+    for path in paths:
         print(f"wrote {path}")
     return 0
 
@@ -259,7 +264,9 @@ def cmd_play(args: argparse.Namespace) -> int:
 
 def _add_episode_args(p: argparse.ArgumentParser, episodes: int) -> None:
     p.add_argument("--episodes", type=_positive(int), default=episodes)
-    p.add_argument("--duration", type=_positive(float), default=20.0, help="seconds per episode")
+    p.add_argument(
+        "--duration", type=_positive(float), help="seconds per episode (default: 20 s of walking, a jump's episode)"
+    )
     p.add_argument("--command", type=_command, help="walk: VX,VY,WZ (default: the run's evaluation command)")
 
 
@@ -345,4 +352,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("plot", help="PNGs of the assistive-force trend and learning curves of a run")
     p.add_argument("run", help="run folder")
+    p.add_argument(
+        "--torques",
+        action="store_true",
+        help="also roll the latest policy out once, unassisted, and plot its joint torques per joint group",
+    )
+    p.add_argument("--command", type=_command, help="command of that episode (default: the run's evaluation one)")
+    p.add_argument("--duration", type=_positive(float), help="seconds of that episode (default: the skill's)")
     p.set_defaults(func=cmd_plot)

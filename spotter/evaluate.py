@@ -41,12 +41,14 @@ def evaluate(
     task: TaskConfig,
     command: tuple[float, ...],
     episodes: int = 32,
-    duration_s: float = 20.0,
+    duration_s: float | None = None,
     seed: int = 12345,
     speed_tolerance: float = 0.25,
     env_overrides: dict | None = None,
 ) -> dict:
-    """Run `episodes` unassisted episodes of `duration_s` at a fixed command; return the metrics."""
+    """Run `episodes` unassisted episodes of `duration_s` (default: the skill's, `default_duration`) at a fixed
+    command; return the metrics."""
+    duration_s = default_duration(task) if duration_s is None else duration_s
     fixed = replace(fixed_command_task(task, command), episode_length_s=duration_s + 1.0)
     per_episode: list[dict[str, np.ndarray]] = []
     done_episodes = 0
@@ -67,6 +69,25 @@ def evaluate(
         else _jump_metrics(ep, task.name, command)
     )
     return metrics | {"skill": task.name, "robot": robot.name, "episodes": int(episodes), "duration_s": duration_s}
+
+
+def default_duration(task: TaskConfig) -> float:
+    """Seconds per evaluation episode: 20 s of walking (the targets' definition); a jump's training episode."""
+    return 20.0 if task.name.startswith("walk") else float(task.episode_length_s)
+
+
+def summary_line(result: dict) -> str:
+    """One line of the skill's headline metrics (progress output of the periodic evaluations)."""
+    head = f"fall {result['fall_rate']:.0%}, success {result['success_rate']:.0%}"
+    if str(result.get("skill", "")).startswith("walk"):
+        return (
+            f"{head}, speed {result['speed_mean']:.3f} / {result['speed_cmd']:.3f} m/s, "
+            f"{result['steps_per_s']:.2f} steps/s"
+        )
+    line = f"{head}, flights {result['flight_rate']:.0%}, apex {result['apex_rise_mean_m']:.3f} / {result['apex_rise_cmd_m']:.3f} m"
+    if result.get("landed_yaw_error_deg") is not None:
+        line += f", landed yaw error {result['landed_yaw_error_deg']:.0f} deg"
+    return line
 
 
 def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np.ndarray]:

@@ -58,7 +58,7 @@ def _copy_with_timestep(model: mujoco.MjModel, dt: float) -> mujoco.MjModel:
 def play(
     policy: str,
     episodes: int = 1,
-    duration_s: float = 20.0,
+    duration_s: float | None = None,
     command: tuple[float, ...] | None = None,
     sim_dt: float | None = None,
     latency: int = 0,
@@ -78,6 +78,8 @@ def play(
         )
     if latency < 0:
         raise SpotterError(f"--latency must be >= 0 control steps, got {latency}")
+    if duration_s is None:  # as `spotter eval`: 20 s of walking, a jump's training episode
+        duration_s = 20.0 if meta["skill"].startswith("walk") else float(meta.get("episode_length_s", 6.0))
     rows = [
         _episode(
             runner,

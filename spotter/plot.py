@@ -1,4 +1,5 @@
-"""`spotter plot RUN`: the assistive-force trend (the seed's Fig. 8 and 9) and learning curves, as PNGs."""
+"""`spotter plot RUN`: the assistive-force trend (the seed's Fig. 8 and 9) and learning curves, as PNGs; with
+`--torques`, the joint torques of one unassisted episode per joint group (the seed's Fig. 11 and 13)."""
 
 from __future__ import annotations
 
@@ -95,6 +96,31 @@ def plot_learning_curves(rows: list[dict], evals: list[dict], out: Path, title: 
     fig.suptitle(title)
     fig.tight_layout()
     return _save(fig, out)
+
+
+def plot_run_torques(run: Path, command: tuple[float, ...] | None = None, duration_s: float | None = None) -> list[Path]:
+    """Roll the run's latest policy out once, unassisted; write plots/torques.png and plots/torques.json."""
+    from spotter.evaluate import default_duration
+    from spotter.files import atomic_write_text
+    from spotter.torques import plot_torques, record_policy_torques, torque_averages
+    from spotter.train.checkpoint import load_policy
+    from spotter.train.trainer import default_eval_command
+
+    policy = load_policy(str(run))
+    cfg = policy.config
+    command = tuple(command or policy.infos.get("eval_command") or default_eval_command(cfg.skill, policy.robot))
+    duration_s = duration_s or default_duration(policy.task)
+    try:
+        log = record_policy_torques(policy, policy.robot, policy.task, command, duration_s)
+    except ValueError as err:
+        raise SpotterError(str(err)) from None
+    if len(log.time) == 0:
+        raise SpotterError(f"the policy of {run} ended its episode at once: no torques to plot")
+    fig = plot_torques({f"{cfg.robot} {cfg.skill}": log}, run / "plots" / "torques.png", run.name)
+    table = torque_averages(log) | {"command": list(command), "fell_at_s": log.fell_at}
+    out = run / "plots" / "torques.json"
+    atomic_write_text(out, json.dumps(table, indent=2))
+    return [fig, out]
 
 
 def plot_run(run: Path) -> list[Path]:

@@ -177,12 +177,15 @@ def test_jump_and_spin_terms():
     c = ctx(s, command=np.array([[0.03, math.pi], [0.03, math.pi]]), flight=flight)
     np.testing.assert_allclose(R.jump_height(c, kernel=4.0), [1.0, math.exp(-4.0)])
     np.testing.assert_allclose(R.spin_rate(c, rate=5.0), [1.0, 0.0])
+    np.testing.assert_allclose(R.jump_tracking(c), [0.0, 0.0])  # paid only after the landing
     # land after turning exactly the command
     flight.yaw_in_air[:] = [math.pi, 0.0]
     s.foot_contact[:] = True
     flight.update(s)
     assert flight.flights.tolist() == [1, 1] and flight.just_landed.all()
     np.testing.assert_allclose(R.spin_tracking(c), [1.0, math.exp(-4.0)])
+    s.com_pos[:, 2] = 0.2  # back at home height: the last flight's apex (0.03, 0) counts
+    np.testing.assert_allclose(R.jump_tracking(c, kernel=4.0), [1.0, math.exp(-4.0)])
 
 
 def test_unknown_term_name_is_rejected():

@@ -93,6 +93,9 @@ class SpotterEnv(VecEnv):
         self.last_action = np.zeros((n, self.num_joint_actions))  # joint part only: what a deployed policy sees
         self.command = np.zeros((n, len(task.command_names)))
         self.assist_force = np.zeros((n, 2, 3))
+        # (N, nbody, 6) world-frame force and torque added to every body each control step (scripted pushes of
+        # the experiments); None: none
+        self.external_force: np.ndarray | None = None
         self.episode_step = np.zeros(n, dtype=np.int64)
         self.episode_sums = {k: np.zeros(n) for k in self.reward_terms}
         self.prev_foot_contact = np.zeros((n, 2), dtype=bool)
@@ -130,6 +133,8 @@ class SpotterEnv(VecEnv):
         self.assist_force = self.assistant.forces(a[:, self.num_joint_actions :], self)
         if self.robust.pushes is not None:
             self.robust.pushes.step(self)
+        if self.external_force is not None:
+            self.sim.xfrc_applied[:] += self.external_force
         self.last_action = a[:, : self.num_joint_actions]
         self.prev_foot_contact = self.state.foot_contact
         diverged = self.sim.step(self.substeps)

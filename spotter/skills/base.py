@@ -41,6 +41,8 @@ class TaskConfig:
     # the labelled gait-clock variant: (sin, cos) of the phase of this period in the policy observation. None
     # (every default skill): no clock, reference-free
     gait_period_s: float | None = None
+    # the skill's eq. 1 term: the curriculum's tracking statistics read it (term / weight, 1 = exact)
+    tracking_term: str = "command_tracking"
 
     def with_weights(self, weights: dict[str, float]) -> "TaskConfig":
         """A copy with some reward weights replaced (ablations: `spotter train --reward step_air_time=0`)."""

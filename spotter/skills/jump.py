@@ -35,12 +35,14 @@ def _common_terms() -> dict[str, RewardTerm]:
 def jump_task(robot: Robot) -> TaskConfig:
     leg = robot.base_height
     rewards = {
-        "jump_height": RewardTerm("jump_height", 4.0, {"kernel": 4.0}),
+        "jump_tracking": RewardTerm("jump_tracking", 4.0, {"kernel": 4.0}),
+        "jump_height": RewardTerm("jump_height", 1.0, {"kernel": 4.0}),
         "torso_angular_velocity": RewardTerm("torso_angular_velocity", -0.05),
         **_common_terms(),
     }
     return TaskConfig(
         name="jump",
+        tracking_term="jump_tracking",
         command_names=("rise",),
         command_low=(JUMP_RISE[0] * leg,),
         command_high=(JUMP_RISE[1] * leg,),
@@ -67,6 +69,7 @@ def spin_jump_task(robot: Robot, turn: float = math.pi, continuous: bool = False
     name = "spin_jump_continuous" if continuous else ("spin_jump" if turn == math.pi else "spin_jump_360")
     return TaskConfig(
         name=name,
+        tracking_term="spin_tracking",
         command_names=("rise", "turn"),
         command_low=(rise, turn),
         command_high=(rise, turn),

@@ -157,11 +157,22 @@ def alive(ctx: RewardContext) -> np.ndarray:
     return np.ones(ctx.state.joint_pos.shape[0])
 
 
-# eq. 1 for the jump: the command is the apex rise; paid while airborne, error relative to the command
+# not in the seed as such: the apex-rise error while airborne, a dense hint towards leaving the ground (the jump's
+# eq. 1, `jump_tracking`, pays only after the landing)
 def jump_height(ctx: RewardContext, kernel: float = 4.0) -> np.ndarray:
     f = ctx.flight
     target = np.maximum(ctx.command[:, 0], 1e-3)
     return np.exp(-kernel * ((f.rise - target) / target) ** 2) * f.airborne
+
+
+# eq. 1 for the jump: the command is the apex rise; paid on the ground after a flight, for as long as the robot
+# stays up (so landing and standing count, as for the rotation jump), error of the last flight's apex relative
+# to the command. Round 9 of results/README.md paid the rise only while airborne: the assisted policy jumped and
+# fell, and gave jumping up when the assistance went
+def jump_tracking(ctx: RewardContext, kernel: float = 4.0) -> np.ndarray:
+    f = ctx.flight
+    target = np.maximum(ctx.command[:, 0], 1e-3)
+    return np.exp(-kernel * ((f.apex - target) / target) ** 2) * (~f.airborne & (f.flights > 0))
 
 
 # eq. 1 for the rotation jump: the command is the yaw turn in the air; paid on the ground after a flight,
@@ -202,6 +213,7 @@ TERMS = {
         assistance,
         alive,
         jump_height,
+        jump_tracking,
         spin_tracking,
         spin_rate,
         tilt_rate,

@@ -23,7 +23,7 @@ import torch
 from spotter.assist import AssistConfig
 from spotter.assist.curriculum import Curriculum, CurriculumConfig, IterationStats
 from spotter.errors import SpotterError
-from spotter.evaluate import evaluate
+from spotter.evaluate import evaluate, summary_line
 from spotter.robots import Robot, load_robot
 from spotter.robustness import RobustnessConfig
 from spotter.sim.env import EnvConfig, SpotterEnv
@@ -67,7 +67,7 @@ class TrainConfig:
     reward_weights: dict[str, float] = field(default_factory=dict)  # overrides of the skill's reward weights
     eval_every: int = 50  # iterations between unassisted evaluations (0: never)
     eval_episodes: int = 16
-    eval_duration_s: float = 20.0
+    eval_duration_s: float | None = None  # None: the skill's (20 s of walking, a jump's episode)
     eval_command: tuple[float, ...] | None = None  # None: the skill's default evaluation command
     checkpoint_every: int = 50
 
@@ -176,8 +176,9 @@ class StatsCollector:
             mask = assisted == group
             self.steps[group] += int(mask.sum())
             self.falls[group] += int((fallen & mask).sum())
-        term = env.last_terms.get("command_tracking")
-        weight = env.reward_terms["command_tracking"].weight if "command_tracking" in env.reward_terms else 0.0
+        name = env.task.tracking_term
+        term = env.last_terms.get(name)
+        weight = env.reward_terms[name].weight if name in env.reward_terms else 0.0
         if term is not None and weight:
             for group in (True, False):
                 mask = assisted == group
@@ -417,7 +418,7 @@ class Trainer:
         self.runner.alg.train_mode()
         result["iteration"], result["env_steps"], result["wall_s"] = self.iteration, self.env_steps, self.wall_s
         result["eval_wall_s"] = time.perf_counter() - t0
-        met = meets_walk_target(result)
+        met = meets_target(result)
         result["meets_target"] = met
         if met and self.first_success is None:
             self.first_success = {"iteration": self.iteration, "env_steps": self.env_steps, "wall_s": self.wall_s}
@@ -428,9 +429,8 @@ class Trainer:
                 self.writer.add_scalar(f"Eval/{key}", result[key], self.env_steps)
         self._print(
             f"eval (unassisted, {result['episodes']} x {result['duration_s']:.0f} s): "
-            f"fall {result['fall_rate']:.0%}, success {result['success_rate']:.0%}, "
-            f"speed {result['speed_mean']:.3f} / {result['speed_cmd']:.3f} m/s, "
-            f"{result['steps_per_s']:.2f} steps/s" + ("  [meets target]" if met else "")
+            + summary_line(result)
+            + ("  [meets target]" if met else "")
         )
         return result
 
@@ -487,7 +487,7 @@ class Trainer:
             print(text, flush=True)
 
 
-def meets_walk_target(result: dict, max_fall_rate: float = 0.10, tolerance: float = 0.25) -> bool:
+def meets_target(result: dict, max_fall_rate: float = 0.10, tolerance: float = 0.25) -> bool:
     """The walk target: falls in at most 10 % of episodes, mean forward speed within 25 % of the command (net
     displacement), and real stepping. Other skills: a success rate of at least 70 %."""
     if not str(result.get("skill", "")).startswith("walk"):

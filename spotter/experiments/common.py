@@ -1,0 +1,108 @@
+"""What every experiment shares: its results folder, its table as JSON and Markdown, and the trained policy it
+compares (given with --policy, reused from an earlier run of the experiment, or trained here within a budget)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from spotter.errors import SpotterError
+from spotter.files import atomic_write_text
+
+
+@dataclass
+class ExperimentResult:
+    name: str
+    title: str
+    columns: list[str]
+    rows: list[list]  # cells: numbers or text
+    notes: list[str] = field(default_factory=list)  # one line each: setup, definitions, caveats
+    figures: list[str] = field(default_factory=list)  # file names inside the results folder
+    data: dict = field(default_factory=dict)  # everything else worth keeping (per-trial results, settings)
+
+    def markdown(self) -> str:
+        def cell(v) -> str:
+            if isinstance(v, float):
+                return f"{v:.3g}" if abs(v) < 1000 else f"{v:,.0f}"
+            return "-" if v is None else str(v)
+
+        lines = [f"| {' | '.join(self.columns)} |", "|" + "---|" * len(self.columns)]
+        lines += [f"| {' | '.join(cell(v) for v in row)} |" for row in self.rows]
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict:
+        return {
+            "experiment": self.name,
+            "title": self.title,
+            "columns": self.columns,
+            "rows": self.rows,
+            "notes": self.notes,
+            "figures": self.figures,
+            "data": self.data,
+        }
+
+
+def write_result(result: ExperimentResult, out: Path, meta: dict) -> Path:
+    """results.json and table.md in the experiment's folder (atomically)."""
+    out.mkdir(parents=True, exist_ok=True)
+    payload = result.to_dict() | {"meta": meta}
+    atomic_write_text(out / "results.json", json.dumps(payload, indent=2, default=float))
+    text = f"# {result.title}\n\n{result.markdown()}\n\n" + "".join(f"- {n}\n" for n in result.notes)
+    atomic_write_text(out / "table.md", text)
+    return out / "results.json"
+
+
+def machine_meta() -> dict:
+    import os
+    import platform
+
+    import mujoco
+    import torch
+
+    return {
+        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+        "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, {platform.system()} {platform.release()}",
+        "python": platform.python_version(),
+        "mujoco": mujoco.__version__,
+        "torch": torch.__version__,
+    }
+
+
+def learned_policy(
+    policies: Path,
+    robot: str,
+    skill: str,
+    policy: str | None,
+    minutes: float,
+    lock_joints: tuple[str, ...] = (),
+    extra_args: tuple[str, ...] = (),
+) -> Path:
+    """A checkpoint of `skill` on `robot`: `policy` when given; else the training run `policies/ROBOT-SKILL[-lock-
+    JOINTS]/` that experiments share (torque and push use one jaxon walk), trained now with `spotter train`
+    (the curriculum, `minutes` of wall time) unless it already holds a finished run."""
+    if policy:
+        path = Path(policy)
+        ckpt = path / "checkpoints" / "latest.pt" if path.is_dir() else path
+        if not ckpt.is_file():
+            raise SpotterError(f"no checkpoint at {ckpt}")
+        return ckpt
+    name = f"{robot}-{skill}" + (f"-lock-{'-'.join(lock_joints)}" if lock_joints else "")
+    run = policies / name
+    ckpt = run / "checkpoints" / "latest.pt"
+    if (run / "summary.json").is_file() and ckpt.is_file():
+        print(f"using the trained policy in {run} (delete it to train again)", flush=True)
+        return ckpt
+    if run.exists() and any(run.iterdir()):
+        cmd = [sys.executable, "-m", "spotter.cli", "train", "--resume", str(run), "--minutes", str(minutes)]
+    else:
+        cmd = [sys.executable, "-m", "spotter.cli", "train", "--robot", robot, "--skill", skill]
+        cmd += ["--minutes", str(minutes), "--runs", str(policies), "--name", name]
+        cmd += [a for j in lock_joints for a in ("--lock-joint", j)] + list(extra_args)
+    print(f"no --policy given: training {robot} {skill} for {minutes:g} min ({' '.join(cmd[2:])})", flush=True)
+    if subprocess.run(cmd).returncode != 0:
+        raise SpotterError(f"training for the experiment failed; see {run}")
+    return ckpt

@@ -1,0 +1,128 @@
+"""torque: walking at the seed's speed, the capture-point controller against the learned policy, compared by
+their averaged joint torques (the seed's Fig. 3 and its JAXON figures; definitions in `spotter.torques`).
+
+Both drive the same position actuators; the averages run over the joints both simulate (a learned skill may
+weld joints it holds still, e.g. the wrists), from the first to the last second of the walk."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from spotter.errors import SpotterError
+from spotter.experiments.common import ExperimentResult, learned_policy
+from spotter.torques import TorqueLog, plot_torques, record_policy_torques, torque_averages
+
+SEED_JAXON = {  # the seed's Fig. 3 figures for JAXON [N m]: (total, legs)
+    "model-based": (211.55, 207.88),
+    "learned": (213.00, 192.85),
+}
+
+
+def baseline_torque_log(robot_name: str, speed: float, duration_s: float) -> tuple[TorqueLog, dict]:
+    from spotter.baseline.simulate import log_columns, walk
+    from spotter.robots import load_robot
+
+    robot = load_robot(robot_name, lock=[])
+    result = walk(robot, speed, duration_s, record=True)
+    columns = log_columns(robot)
+    tau = result.table[:, [columns.index(f"tau_{n}") for n in robot.joint_names]]
+    log = TorqueLog(result.table[:, 0], tau, list(robot.joint_names), np.asarray(robot.leg_mask, dtype=bool))
+    log.fell_at = result.fall_time_s
+    return log, result.to_dict()
+
+
+def common_joints(a: TorqueLog, b: TorqueLog, start_s: float) -> tuple[TorqueLog, TorqueLog]:
+    """Both logs cut to the joints they share (in a's order) and to times from `start_s` on."""
+    names = [n for n in a.joint_names if n in b.joint_names]
+
+    def cut(log: TorqueLog) -> TorqueLog:
+        cols = [log.joint_names.index(n) for n in names]
+        keep = log.time >= start_s
+        air = log.airborne[keep] if log.airborne is not None else None
+        return TorqueLog(log.time[keep], log.torque[keep][:, cols], names, log.leg_mask[cols], air, log.fell_at)
+
+    return cut(a), cut(b)
+
+
+def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
+    from spotter.train.checkpoint import load_policy
+
+    base_log, base_walk = baseline_torque_log(args.robot, args.speed, args.duration)
+    ckpt = learned_policy(args.policies, args.robot, "walk", args.policy, args.minutes)
+    policy = load_policy(str(ckpt))
+    learned_log = record_policy_torques(policy, policy.robot, policy.task, (args.speed, 0.0, 0.0), args.duration)
+    base_cut, learned_cut = common_joints(base_log, learned_log, start_s=1.0)
+    if len(learned_cut.time) == 0 or len(base_cut.time) == 0:
+        raise SpotterError("a controller fell within the first second: no torques to compare")
+    avg = {"model-based (capture point)": torque_averages(base_cut), "learned policy": torque_averages(learned_cut)}
+    figure = plot_torques(
+        {"capture point": base_cut, "learned": learned_cut},
+        out / "torques.png",
+        f"{args.robot} walking at {args.speed} m/s: joint torques",
+    )
+    falls = {"model-based (capture point)": base_log.fell_at, "learned policy": learned_log.fell_at}
+    rows = [
+        [
+            name,
+            a["torque_norm_total"],
+            a["torque_norm_legs"],
+            a["legs_share"],
+            a["torque_abs_total"],
+            a["torque_abs_legs"],
+            a["duration_s"],
+            "none" if falls[name] is None else f"at {falls[name]:.1f} s",
+        ]
+        for name, a in avg.items()
+    ]
+    (b, lp) = avg.values()
+    rows.append(
+        [
+            "learned / model-based",
+            lp["torque_norm_total"] / b["torque_norm_total"],
+            lp["torque_norm_legs"] / b["torque_norm_legs"],
+            None,
+            lp["torque_abs_total"] / b["torque_abs_total"],
+            lp["torque_abs_legs"] / b["torque_abs_legs"],
+            None,
+            None,
+        ]
+    )
+    notes = [
+        f"{args.robot} walking at {args.speed} m/s for {args.duration:g} s; averages from 1 s on over the "
+        f"{len(base_cut.joint_names)} joints both controllers simulate ({int(base_cut.leg_mask.sum())} leg joints).",
+        "norm = time mean of the Euclidean norm of the joint torque vector; abs = time mean of the sum of absolute "
+        "joint torques (N m).",
+        f"learned policy: {ckpt}",
+    ]
+    if args.robot == "jaxon":
+        notes.append(
+            "the seed's JAXON figures (norm, total / legs): model-based {:.2f} / {:.2f} N m, learned {:.2f} / "
+            "{:.2f} N m.".format(*SEED_JAXON["model-based"], *SEED_JAXON["learned"])
+        )
+    return ExperimentResult(
+        name="torque",
+        title=f"Joint torque: capture-point controller against the learned policy ({args.robot})",
+        columns=[
+            "controller",
+            "norm total [N m]",
+            "norm legs [N m]",
+            "legs share",
+            "abs total [N m]",
+            "abs legs [N m]",
+            "averaged over [s]",
+            "fall",
+        ],
+        rows=rows,
+        notes=notes,
+        figures=[figure.name],
+        data={"averages": avg, "baseline_walk": base_walk, "policy": str(ckpt), "joints": base_cut.joint_names},
+    )
+
+
+def add_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--robot", default="jaxon", help="built-in robot (default jaxon, the seed's)")
+    p.add_argument("--speed", type=float, default=0.2, help="forward speed [m/s] (default 0.2, the seed's)")
+    p.add_argument("--duration", type=float, default=10.0, help="seconds of walking per controller (default 10)")

@@ -1,0 +1,132 @@
+"""The experiments' metrics on data with known answers, and each experiment command end to end at tiny sizes."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from spotter.assist import AssistConfig
+from spotter.cli import main
+from spotter.experiments.assist_trend import stage_table
+from spotter.experiments.push import gait_cycle_s, push_direction, push_times, swing_side
+from spotter.sim.env import EnvConfig, SpotterEnv
+from spotter.skills import make_task
+from spotter.torques import TorqueLog, torque_averages
+
+ROOT = Path(__file__).resolve().parents[1]
+KXR_WALK = ROOT / "results" / "kxr-walk-round7" / "learned" / "checkpoint.pt"
+
+
+def test_torque_averages_of_a_constant_log():
+    t = np.arange(50) * 0.02
+    tau = np.tile([3.0, -4.0, 12.0], (50, 1))  # legs (3, -4): norm 5; all three: norm 13
+    avg = torque_averages(TorqueLog(t, tau, ["hip", "knee", "elbow"], np.array([True, True, False])))
+    assert avg["torque_norm_total"] == pytest.approx(13.0)
+    assert avg["torque_norm_legs"] == pytest.approx(5.0)
+    assert avg["torque_abs_total"] == pytest.approx(19.0)
+    assert avg["torque_abs_legs"] == pytest.approx(7.0)
+    assert avg["legs_share"] == pytest.approx(5.0 / 13.0)
+    with pytest.raises(ValueError):
+        TorqueLog(t, tau, ["hip", "knee"], np.array([True, True]))
+
+
+def test_swing_side_and_push_directions():
+    left = np.array([1, 1, 1, 0, 0, 1, 1, 1])
+    right = np.array([1, 0, 0, 1, 1, 1, 1, 0])
+    assert swing_side(left, right, 1) == 1  # right foot in the air
+    assert swing_side(left, right, 3) == 0  # left foot in the air
+    assert swing_side(left, right, 6) == 1  # double support: the right foot has stood longer (rows 3-6)
+    back = push_direction("backward", np.pi / 2, 0)  # heading +y: backward is -y
+    np.testing.assert_allclose(back, [0.0, -1.0], atol=1e-12)
+    np.testing.assert_allclose(push_direction("swing side", 0.0, 0), [0.0, 1.0], atol=1e-12)  # left swing: +y
+    np.testing.assert_allclose(push_direction("support side", 0.0, 0), [0.0, -1.0], atol=1e-12)
+    np.testing.assert_allclose(push_direction("swing side", 0.0, 1), [0.0, -1.0], atol=1e-12)
+
+
+def test_gait_cycle_and_push_times():
+    t = np.arange(300) * 0.01
+    left = ((t % 0.8) < 0.5).astype(float)  # touchdown every 0.8 s
+    assert gait_cycle_s(t, left, 0.0) == pytest.approx(0.8, abs=0.011)
+    np.testing.assert_allclose(push_times(5.0, 0.8, 4), [5.0, 5.2, 5.4, 5.6])
+
+
+def test_scripted_push_moves_the_centre_of_mass_as_newton_says(robots):
+    """An upward external force of 2 m g on the torso: the CoM rises 0.5 (F / m - g) t^2 once the feet are off."""
+    robot = robots["kxr"]
+    env = SpotterEnv(robot, make_task("walk", robot), EnvConfig(num_envs=2), assist=AssistConfig(mode="none"))
+    env.external_force = np.zeros_like(env.sim.xfrc_applied)
+    env.external_force[0, robot.torso_body, 2] = 2.0 * robot.weight  # env 1: no push
+    z0 = env.state.com_pos[:, 2].copy()
+    steps = 5
+    hold = torch.zeros(2, env.num_actions)
+    for _ in range(steps):
+        env.step(hold)
+    t = steps * env.dt
+    rise = env.state.com_pos[:, 2] - z0
+    assert rise[0] == pytest.approx(0.5 * 9.81 * t * t, rel=0.15)
+    assert abs(rise[1]) < 0.005
+
+
+def test_assist_trend_stage_table():
+    rows = []
+    for it in range(1, 31):
+        stage = 1 if it <= 10 else (2 if it <= 20 else 3)
+        f = 0.4 if stage == 1 else (0.4 - 0.04 * (it - 10) if stage == 2 else 0.0)
+        rows.append(
+            {
+                "iteration": it,
+                "env_steps": it * 100,
+                "Curriculum/stage": stage,
+                "Curriculum/assist_left_over_mg": f,
+                "Curriculum/assist_right_over_mg": f,
+            }
+        )
+    table = stage_table(rows, 0.10)
+    assert table[0][1] == "1-10" and table[0][4] is None
+    assert table[1][4] == 18  # 0.4 - 0.04 * 8 = 0.08, the first under 10 %
+    assert table[2][4] == 21 and table[2][5] == 3000
+
+
+@pytest.mark.skipif(not KXR_WALK.is_file(), reason="the committed kxr walk policy is missing")
+def test_torque_and_push_experiments_and_the_report(tmp_path, capsys):
+    policy = ["--policy", str(KXR_WALK)]
+    assert (
+        main(
+            [
+                "experiment",
+                "torque",
+                "--robot",
+                "kxr",
+                "--speed",
+                "0.15",
+                "--duration",
+                "2",
+                "--out",
+                str(tmp_path),
+                *policy,
+            ]
+        )
+        == 0
+    )
+    res = json.loads((tmp_path / "torque" / "results.json").read_text())
+    assert res["rows"][0][0].startswith("model-based") and res["rows"][1][1] > 0
+    assert (tmp_path / "torque" / "torques.png").is_file()
+    args = ["--robot", "kxr", "--speed", "0.1", "--trials", "2", "--start", "2.5", "--after", "1"]
+    assert main(["experiment", "push", *args, "--out", str(tmp_path), *policy]) == 0
+    res = json.loads((tmp_path / "push" / "results.json").read_text())
+    assert len(res["rows"]) == 6 and all(r[2] == 2 for r in res["rows"])
+    assert len(res["data"]["trials"]) == 12
+    assert main(["report", "--out", str(tmp_path)]) == 0
+    report = (tmp_path / "report.md").read_text()
+    assert "## torque" in report and "## push" in report and "Not run yet: asymmetric, assist-trend" in report
+
+
+def test_experiment_errors(tmp_path, capsys):
+    assert main(["experiment", "torque", "--policy", str(tmp_path / "nope.pt"), "--out", str(tmp_path)]) == 2
+    assert "no checkpoint" in capsys.readouterr().err
+    assert main(["report", "--out", str(tmp_path / "empty")]) == 2
+    with pytest.raises(SystemExit) as e:
+        main(["experiment", "nonsense"])
+    assert e.value.code == 2
