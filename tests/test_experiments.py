@@ -120,7 +120,7 @@ def test_torque_and_push_experiments_and_the_report(tmp_path, capsys):
     assert len(res["data"]["trials"]) == 12
     assert main(["report", "--out", str(tmp_path)]) == 0
     report = (tmp_path / "report.md").read_text()
-    assert "## torque" in report and "## push" in report and "Not run yet: asymmetric, assist-trend" in report
+    assert "## torque" in report and "## push" in report and "Not run yet: terrain, asymmetric, assist-trend" in report
 
 
 def test_experiment_errors(tmp_path, capsys):
@@ -130,3 +130,53 @@ def test_experiment_errors(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
         main(["experiment", "nonsense"])
     assert e.value.code == 2
+
+
+def test_pipes_rest_on_the_floor_and_keep_the_robot_layout(robots):
+    import mujoco
+
+    from spotter.sim.terrain import pipe_field_for, with_terrain
+
+    robot = robots["kxr"]
+    field = pipe_field_for(robot, 1.0, seed=3)
+    rough = with_terrain(robot, field, sole_friction=1.7)
+    pipes = (rough.model.nq - robot.model.nq) // 7
+    assert pipes >= 3 and rough.model.nq == robot.model.nq + 7 * pipes
+    assert rough.torso_body == robot.torso_body and rough.model.nsensordata == robot.model.nsensordata
+    sole = [g for g in range(rough.model.ngeom) if rough.model.geom_bodyid[g] == robot.foot_bodies[0]]
+    assert max(rough.model.geom_friction[g][0] for g in sole) == pytest.approx(1.7)
+    d = mujoco.MjData(rough.model)
+    mujoco.mj_resetDataKeyframe(rough.model, d, 0)
+    np.testing.assert_allclose(d.qpos[: robot.model.nq], robot.qpos_home)
+    for _ in range(100):
+        mujoco.mj_step(rough.model, d)
+    z = d.qpos[robot.model.nq + 2 :: 7]
+    np.testing.assert_allclose(z, field.radius, atol=0.1 * field.radius)  # lying on the floor, not sunk or flung
+
+
+@pytest.mark.skipif(not KXR_WALK.is_file(), reason="the committed kxr walk policy is missing")
+def test_terrain_experiment(tmp_path):
+    args = ["--layouts", "1", "--duration", "2", "--out", str(tmp_path), "--policy", str(KXR_WALK)]
+    assert main(["experiment", "terrain", *args]) == 0
+    res = json.loads((tmp_path / "terrain" / "results.json").read_text())
+    assert {(r[0], r[1]) for r in res["rows"]} == {
+        ("capture point", "pipes"),
+        ("learned", "pipes"),
+        ("capture point", "flat"),
+        ("learned", "flat"),
+    }
+    assert all(r[5] > 0 for r in res["rows"])  # everyone stepped
+
+
+def test_asymmetric_trains_its_policy_and_assist_trend_reads_the_run(tmp_path):
+    """No --policy: the experiment trains (a few seconds here), evaluates, and assist-trend reads that run."""
+    args = ["--episodes", "2", "--no-video", "--minutes", "0.05", "--out", str(tmp_path)]
+    assert main(["experiment", "asymmetric", *args]) == 0
+    run = tmp_path / "policies" / "kxr-walk-lock-l_knee"
+    assert json.loads((run / "config.json").read_text())["lock_joints"][0] == "l_knee"
+    res = json.loads((tmp_path / "asymmetric" / "results.json").read_text())
+    assert res["rows"][0][1] == "l_knee" and res["data"]["eval"]["episodes"] == 2
+    assert main(["experiment", "assist-trend", "--run", str(run), "--out", str(tmp_path)]) == 0
+    res = json.loads((tmp_path / "assist-trend" / "results.json").read_text())
+    assert res["rows"][0][0] == 1 and res["rows"][0][1].startswith("1-")
+    assert (tmp_path / "assist-trend" / "assist_trend.png").is_file()

@@ -80,9 +80,10 @@ def learned_policy(
     minutes: float,
     lock_joints: tuple[str, ...] = (),
     extra_args: tuple[str, ...] = (),
+    tag: str = "",
 ) -> Path:
     """A checkpoint of `skill` on `robot`: `policy` when given; else the training run `policies/ROBOT-SKILL[-lock-
-    JOINTS]/` that experiments share (torque and push use one jaxon walk), trained now with `spotter train`
+    JOINTS][-TAG]/` that experiments share (torque and push use one jaxon walk), trained now with `spotter train`
     (the curriculum, `minutes` of wall time) unless it already holds a finished run."""
     if policy:
         path = Path(policy)
@@ -90,7 +91,7 @@ def learned_policy(
         if not ckpt.is_file():
             raise SpotterError(f"no checkpoint at {ckpt}")
         return ckpt
-    name = f"{robot}-{skill}" + (f"-lock-{'-'.join(lock_joints)}" if lock_joints else "")
+    name = f"{robot}-{skill}" + (f"-lock-{'-'.join(lock_joints)}" if lock_joints else "") + (f"-{tag}" if tag else "")
     run = policies / name
     ckpt = run / "checkpoints" / "latest.pt"
     if (run / "summary.json").is_file() and ckpt.is_file():

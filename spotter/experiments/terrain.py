@@ -1,0 +1,139 @@
+"""terrain: walking over small free-rolling pipes scattered on the floor, with high-friction soles (the seed's
+slippery-ground test on KXR, where the model-based controller fell about every 3 steps). Both controllers walk
+the same pipe layouts; falls per metre walked and steps between falls, with flat ground as the reference.
+
+A walk stops at its first fall; distance is the net forward distance until then; steps are touchdowns (the
+capture-point controller's completed steps; the learned policy's feet landing on the floor)."""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+from pathlib import Path
+
+import torch
+
+from spotter.experiments.common import ExperimentResult, learned_policy
+from spotter.sim.terrain import pipe_field_for, with_terrain
+
+
+def learned_walk(policy, robot, speed: float, duration_s: float) -> dict:
+    """One unassisted walk of a trained policy on `robot` (with its terrain) until the end or the first fall."""
+    from spotter.assist import AssistConfig
+    from spotter.evaluate import fixed_command_task
+    from spotter.sim.env import EnvConfig, SpotterEnv
+
+    task = replace(fixed_command_task(policy.task, (speed, 0.0, 0.0)), episode_length_s=duration_s + 1.0)
+    env = SpotterEnv(robot, task, EnvConfig(num_envs=1), assist=AssistConfig(mode="none"))
+    x0 = float(env.sim.qpos[0, 0])
+    x, steps, fell = x0, 0, None
+    obs = env.get_observations()
+    with torch.inference_mode():
+        for k in range(int(round(duration_s / env.dt))):
+            before = env.state.foot_contact[0].copy()
+            obs, _, done, extras = env.step(policy(obs)[:, : env.num_actions])
+            if bool(done[0]):
+                fell = (k + 1) * env.dt if bool(extras["fallen"][0] | extras["diverged"][0]) else None
+                break
+            steps += int((env.state.foot_contact[0] & ~before).sum())
+            x = float(env.sim.qpos[0, 0])
+    return {"fell": fell is not None, "fall_time_s": fell, "distance_m": x - x0, "steps": steps}
+
+
+def baseline_walk(robot, speed: float, duration_s: float) -> dict:
+    from spotter.baseline.simulate import walk
+
+    r = walk(robot, speed, duration_s)
+    return {"fell": bool(r.falls), "fall_time_s": r.fall_time_s, "distance_m": r.distance_m, "steps": r.steps}
+
+
+def summarize(walks: list[dict]) -> dict:
+    falls = sum(w["fell"] for w in walks)
+    dist = sum(max(w["distance_m"], 0.0) for w in walks)
+    steps = sum(w["steps"] for w in walks)
+    return {
+        "walks": len(walks),
+        "falls": falls,
+        "distance_m": dist,
+        "steps": steps,
+        "falls_per_m": falls / dist if dist > 0 else None,
+        "steps_between_falls": steps / falls if falls else None,
+    }
+
+
+def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
+    from spotter.robots import load_robot
+    from spotter.train.checkpoint import load_policy
+
+    ckpt = learned_policy(
+        args.policies, args.robot, "walk", args.policy, args.minutes, extra_args=("--robust",), tag="robust"
+    )
+    policy = load_policy(str(ckpt))
+    full = load_robot(args.robot, lock=[])
+    path_m = args.speed * args.duration + 0.5
+    results: dict[tuple[str, str], list[dict]] = {}
+    for layout in range(args.layouts):
+        field = pipe_field_for(full, path_m, seed=args.seed + layout)
+        field = replace(field, radius=field.radius * args.pipe_scale, length=field.length * args.pipe_scale)
+        for ground, fld in (("pipes", field), ("flat", None)):
+            if ground == "flat" and layout > 0:
+                continue  # flat ground is the same every time
+            base_robot = with_terrain(full, fld, args.sole_friction)
+            results.setdefault(("capture point", ground), []).append(
+                baseline_walk(base_robot, args.speed, args.duration)
+            )
+            learned_robot = with_terrain(policy.robot, fld, args.sole_friction)
+            results.setdefault(("learned", ground), []).append(
+                learned_walk(policy, learned_robot, args.speed, args.duration)
+            )
+    rows, table = [], {}
+    for (ctrl, ground), walks in sorted(results.items(), key=lambda kv: (kv[0][1] != "pipes", kv[0][0])):
+        s = summarize(walks)
+        table[f"{ctrl} / {ground}"] = s | {"per_walk": walks}
+        rows.append(
+            [
+                ctrl,
+                ground,
+                s["walks"],
+                s["falls"],
+                s["distance_m"],
+                s["steps"],
+                s["falls_per_m"],
+                s["steps_between_falls"],
+            ]
+        )
+    field = pipe_field_for(full, path_m)
+    notes = [
+        f"{args.robot} at {args.speed} m/s for up to {args.duration:g} s per walk; {args.layouts} pipe layouts; "
+        f"pipes of radius {1000 * field.radius * args.pipe_scale:.1f} mm, length {100 * field.length * args.pipe_scale:.1f} cm, "
+        f"{field.mass * 1000:.0f} g, one per {100 * field.spacing:.0f} cm on average; sole friction {args.sole_friction}.",
+        "steps between falls and falls per metre: totals over the walks (None: no fall).",
+        f"learned policy: {ckpt}",
+    ]
+    return ExperimentResult(
+        name="terrain",
+        title=f"Free-rolling pipes with high-friction soles ({args.robot})",
+        columns=[
+            "controller",
+            "ground",
+            "walks",
+            "falls",
+            "distance [m]",
+            "steps",
+            "falls per m",
+            "steps between falls",
+        ],
+        rows=rows,
+        notes=notes,
+        data={"results": table},
+    )
+
+
+def add_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--robot", default="kxr", help="built-in robot (default kxr, the seed's)")
+    p.add_argument("--speed", type=float, default=0.1, help="forward speed [m/s] (default 0.1)")
+    p.add_argument("--duration", type=float, default=20.0, help="seconds per walk (default 20)")
+    p.add_argument("--layouts", type=int, default=8, help="pipe layouts, one walk each per controller (default 8)")
+    p.add_argument("--pipe-scale", type=float, default=1.0, help="scale of the pipes' radius and length (default 1)")
+    p.add_argument("--sole-friction", type=float, default=1.5, help="sliding friction of the soles (default 1.5)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the first layout")
