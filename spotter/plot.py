@@ -98,7 +98,9 @@ def plot_learning_curves(rows: list[dict], evals: list[dict], out: Path, title: 
     return _save(fig, out)
 
 
-def plot_run_torques(run: Path, command: tuple[float, ...] | None = None, duration_s: float | None = None) -> list[Path]:
+def plot_run_torques(
+    run: Path, command: tuple[float, ...] | None = None, duration_s: float | None = None
+) -> list[Path]:
     """Roll the run's latest policy out once, unassisted; write plots/torques.png and plots/torques.json."""
     from spotter.evaluate import default_duration
     from spotter.files import atomic_write_text
