@@ -23,14 +23,16 @@ def _push(text: str) -> tuple[float, float]:
     return value
 
 
-def _direction(text: str) -> tuple[float, float]:
+def _direction(text: str) -> tuple[float, float] | str:
+    if text in ("swing", "support"):
+        return text
     if text in DIRECTIONS:
         return DIRECTIONS[text]
     try:
         x, y = (float(v) for v in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"direction: one of {', '.join(DIRECTIONS)} or X,Y in the world frame; got {text!r}"
+            f"direction: one of {', '.join(DIRECTIONS)}, swing, support or X,Y in the world frame; got {text!r}"
         ) from None
     if x == 0 and y == 0:
         raise argparse.ArgumentTypeError("direction X,Y must not be zero")
@@ -51,7 +53,11 @@ def cmd_baseline_walk(args: argparse.Namespace) -> int:
     latency = args.latency if args.latency is not None else int(round(file_latency))
     if latency < 0 or args.sensor_noise < 0:
         raise SpotterError("--latency and --sensor-noise must not be negative")
-    pushes = tuple(Push(force, start, args.push_duration, args.push_dir, args.push_body) for force, start in args.push)
+    towards = args.push_dir if isinstance(args.push_dir, str) else ""
+    direction = DIRECTIONS["backward"] if towards else args.push_dir
+    pushes = tuple(
+        Push(force, start, args.push_duration, direction, args.push_body, towards) for force, start in args.push
+    )
     try:
         result = walk(
             robot,
@@ -102,11 +108,13 @@ def cmd_baseline_bench(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
-    print(f"{'robot':8} {'speed':>6} {'sim s':>6} {'wall s':>7} {'real-time factor':>17} {'falls':>6}")
+    print(
+        f"{'robot':8} {'speed':>6} {'sim s':>6} {'wall s':>7} {'real-time factor':>17} {'physics share':>14} {'falls':>6}"
+    )
     for r in rows:
         print(
             f"{r['robot']:8} {r['speed_cmd']:6.2f} {r['duration_s']:6.1f} {r['wall_s']:7.2f} "
-            f"{r['real_time_factor']:17.1f} {r['falls']:6d}"
+            f"{r['real_time_factor']:17.1f} {r['physics_s'] / max(r['wall_s'], 1e-9):14.2f} {r['falls']:6d}"
         )
     return 0
 
@@ -127,7 +135,8 @@ def register(sub) -> None:
         "--push-dir",
         type=_direction,
         default=DIRECTIONS["backward"],
-        help="backward (default), forward, left, right, or X,Y",
+        help="backward (default), forward, left, right, X,Y (world), or swing / support: sideways towards the "
+        "swing or the support foot's side at the push's onset",
     )
     p.add_argument("--push-duration", type=_positive(float), default=0.1, help="seconds each push lasts (0.1)")
     p.add_argument("--push-body", choices=("torso", "pelvis"), default="torso")

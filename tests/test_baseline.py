@@ -87,6 +87,23 @@ def test_a_push_moves_the_next_footstep():
     assert pushed.footstep_adjustments > calm.footstep_adjustments
 
 
+def test_jaxon_survives_a_backward_push_by_changing_its_footsteps():
+    # the seed's push, 500 N for 0.1 s on the torso, backward, at 0.2 m/s (METHOD.md section 6)
+    robot = load_builtin("jaxon")
+    pushed = walk(robot, 0.2, 5.6, pushes=(Push(500.0, 2.6, 0.1, (-1.0, 0.0)),))
+    assert pushed.falls == 0
+    calm = walk(robot, 0.2, 5.6)
+    assert pushed.footstep_adjustments + pushed.shortened_steps > calm.footstep_adjustments + calm.shortened_steps
+
+
+def test_sideways_push_towards_the_swing_or_support_foot():
+    robot = load_builtin("jaxon")
+    swing = walk(robot, 0.2, 2.0, pushes=(Push(1.0, 1.5, 0.1, towards="swing"),))
+    support = walk(robot, 0.2, 2.0, pushes=(Push(1.0, 1.5, 0.1, towards="support"),))
+    np.testing.assert_allclose(np.abs(swing.pushes[0]["direction"]), [0.0, 1.0], atol=1e-3)
+    np.testing.assert_allclose(swing.pushes[0]["direction"], -np.asarray(support.pushes[0]["direction"]), atol=1e-6)
+
+
 def test_cli_walk_json_log_and_errors(tmp_path, capsys):
     log = tmp_path / "walk.csv"
     assert (

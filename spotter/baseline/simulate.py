@@ -18,6 +18,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from spotter.baseline.footsteps import LEFT
 from spotter.baseline.walker import CapturePointWalker, WalkerConfig
 from spotter.play import robot_fallen, write_video
 from spotter.robots import Robot
@@ -30,6 +31,7 @@ class Push:
     duration_s: float = 0.1
     direction: tuple[float, float] = (-1.0, 0.0)  # world xy, normalised; (-1, 0): backward
     body: str = "torso"  # "torso" or "pelvis"
+    towards: str = ""  # "swing" or "support": sideways towards that foot's side at the push's onset (not `direction`)
 
 
 @dataclass
@@ -49,6 +51,7 @@ class WalkResult:
     wall_s: float
     real_time_factor: float
     pushes: list[dict] = field(default_factory=list)
+    physics_s: float = 0.0  # wall seconds inside mj_step (the rest is the controller, pushes, logging)
     table: np.ndarray | None = field(default=None, repr=False)  # the log rows, with `walk(record=True)`
 
     def to_dict(self) -> dict:
@@ -108,7 +111,9 @@ def walk(
 
         renderer = open_renderer(m, *video_size)
     fall_time = None
+    push_dirs: dict[int, np.ndarray] = {}  # each push's world direction, fixed at its onset
     steps = int(round(duration_s / dt))
+    physics = 0.0
     wall0 = time.perf_counter()
     try:
         for k in range(steps):
@@ -119,11 +124,14 @@ def walk(
             pending.append(target)
             d.ctrl[:] = pending.popleft()
             d.xfrc_applied[:] = 0.0
-            for p in pushes:
+            for i, p in enumerate(pushes):
                 if p.start_s <= t < p.start_s + p.duration_s:
-                    direction = np.array([*p.direction, 0.0])
-                    d.xfrc_applied[push_bodies[p.body], :3] += p.force * direction / np.linalg.norm(direction)
+                    if i not in push_dirs:
+                        push_dirs[i] = _push_direction(p, walker)
+                    d.xfrc_applied[push_bodies[p.body], :3] += p.force * push_dirs[i]
+            p0 = time.perf_counter()
             mujoco.mj_step(m, d, nstep=substeps)
+            physics += time.perf_counter() - p0
             if log or record:
                 rows.append(_log_row(robot, d, t + dt, target, sensors, command))
             if renderer is not None and k % max(1, int(round(1 / (30 * dt)))) == 0:
@@ -158,9 +166,16 @@ def walk(
         wall_s=wall,
         real_time_factor=simulated / max(wall, 1e-9),
         pushes=[
-            {"force_n": p.force, "start_s": p.start_s, "duration_s": p.duration_s, "direction": p.direction}
-            for p in pushes
+            {
+                "force_n": p.force,
+                "start_s": p.start_s,
+                "duration_s": p.duration_s,
+                "direction": [round(float(v), 4) for v in push_dirs.get(i, _push_direction(p, walker))[:2]],
+                "towards": p.towards,
+            }
+            for i, p in enumerate(pushes)
         ],
+        physics_s=physics,
     )
     table = np.asarray(rows)
     if log_noise_deg > 0 and len(rows):
@@ -173,6 +188,19 @@ def walk(
     if video and frames:
         write_video(frames, video, fps=30)
     return result
+
+
+def _push_direction(push: Push, walker: CapturePointWalker) -> np.ndarray:
+    """World unit force direction (3,): `push.direction`, or sideways towards the swing or support foot's side."""
+    if push.towards not in ("", "swing", "support"):
+        raise ValueError(f"push towards: 'swing' or 'support', got {push.towards!r}")
+    if push.towards:
+        side = walker.stance if push.towards == "support" else 1 - walker.stance
+        yaw = walker.foot_yaw[walker.stance]
+        sign = 1.0 if side == LEFT else -1.0  # the left foot is on the +y side of the walking frame
+        return np.array([-np.sin(yaw) * sign, np.cos(yaw) * sign, 0.0])
+    direction = np.array([*push.direction, 0.0])
+    return direction / np.linalg.norm(direction)
 
 
 def log_columns(robot: Robot) -> list[str]:

@@ -7,12 +7,16 @@ Per control step:
    against the DCM error (a stiff position-controlled leg turns that offset into ankle torque); the base's
    roll and pitch are fed back the same way;
 4. when the DCM predicted at touchdown (under the clamped feedback ZMP) misses the plan by more than a
-   deadband, the next footstep moves (within the stride limits) and, if that is not enough, the step ends
-   earlier; a falling detector says when even the shortest step to the farthest reachable point cannot
-   capture the DCM, and which way;
+   deadband, the next footstep moves within the stride limits and within what the real swing foot can reach
+   in time, and its touchdown time is chosen (earliest allowed to nominal) to keep the landing near the plan;
+   a falling detector says when even the best landing leaves the DCM outside the next sole, and which way;
+   a swing foot touching the floor near its target in the second half of the swing ends the step, and the
+   stance foot is then where it really landed;
 5. swing foot: cubic segments from its current position and velocity, to the apex by mid-step and down onto
-   the (possibly moved) target at touchdown;
-6. joint targets for both legs by inverse kinematics, arms and the rest at the home pose.
+   the (possibly moved) target at touchdown, staying up while a moved target is still far;
+6. joint targets for both legs by inverse kinematics (the swing leg from the measured base pose, so that it
+   lands where it is sent and flat however the body leans; the stance leg from the commanded one, with the
+   attitude correction), arms and the rest at the home pose.
 
 It writes the same position targets a learned policy writes, so the torques of the two compare.
 """
@@ -51,13 +55,26 @@ class WalkerConfig:
     deadband: float = 0.3  # share of the step width the predicted landing may miss before the footstep moves
     adjust_tolerance: float = 0.25  # footstep moves above this share of the step width count as adjustments
     min_step_time: float = 0.5  # share of step_time: the earliest touchdown of a shortened step
+    apex_radius: float = 0.25  # share of the step width: a swing foot farther from its target stays up
+    ik_iterations: int = 2  # Newton steps per control step (warm-started from the last motion continued)
+    ik_tolerance: float = 3e-4  # foot position error the IK stops at, per metre of robot height
+    track_band: float = 1.0  # share of the deadband: unclamped DCM errors below it skip the footstep test
+    swing_speed: float = 1.0  # [CoM heights / s] how fast a swing foot can be redirected
+    predict_step: float = 0.1  # [s] substep of the DCM prediction
+    timing_candidates: int = 7  # touchdown times tried when a footstep moves
+    timing_weight: float = 1.0  # cost of a timing change (per step time, squared) against a footstep move
     start_time: float = 0.0  # [s] initial shift of the weight onto the first stance foot (0: 3 / omega)
     horizon: int = 4  # planned footsteps ahead
     predict_with_feedback: bool = True  # DCM at touchdown under the clamped feedback ZMP (else: ZMP at the centre)
-    measured_landing: bool = False  # plan from where the stance foot landed, not where it was sent
+    measured_landing: bool = True  # plan from where the stance foot landed, not where it was sent
     max_accel: float = 0.2  # [m/s^2, rad/s^2] the followed command ramps towards the given one
     attitude_gain: float = 1.0  # base roll/pitch command opposite to the measured tilt, per unit tilt
+    early_touchdown: bool = True  # the swing foot's contact in its second half ends the step
+    touchdown_radius: float = 0.5  # ... when it is sent within this share of the step width of its target
     modify_footsteps: bool = True  # off: the plain DCM tracker on fixed footsteps (an ablation)
+    swing_from_measured: bool = True  # swing leg joints from the measured base pose (else the commanded one)
+    swing_measured_position: bool = True  # ... its position too (else only its tilt)
+    frame_blend_time: float = 0.1  # [s] time constant of each leg's IK base frame (see `_leg_frames`)
 
     @staticmethod
     def for_robot(com_height: float, width: float) -> "WalkerConfig":
@@ -133,7 +150,6 @@ class CapturePointWalker:
 
     def __init__(self, robot: Robot, config: WalkerConfig | None = None):
         self.robot, self.model = robot, robot.model
-        self.ik = LegIK(robot)
         self.dt = robot.control_dt
         home = mujoco.MjData(self.model)
         home.qpos[:] = robot.qpos_home
@@ -153,6 +169,7 @@ class CapturePointWalker:
         self.soles = [sole_rect(self.model, f) for f in self.feet]
         width = float(abs(home.xpos[self.feet[0], 1] - home.xpos[self.feet[1], 1]))
         self.config = config or WalkerConfig.for_robot(self.com_height, width)
+        self.ik = LegIK(robot, iterations=self.config.ik_iterations, tolerance=self.config.ik_tolerance * robot.height)
         if self.config.start_time <= 0:
             self.config.start_time = 3.0 / self.omega
         self.q_home = robot.home_joint_pos.copy()
@@ -162,6 +179,12 @@ class CapturePointWalker:
         mujoco.mj_comPos(self.model, data)
         self.time = 0.0
         self.q_target = self.q_home.copy()
+        self.q_prev = self.q_home.copy()
+        self.leg_tilt = [np.zeros(2), np.zeros(2)]  # each leg's IK base frame (see `_leg_frames`)
+        self.leg_shift = [np.zeros(3), np.zeros(3)]
+        self._tilt_fade = [np.zeros(2), np.zeros(2)]
+        self._shift_fade = [np.zeros(3), np.zeros(3)]
+        self._leg_swinging = [False, False]
         self.com_ref = data.subtree_com[1, :2].copy()
         self.com_cmd = self.com_ref.copy()
         self.foot_xy = [data.xpos[f, :2].copy() for f in self.feet]
@@ -184,6 +207,8 @@ class CapturePointWalker:
         self.saturated = False
         self.command = np.zeros(3)  # the command followed now, ramped
         self.tilt = np.zeros(2)
+        self._plan_cache: tuple | None = None
+        self._reference_cache: tuple | None = None
 
     def sole_center(self, side: int, xy: np.ndarray | None = None, yaw: float | None = None) -> np.ndarray:
         xy = self.foot_xy[side] if xy is None else xy
@@ -192,9 +217,13 @@ class CapturePointWalker:
 
     # ----- planning -----
     def _plan(self, command: tuple[float, float, float]) -> list[Footstep]:
+        """The planned footsteps, recomputed only when the stance foot or the followed command changed."""
         c = self.config
-        stance = Footstep(self.stance, self.foot_xy[self.stance], self.foot_yaw[self.stance])
-        return plan_footsteps(stance, command, c.step_time, c.width, c.horizon)
+        key = (self.stance, *self.foot_xy[self.stance], self.foot_yaw[self.stance], *command)
+        if self._plan_cache is None or self._plan_cache[0] != key:
+            stance = Footstep(self.stance, self.foot_xy[self.stance], self.foot_yaw[self.stance])
+            self._plan_cache = (key, plan_footsteps(stance, command, c.step_time, c.width, c.horizon))
+        return self._plan_cache[1]
 
     # ----- the control step -----
     def control(self, data: mujoco.MjData, command: tuple[float, float, float]) -> np.ndarray:
@@ -203,6 +232,7 @@ class CapturePointWalker:
         com, com_vel = data.subtree_com[1, :2].copy(), data.subtree_linvel[1, :2].copy()
         self.dcm = capture_point(com, com_vel, w)
         self.tilt = _tilt(data.xmat[1].reshape(3, 3)) - self.base_home_tilt
+        self.swing_actual = data.xpos[self.feet[1 - self.stance], :2].copy()  # the real swing foot
         self._touchdown_from(data)
 
         step = c.max_accel * dt
@@ -213,8 +243,10 @@ class CapturePointWalker:
         zmps, eos = self._reference([self.swing_target] + plan[1:])
         self._track(zmps, eos)
         # the DCM predicted at touchdown is off the plan (the support cannot hold it): move the next footstep
-        off_track = self.saturated or np.linalg.norm(self.dcm - self.dcm_ref) > 0.1 * c.deadband * c.width
-        if off_track and not self.starting and c.modify_footsteps and self._modify_footstep(zmps, eos):
+        # (unclamped, the feedback ZMP makes a DCM error decay until touchdown: a small one cannot move the landing
+        # by the deadband, so the prediction is skipped)
+        off_track = self.saturated or np.linalg.norm(self.dcm - self.dcm_ref) > c.track_band * c.deadband * c.width
+        if off_track and not self.starting and c.modify_footsteps and self._modify_footstep(zmps, eos, plan[0]):
             zmps, eos = self._reference([self.swing_target] + plan[1:])
             self._track(zmps, eos)
 
@@ -226,9 +258,23 @@ class CapturePointWalker:
         self.com_cmd = self.com_ref + c.com_feedback * (self.dcm_ref - self.dcm)
 
         self._advance(dt)
-        return self._joint_targets()
+        return self._joint_targets(data)
 
     def _touchdown_from(self, data: mujoco.MjData) -> None:
+        """An early touchdown (`early_touchdown`): the swing foot on the floor in the second half of its swing
+        ends the step now."""
+        c = self.config
+        swing = 1 - self.stance
+        late = self.step_elapsed > 0.5 * self.step_duration and self.step_elapsed < self.step_duration - self.dt
+        if self.swing_target is not None:  # and on its way down near the target, not caught on the way there
+            foot_xy = data.xpos[self.feet[swing], :2]  # the real foot: it lags the sent one after a late change
+            near = np.linalg.norm(foot_xy - self.swing_target.xy) < c.touchdown_radius * c.width
+            late = late and near and self.swing_pos[2] - self.foot_height[swing] < 0.5 * c.step_height
+        if c.early_touchdown and not self.starting and late and data.sensordata[self.contact_sensors[swing]][0] > 0:
+            self.step_duration = self.step_elapsed + self.dt
+        self._latch_stance(data)
+
+    def _latch_stance(self, data: mujoco.MjData) -> None:
         """The stance foot is where it really landed (joint compliance moves landings off their targets): its
         position is read at the first control step of the step on which it touches the floor, then held."""
         if self.starting or self._stance_latched or not self.config.measured_landing:
@@ -252,7 +298,15 @@ class CapturePointWalker:
         """ZMP of the current step and the planned ones, and the DCM at the end of each (built backwards).
 
         Before the first step the ZMP rests between the feet while the DCM moves towards the first stance foot.
+        Cached: the end-of-step DCMs do not depend on the current step's duration.
         """
+        key = (self.starting, self.stance, *self.foot_xy[0], *self.foot_xy[1], *self.foot_yaw)
+        key += tuple(v for f in steps for v in (*f.xy, f.yaw))
+        if self._reference_cache is None or self._reference_cache[0] != key:
+            self._reference_cache = (key, self._build_reference(steps))
+        return self._reference_cache[1]
+
+    def _build_reference(self, steps: list[Footstep]) -> tuple[np.ndarray, np.ndarray]:
         c = self.config
         if self.starting:
             zmps = [0.5 * (self.sole_center(LEFT) + self.sole_center(RIGHT)), self.sole_center(self.stance)]
@@ -276,16 +330,21 @@ class CapturePointWalker:
             pts = np.asarray(pts)
             return np.clip(zmp, pts.min(axis=0), pts.max(axis=0))
         side = self.stance
-        rot = _rot2(self.foot_yaw[side])
         center, half = self.soles[side]
-        local = rot.T @ (zmp - self.foot_xy[side])
-        local = np.clip(local, center - m * half, center + m * half)
-        return self.foot_xy[side] + rot @ local
+        yaw, (fx, fy) = self.foot_yaw[side], self.foot_xy[side]
+        c, s = math.cos(yaw), math.sin(yaw)
+        dx, dy = float(zmp[0]) - fx, float(zmp[1]) - fy
+        lx = min(max(c * dx + s * dy, center[0] - m * half[0]), center[0] + m * half[0])
+        ly = min(max(-s * dx + c * dy, center[1] - m * half[1]), center[1] + m * half[1])
+        return np.array([fx + c * lx - s * ly, fy + s * lx + c * ly])
 
-    def _modify_footstep(self, zmps: np.ndarray, eos: np.ndarray) -> bool:
-        """Move the next footstep (and end the step earlier) so that the DCM predicted at touchdown is held.
+    def _modify_footstep(self, zmps: np.ndarray, eos: np.ndarray, nominal: Footstep) -> bool:
+        """Move the next footstep and choose its touchdown time so that the DCM predicted at touchdown is held.
 
-        Returns whether the footstep or its timing changed."""
+        Over touchdown times from the earliest allowed to the nominal one, the landing that captures the
+        predicted DCM is clamped to the stride limits; the time chosen minimises the landing's distance from the
+        nominal footstep, the change of timing and (heavily) what the stride limits leave uncaptured: a push is
+        answered by an earlier, moderate step rather than a late, huge one. Returns whether anything changed."""
         c, w = self.config, self.omega
         time_left = max(self.step_duration - self.step_elapsed, 0.0)
         changed = False
@@ -294,33 +353,57 @@ class CapturePointWalker:
         sole_offset = _rot2(target.yaw) @ self.soles[target.side][0]
         stance_xy, stance_yaw = self.foot_xy[self.stance], self.foot_yaw[self.stance]
 
+        earliest = max(c.min_step_time * c.step_time - self.step_elapsed, self.dt)
+        latest = max(time_left, c.step_time - self.step_elapsed)
+        candidates = np.linspace(earliest, latest, c.timing_candidates) if latest > earliest else np.array([])
+        # one predicted DCM path serves every candidate touchdown time
+        times = np.unique(np.append(candidates, time_left))
+        path = dict(zip(times.tolist(), self._predict_dcms(zmps[0], eos[0], times))) if c.predict_with_feedback else {}
+
         def landing_for(seconds: float) -> tuple[np.ndarray, np.ndarray]:
             if c.predict_with_feedback:
-                predicted = self._predict_dcm(zmps[0], eos[0], seconds)
+                predicted = path[float(seconds)]
             else:  # the ZMP held at the support foot's centre
                 predicted = dcm_after(self.dcm, zmps[0], seconds, w)
             wanted = predicted - offset - sole_offset
-            return wanted, c.limits.clamp(stance_xy, stance_yaw, target.side, wanted)
+            reach = c.limits.clamp(stance_xy, stance_yaw, target.side, wanted)
+            # and where the swing foot can get to by then
+            move = reach - self.swing_actual
+            radius = c.swing_speed * self.com_height * seconds
+            if not self.starting and np.linalg.norm(move) > radius > 0:
+                reach = self.swing_actual + move * (radius / np.linalg.norm(move))
+            return wanted, reach
 
         wanted, reachable = landing_for(time_left)
         tolerance = 0.05 * c.width
         if np.linalg.norm(wanted - target.xy) <= c.deadband * c.width:
             return False  # on track: the planned footstep holds the DCM
-        earliest = max(c.min_step_time * c.step_time - self.step_elapsed, self.dt)
-        if np.linalg.norm(wanted - reachable) > tolerance and time_left > earliest:
-            for seconds in np.linspace(time_left, earliest, 6)[1:]:
-                wanted, reachable = landing_for(seconds)
-                if np.linalg.norm(wanted - reachable) <= tolerance:
-                    break
-            self.step_duration = self.step_elapsed + seconds
+        best, chosen = np.inf, time_left
+        for seconds in candidates if len(candidates) else [time_left]:
+            want, reach = landing_for(seconds)
+            cost = (
+                (np.linalg.norm(reach - nominal.xy) / c.width) ** 2
+                + c.timing_weight * ((seconds - time_left) / c.step_time) ** 2
+                + 100.0 * (np.linalg.norm(want - reach) / c.width) ** 2
+            )
+            if cost < best:
+                best, chosen, wanted, reachable = cost, float(seconds), want, reach
+        if abs(chosen - time_left) > 0.5 * self.dt:
+            if chosen < time_left:
+                self.events.append(StepEvent(self.time, "shorten", {"time_left": round(chosen, 3)}))
+            self.step_duration = self.step_elapsed + chosen
             changed = True
-            self.events.append(StepEvent(self.time, "shorten", {"time_left": round(float(seconds), 3)}))
-        capturable = np.linalg.norm(wanted - reachable) <= 2 * tolerance
+        # capturable: what the landing misses, the next support's ZMP can still take (inside its sole)
+        miss_local = _rot2(target.yaw).T @ (wanted - reachable)
+        half = (1.0 - c.sole_margin) * self.soles[target.side][1]
+        capturable = bool(np.all(np.abs(miss_local) <= np.maximum(half, 2 * tolerance)))
         if not capturable and not self.falling:
             self.falling = True
             direction = self.dcm - self.sole_center(self.stance)
             self.falling_direction = direction / max(np.linalg.norm(direction), 1e-9)
-            self.events.append(StepEvent(self.time, "falling", {"direction": self.falling_direction.round(3).tolist()}))
+            miss = round(float(np.linalg.norm(wanted - reachable)), 3)
+            detail = {"direction": self.falling_direction.round(3).tolist(), "miss_m": miss}
+            self.events.append(StepEvent(self.time, "falling", detail))
         moved = float(np.linalg.norm(reachable - target.xy))
         if moved > 1e-4:
             if moved > c.adjust_tolerance * c.width and not self._adjusted_this_step:
@@ -331,16 +414,21 @@ class CapturePointWalker:
             changed = True
         return changed
 
-    def _predict_dcm(self, zmp_ref: np.ndarray, dcm_eos: np.ndarray, seconds: float, substeps: int = 4) -> np.ndarray:
-        """The DCM `seconds` ahead under the same feedback ZMP, clamped to the support as it goes."""
+    def _predict_dcms(self, zmp_ref: np.ndarray, dcm_eos: np.ndarray, times: np.ndarray) -> list[np.ndarray]:
+        """The DCM at each of the ascending `times` ahead under the same feedback ZMP, clamped to the support as it
+        goes (integrated exactly for the ZMP held over substeps of at most `predict_step`)."""
         c, w = self.config, self.omega
-        dcm, h = self.dcm.copy(), seconds / substeps
-        for i in range(substeps):
-            time_left = self.step_duration - self.step_elapsed - i * h
-            ref = dcm_in_step(zmp_ref, dcm_eos, max(time_left, 0.0), w)
-            zmp = self._clamp_to_support(zmp_from_dcm_feedback(zmp_ref, dcm, ref, w, c.dcm_gain))
-            dcm = dcm_after(dcm, zmp, h, w)
-        return dcm
+        dcm, t, out = self.dcm.copy(), 0.0, []
+        remaining = self.step_duration - self.step_elapsed
+        for until in times:
+            while t < until - 1e-9:
+                h = min(c.predict_step, until - t)
+                ref = dcm_in_step(zmp_ref, dcm_eos, max(remaining - t, 0.0), w)
+                zmp = self._clamp_to_support(zmp_from_dcm_feedback(zmp_ref, dcm, ref, w, c.dcm_gain))
+                dcm = dcm_after(dcm, zmp, h, w)
+                t += h
+            out.append(dcm.copy())
+        return out
 
     def _advance(self, dt: float) -> None:
         self._move_swing_foot(dt)
@@ -391,7 +479,16 @@ class CapturePointWalker:
         goal = np.array([*self.swing_target.xy, ground])
         to_apex = 0.5 * self.config.step_time - self.step_elapsed
         xy, vxy = _hermite(self.swing_pos[:2], self.swing_vel[:2], goal[:2], time_left, dt)
-        if to_apex > dt and to_apex < time_left:
+        # a moved target still farther than the nominal swing would have left: stay up until the foot is over it
+        nominal_left = (
+            2.0 * float(np.hypot(*self.command[:2])) * time_left + self.config.apex_radius * self.config.width
+        )
+        far = np.linalg.norm(goal[:2] - self.swing_pos[:2]) > nominal_left
+        if far and time_left > 3 * dt:
+            z, vz = _hermite(
+                self.swing_pos[2:], self.swing_vel[2:], np.array([ground + self.config.step_height]), time_left, dt
+            )
+        elif to_apex > dt and to_apex < time_left:
             z, vz = _hermite(
                 self.swing_pos[2:], self.swing_vel[2:], np.array([ground + self.config.step_height]), to_apex, dt
             )
@@ -400,17 +497,45 @@ class CapturePointWalker:
         self.swing_pos = np.concatenate([xy, z])
         self.swing_vel = np.concatenate([vxy, vz])
 
-    def _joint_targets(self) -> np.ndarray:
+    def _leg_frames(self, data: mujoco.MjData, base_pos: np.ndarray) -> None:
+        """Each leg's base frame for the IK, as a tilt (roll, pitch) and a position offset from the commanded
+        base: the stance leg's is the attitude correction (-gain x measured tilt, at the commanded position: it
+        drives the body upright), the swing leg's the measured base tilt (so that its foot lands where it is sent
+        and flat however the body leans). When the legs swap roles, the jump between the two fades out with time
+        constant `frame_blend_time`, so that the joint targets stay continuous."""
+        c = self.config
+        fade = math.exp(-self.dt / max(c.frame_blend_time, 1e-9))
+        roles = []
+        for side in (LEFT, RIGHT):
+            swinging = c.swing_from_measured and not self.starting and side != self.stance
+            tilt = self.tilt if swinging else -c.attitude_gain * self.tilt
+            shift = data.qpos[:3] - base_pos if swinging and c.swing_measured_position else np.zeros(3)
+            roles.append(swinging)
+            if swinging != self._leg_swinging[side]:  # role change: keep the frame where it was, then fade
+                self._tilt_fade[side] = self.leg_tilt[side] - tilt
+                self._shift_fade[side] = self.leg_shift[side] - shift
+            self._tilt_fade[side] *= fade
+            self._shift_fade[side] *= fade
+            self.leg_tilt[side] = tilt + self._tilt_fade[side]
+            self.leg_shift[side] = shift + self._shift_fade[side]
+        self._leg_swinging = roles
+
+    def _joint_targets(self, data: mujoco.MjData) -> np.ndarray:
         foot_pos, foot_yaw = self._foot_poses()
         base_yaw = 0.5 * (foot_yaw[0] + foot_yaw[1])
-        roll, pitch = -self.config.attitude_gain * self.tilt
-        correction = np.zeros(4)
-        mujoco.mju_euler2Quat(correction, np.array([roll, pitch, 0.0]), "xyz")
-        base_quat = quat_mul(yaw_quat(base_yaw), quat_mul(correction, self.base_home_quat))
         offset = np.zeros(3)
         offset[:2] = _rot2(base_yaw) @ self.com_to_base[:2]
         base_pos = np.array([*self.com_cmd, self.com_height]) + offset
         base_pos[2] = self.base_home_pos[2]
+        self._leg_frames(data, base_pos)
         foot_quat = [quat_mul(yaw_quat(y), q) for y, q in zip(foot_yaw, self.foot_home_quat)]
-        self.q_target = self.ik.solve(self.q_target, base_pos, base_quat, foot_pos, foot_quat)
+        bases = []
+        for side in (LEFT, RIGHT):
+            tilt = np.zeros(4)
+            mujoco.mju_euler2Quat(tilt, np.array([*self.leg_tilt[side], 0.0]), "xyz")
+            quat = quat_mul(yaw_quat(base_yaw), quat_mul(tilt, self.base_home_quat))
+            bases.append((base_pos + self.leg_shift[side], quat))
+        guess = self.q_target + (self.q_target - self.q_prev)  # the last motion continued: fewer iterations
+        self.q_prev = self.q_target
+        self.q_target = self.ik.solve_legs(guess, bases, foot_pos, foot_quat)
         return self.q_target
