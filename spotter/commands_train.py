@@ -192,6 +192,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
             duration_s=args.duration,
             seed=args.seed,
             env_overrides={"robustness": robustness_from_args(args)},
+            initial_noise_deg=args.init_noise,
         )
     except ValueError as err:
         raise SpotterError(str(err)) from None
@@ -223,7 +224,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     if args.torques:
         from spotter.plot import plot_run_torques
 
-        paths += plot_run_torques(Path(args.run), args.command, args.duration)
+        paths += plot_run_torques(Path(args.run), args.command, args.duration, args.checkpoint)
     for path in paths:
         print(f"wrote {path}")
     return 0
@@ -329,6 +330,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("run", help="run folder or checkpoint file")
     _add_episode_args(p, episodes=32)
     p.add_argument("--seed", type=int, default=12345)
+    p.add_argument(
+        "--init-noise",
+        type=float,
+        default=1.0,
+        metavar="DEG",
+        help="N(0, DEG) on every joint at the start of each episode when no --obs-noise is given, so that episodes "
+        "differ (default 1; 0: every episode the same)",
+    )
     _add_robustness_args(p, train=False)
     p.add_argument("--out", help="JSON path (default RUN/eval.json for a run folder)")
     p.add_argument("--json", action="store_true", help="print the JSON instead of the table")
@@ -359,4 +368,5 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--command", type=_command, help="command of that episode (default: the run's evaluation one)")
     p.add_argument("--duration", type=_positive(float), help="seconds of that episode (default: the skill's)")
+    p.add_argument("--checkpoint", help="the checkpoint to roll out (default: the run's latest)")
     p.set_defaults(func=cmd_plot)

@@ -17,6 +17,7 @@ from tensordict import TensorDict
 
 from spotter.assist import AssistConfig
 from spotter.robots import Robot
+from spotter.robustness import NoiseConfig, RobustnessConfig
 from spotter.sim.env import EnvConfig, SpotterEnv
 from spotter.skills import TaskConfig
 
@@ -45,10 +46,13 @@ def evaluate(
     seed: int = 12345,
     speed_tolerance: float = 0.25,
     env_overrides: dict | None = None,
+    initial_noise_deg: float = 1.0,
 ) -> dict:
     """Run `episodes` unassisted episodes of `duration_s` (default: the skill's, `default_duration`) at a fixed
     command; return the metrics."""
     duration_s = default_duration(task) if duration_s is None else duration_s
+    overrides = dict(env_overrides or {})
+    overrides["robustness"] = with_initial_noise(overrides.get("robustness"), initial_noise_deg)
     fixed = replace(fixed_command_task(task, command), episode_length_s=duration_s + 1.0)
     per_episode: list[dict[str, np.ndarray]] = []
     done_episodes = 0
@@ -57,7 +61,7 @@ def evaluate(
         env = SpotterEnv(
             robot,
             fixed,
-            EnvConfig(num_envs=n, seed=seed + done_episodes, **(env_overrides or {})),
+            EnvConfig(num_envs=n, seed=seed + done_episodes, **overrides),
             assist=AssistConfig(mode="none"),
         )
         per_episode.append(_rollout(policy, env, duration_s))
@@ -68,7 +72,25 @@ def evaluate(
         if task.name.startswith("walk")
         else _jump_metrics(ep, task.name, command)
     )
-    return metrics | {"skill": task.name, "robot": robot.name, "episodes": int(episodes), "duration_s": duration_s}
+    initial = overrides["robustness"].noise
+    return metrics | {
+        "skill": task.name,
+        "robot": robot.name,
+        "episodes": int(episodes),
+        "duration_s": duration_s,
+        "initial_joint_noise_deg": float(np.degrees(initial.level * initial.initial_joint_std))
+        if initial.enabled
+        else 0.0,
+    }
+
+
+def with_initial_noise(robustness: RobustnessConfig | None, deg: float) -> RobustnessConfig:
+    """Without observation noise, each episode still starts from the home pose with N(0, deg) on every joint:
+    an evaluation without any randomness runs the same episode N times."""
+    r = robustness or RobustnessConfig()
+    if r.noise.enabled or deg <= 0:
+        return r
+    return replace(r, noise=NoiseConfig(enabled=True, initial_joint_std=np.radians(deg), initial_only=True))
 
 
 def default_duration(task: TaskConfig) -> float:

@@ -99,16 +99,20 @@ def plot_learning_curves(rows: list[dict], evals: list[dict], out: Path, title: 
 
 
 def plot_run_torques(
-    run: Path, command: tuple[float, ...] | None = None, duration_s: float | None = None
+    run: Path,
+    command: tuple[float, ...] | None = None,
+    duration_s: float | None = None,
+    checkpoint: str | None = None,
 ) -> list[Path]:
-    """Roll the run's latest policy out once, unassisted; write plots/torques.png and plots/torques.json."""
+    """Roll the run's latest policy (or `checkpoint`) out once, unassisted; write plots/torques.png and
+    plots/torques.json."""
     from spotter.evaluate import default_duration
     from spotter.files import atomic_write_text
     from spotter.torques import plot_torques, record_policy_torques, torque_averages
     from spotter.train.checkpoint import load_policy
     from spotter.train.trainer import default_eval_command
 
-    policy = load_policy(str(run))
+    policy = load_policy(checkpoint or str(run))
     cfg = policy.config
     command = tuple(command or policy.infos.get("eval_command") or default_eval_command(cfg.skill, policy.robot))
     duration_s = duration_s or default_duration(policy.task)
@@ -119,7 +123,12 @@ def plot_run_torques(
     if len(log.time) == 0:
         raise SpotterError(f"the policy of {run} ended its episode at once: no torques to plot")
     fig = plot_torques({f"{cfg.robot} {cfg.skill}": log}, run / "plots" / "torques.png", run.name)
-    table = torque_averages(log) | {"command": list(command), "fell_at_s": log.fell_at}
+    table = torque_averages(log) | {
+        "command": list(command),
+        "fell_at_s": log.fell_at,
+        "checkpoint": str(checkpoint or run),
+        "flight_s": float(log.airborne.sum() * (log.time[1] - log.time[0])) if len(log.time) > 1 else 0.0,
+    }
     out = run / "plots" / "torques.json"
     atomic_write_text(out, json.dumps(table, indent=2))
     return [fig, out]

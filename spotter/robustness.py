@@ -34,6 +34,7 @@ class NoiseConfig:
     euler_std: float = 3.0 * DEG  # [rad]
     gyro_std: float = 5.0 * DEG  # [rad/s]
     initial_joint_std: float = 4.0 * DEG  # [rad] at reset
+    initial_only: bool = False  # only the initial-state noise (evaluations: episodes differ, observations clean)
 
 
 @dataclass
@@ -348,7 +349,7 @@ class Robustness:
 
     def __init__(self, cfg: RobustnessConfig, env: "SpotterEnv"):
         self.cfg = cfg
-        self.noise = ObservationNoise(cfg.noise, env) if cfg.noise.enabled else None
+        self.noise = ObservationNoise(cfg.noise, env) if cfg.noise.enabled and not cfg.noise.initial_only else None
         self.initial_std = cfg.noise.level * cfg.noise.initial_joint_std if cfg.noise.enabled else 0.0
         self.pushes = Pushes(cfg.pushes, env) if cfg.pushes.enabled else None
         self.dr = DomainRandomization(cfg.randomization, env) if cfg.randomization.enabled else None

@@ -107,3 +107,19 @@ def test_parameter_file_sets_nominal(tmp_path, robots):
     env = env_with(robots["kxr"], n=8, randomization=cfg)
     np.testing.assert_allclose(env.robust.dr.values["friction"], 1.2)
     np.testing.assert_allclose(env.robust.dr.values["kp_scale"], 0.9)
+
+
+def test_evaluations_start_each_episode_apart_with_clean_observations(robots):
+    """Without randomness an evaluation runs one episode N times: `evaluate` perturbs the initial joints only."""
+    from spotter.evaluate import with_initial_noise
+    from spotter.robustness import NoiseConfig, RobustnessConfig
+
+    robot = robots["kxr"]
+    cfg = with_initial_noise(None, 1.0)
+    env = SpotterEnv(robot, make_task("walk", robot), EnvConfig(num_envs=64, robustness=cfg))
+    offset = env.sim.qpos[:, robot.qpos_adr] - env.home
+    assert env.robust.noise is None  # observations stay clean
+    assert np.degrees(offset.std()) == pytest.approx(1.0, rel=0.2)
+    noisy = RobustnessConfig(noise=NoiseConfig(enabled=True))
+    assert with_initial_noise(noisy, 1.0) is noisy  # --obs-noise brings its own initial noise
+    assert not with_initial_noise(None, 0.0).noise.enabled
