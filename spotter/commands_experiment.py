@@ -17,6 +17,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     exp = EXPERIMENTS[args.experiment]
     root = Path(args.out)
     out = root / args.experiment
+    out.mkdir(parents=True, exist_ok=True)
     args.policies = root / "policies"
     args.minutes = args.minutes if args.minutes is not None else exp.train_minutes
     t0 = time.perf_counter()
