@@ -25,7 +25,11 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         result = exp.module.run(args, out)
     except ValueError as err:
         raise SpotterError(str(err)) from None
-    meta = machine_meta() | {"wall_s": round(time.perf_counter() - t0, 1), "train_minutes_budget": args.minutes}
+    meta = machine_meta() | {
+        "wall_s": round(time.perf_counter() - t0, 1),
+        "policy_given": getattr(args, "policy", None) or getattr(args, "run", None),
+        "train_minutes_budget": args.minutes,
+    }
     path = write_result(result, out, meta)
     if args.json:
         print(json.dumps(result.to_dict() | {"meta": meta}, indent=2, default=float))

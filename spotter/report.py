@@ -50,8 +50,12 @@ def _section(name: str, r: dict) -> str:
     lines = [f"## {name}: {r['title']}", ""]
     lines.append(
         f"Run {meta.get('date', '?')} on {meta.get('machine', '?')} (MuJoCo {meta.get('mujoco', '?')}, torch "
-        f"{meta.get('torch', '?')}); {meta.get('wall_s', '?')} s of wall time; training budget "
-        f"{meta.get('train_minutes_budget', '?')} min where a policy was trained."
+        f"{meta.get('torch', '?')}); {meta.get('wall_s', '?')} s of wall time; "
+        + (
+            f"the trained policy or run given: `{meta['policy_given']}`."
+            if meta.get("policy_given")
+            else f"policies trained (or reused) within {meta.get('train_minutes_budget', '?')} min."
+        )
     )
     lines += ["", res.markdown(), ""]
     lines += [f"- {n}" for n in r["notes"]]
