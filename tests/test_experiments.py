@@ -9,6 +9,7 @@ import torch
 
 from spotter.assist import AssistConfig
 from spotter.cli import main
+from spotter.errors import SpotterError
 from spotter.experiments.assist_trend import stage_table
 from spotter.experiments.push import gait_cycle_s, push_direction, push_times, swing_side
 from spotter.sim.env import EnvConfig, SpotterEnv
@@ -49,6 +50,10 @@ def test_gait_cycle_and_push_times():
     t = np.arange(300) * 0.01
     left = ((t % 0.8) < 0.5).astype(float)  # touchdown every 0.8 s
     assert gait_cycle_s(t, left, 0.0) == pytest.approx(0.8, abs=0.011)
+    planted = np.ones_like(left)  # a shuffle: the left foot never lifts, the right one does
+    assert gait_cycle_s(t, planted, 0.0, left) == pytest.approx(0.8, abs=0.011)
+    with pytest.raises(SpotterError):
+        gait_cycle_s(t, planted, 0.0, planted)
     np.testing.assert_allclose(push_times(5.0, 0.8, 4), [5.0, 5.2, 5.4, 5.6])
 
 

@@ -53,14 +53,23 @@ def push_direction(direction: str, yaw: float, swing: int) -> np.ndarray:
     return left * (swing_sign if direction == "swing side" else -swing_sign)
 
 
-def gait_cycle_s(times: np.ndarray, contact_left: np.ndarray, start_s: float) -> float:
-    """Mean time between the left foot's touchdowns after `start_s` (one full gait cycle)."""
-    touch = np.flatnonzero((contact_left[1:] > 0) & (contact_left[:-1] == 0)) + 1
-    t = times[touch]
-    t = t[t >= start_s]
-    if len(t) < 2:
+def gait_cycle_s(
+    times: np.ndarray, contact_left: np.ndarray, start_s: float, contact_right: np.ndarray | None = None
+) -> float:
+    """Mean time between touchdowns of the same foot after `start_s` (one full gait cycle), taken from the foot
+    that lands more often (a shuffle may keep one foot down)."""
+    best = np.array([])
+    for contact in (contact_left, contact_right):
+        if contact is None:
+            continue
+        touch = np.flatnonzero((contact[1:] > 0) & (contact[:-1] == 0)) + 1
+        t = times[touch]
+        t = t[t >= start_s]
+        if len(t) > len(best):
+            best = t
+    if len(best) < 2:
         raise SpotterError("the controller did not step regularly before the pushes: no gait cycle to sample")
-    return float(np.diff(t).mean())
+    return float(np.diff(best).mean())
 
 
 def push_times(start_s: float, cycle_s: float, trials: int) -> np.ndarray:
@@ -88,7 +97,7 @@ def baseline_trials(args: argparse.Namespace) -> tuple[list[dict], dict]:
     tab = ref.table
     times, cl, cr = tab[:, 0], tab[:, cols.index("contact_left")], tab[:, cols.index("contact_right")]
     quat = tab[:, [cols.index(c) for c in ("base_qw", "base_qx", "base_qy", "base_qz")]]
-    cycle = gait_cycle_s(times, cl, args.start - 2.0)
+    cycle = gait_cycle_s(times, cl, args.start - 2.0, cr)
     out = []
     for t0 in push_times(args.start, cycle, args.trials):
         k = int(np.searchsorted(times, t0))
@@ -161,7 +170,7 @@ def learned_trials(args: argparse.Namespace, ckpt: Path) -> tuple[list[dict], di
 
     # pass 1, no push: the gait cycle
     env = make_env(1)
-    times, cl = [], []
+    times, cl, cr = [], [], []
     obs = env.get_observations()
     with torch.inference_mode():
         for k in range(int(round(args.start / env.dt))):
@@ -170,7 +179,8 @@ def learned_trials(args: argparse.Namespace, ckpt: Path) -> tuple[list[dict], di
                 raise SpotterError(f"the learned policy fell without a push at {(k + 1) * env.dt:.1f} s")
             times.append((k + 1) * env.dt)
             cl.append(env.state.foot_contact[0, 0])
-    cycle = gait_cycle_s(np.array(times), np.array(cl, dtype=float), args.start - 2.0)
+            cr.append(env.state.foot_contact[0, 1])
+    cycle = gait_cycle_s(np.array(times), np.array(cl, dtype=float), args.start - 2.0, np.array(cr, dtype=float))
     # pass 2: every trial at once, one environment each
     trials = [Trial(d, float(t)) for t in push_times(args.start, cycle, args.trials) for d in DIRECTIONS]
     n = len(trials)
