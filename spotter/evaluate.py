@@ -36,6 +36,15 @@ def fixed_command_task(task: TaskConfig, command: tuple[float, ...]) -> TaskConf
     )
 
 
+def unassisted_env(
+    robot: Robot, task: TaskConfig, command: tuple[float, ...], duration_s: float, num_envs: int = 1, **env_cfg
+) -> SpotterEnv:
+    """Environments without the assistive force at a fixed command, episodes a second longer than `duration_s`
+    (so no time-out ends a rollout of that length)."""
+    fixed = replace(fixed_command_task(task, command), episode_length_s=duration_s + 1.0)
+    return SpotterEnv(robot, fixed, EnvConfig(num_envs=num_envs, **env_cfg), assist=AssistConfig(mode="none"))
+
+
 def evaluate(
     policy: Policy,
     robot: Robot,
@@ -53,17 +62,11 @@ def evaluate(
     duration_s = default_duration(task) if duration_s is None else duration_s
     overrides = dict(env_overrides or {})
     overrides["robustness"] = with_initial_noise(overrides.get("robustness"), initial_noise_deg)
-    fixed = replace(fixed_command_task(task, command), episode_length_s=duration_s + 1.0)
     per_episode: list[dict[str, np.ndarray]] = []
     done_episodes = 0
     while done_episodes < episodes:
         n = min(MAX_BATCH, episodes - done_episodes)
-        env = SpotterEnv(
-            robot,
-            fixed,
-            EnvConfig(num_envs=n, seed=seed + done_episodes, **overrides),
-            assist=AssistConfig(mode="none"),
-        )
+        env = unassisted_env(robot, task, command, duration_s, n, seed=seed + done_episodes, **overrides)
         per_episode.append(_rollout(policy, env, duration_s))
         done_episodes += n
     ep = {k: np.concatenate([b[k] for b in per_episode]) for k in per_episode[0]}

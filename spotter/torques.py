@@ -9,14 +9,11 @@ each for all joints and for the leg joints only, and the legs' share norm_legs /
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
-
-from spotter.assist import AssistConfig
-from spotter.sim.env import EnvConfig, SpotterEnv
 
 
 @dataclass
@@ -58,10 +55,9 @@ def record_policy_torques(
     policy, robot, task, command: tuple[float, ...], duration_s: float, seed: int = 0
 ) -> TorqueLog:
     """One unassisted episode of a trained policy at a fixed command in the training environment."""
-    from spotter.evaluate import fixed_command_task
+    from spotter.evaluate import unassisted_env
 
-    fixed = replace(fixed_command_task(task, command), episode_length_s=duration_s + 1.0)
-    env = SpotterEnv(robot, fixed, EnvConfig(num_envs=1, seed=seed), assist=AssistConfig(mode="none"))
+    env = unassisted_env(robot, task, command, duration_s, seed=seed)
     steps = int(round(duration_s / env.dt))
     times, torques, airborne, fell_at = [], [], [], None
     obs = env.get_observations()

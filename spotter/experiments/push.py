@@ -9,7 +9,7 @@ the robot has not fallen `--after` seconds after the push."""
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
@@ -154,9 +154,7 @@ def baseline_paths(robot, table: np.ndarray) -> dict[str, np.ndarray]:
 
 # ----- the learned policy -----
 def learned_trials(args: argparse.Namespace, ckpt: Path) -> tuple[list[dict], dict]:
-    from spotter.assist import AssistConfig
-    from spotter.evaluate import fixed_command_task
-    from spotter.sim.env import EnvConfig, SpotterEnv
+    from spotter.evaluate import unassisted_env
     from spotter.train.checkpoint import load_policy
 
     policy = load_policy(str(ckpt))
@@ -164,9 +162,8 @@ def learned_trials(args: argparse.Namespace, ckpt: Path) -> tuple[list[dict], di
     force = push_force(robot.mass)
     horizon = args.start + 2.0 + args.after
 
-    def make_env(n: int) -> SpotterEnv:
-        task = replace(fixed_command_task(policy.task, command), episode_length_s=horizon + 1.0)
-        return SpotterEnv(robot, task, EnvConfig(num_envs=n, seed=args.seed), assist=AssistConfig(mode="none"))
+    def make_env(n: int):
+        return unassisted_env(robot, policy.task, command, horizon, n, seed=args.seed)
 
     # pass 1, no push: the gait cycle
     env = make_env(1)

@@ -19,12 +19,9 @@ from spotter.sim.terrain import pipe_field_for, with_terrain
 
 def learned_walk(policy, robot, speed: float, duration_s: float) -> dict:
     """One unassisted walk of a trained policy on `robot` (with its terrain) until the end or the first fall."""
-    from spotter.assist import AssistConfig
-    from spotter.evaluate import fixed_command_task
-    from spotter.sim.env import EnvConfig, SpotterEnv
+    from spotter.evaluate import unassisted_env
 
-    task = replace(fixed_command_task(policy.task, (speed, 0.0, 0.0)), episode_length_s=duration_s + 1.0)
-    env = SpotterEnv(robot, task, EnvConfig(num_envs=1), assist=AssistConfig(mode="none"))
+    env = unassisted_env(robot, policy.task, (speed, 0.0, 0.0), duration_s)
     x0 = float(env.sim.qpos[0, 0])
     x, steps, fell = x0, 0, None
     obs = env.get_observations()
