@@ -148,7 +148,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--robots", default="kxr,jaxon,atlas", help="comma-separated robot names")
     p.add_argument("--num-envs", type=int, default=64)
     p.add_argument("--seconds", type=float, default=3.0, help="wall time per measurement")
-    p.add_argument("--threads", type=int, default=0, help="simulation threads (0: all cores)")
+    p.add_argument("--threads", type=int, default=0, help="simulation threads (0: every core this process may use)")
     p.add_argument(
         "--robust", action="store_true", help="with every robustness feature on (noise, pushes, domain randomisation)"
     )

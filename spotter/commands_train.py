@@ -297,7 +297,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--beta", type=_positive(float), default=0.5, help="each force bounded by beta m g")
     _add_robustness_args(p, train=True)
     p.add_argument("--num-envs", type=_positive(int), default=128)
-    p.add_argument("--threads", type=int, default=0, help="simulation threads (0: all cores)")
+    p.add_argument("--threads", type=int, default=0, help="simulation threads (0: every core this process may use)")
     p.add_argument("--iterations", type=_positive(int), help="budget: PPO iterations")
     p.add_argument("--steps", type=_positive(float), help="budget: environment steps (e.g. 2e7)")
     p.add_argument("--minutes", type=_positive(float), help="budget: wall time (default 30 when no budget given)")

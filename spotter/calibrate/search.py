@@ -5,7 +5,6 @@ from __future__ import annotations
 import itertools
 import math
 import multiprocessing
-import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -14,6 +13,7 @@ import numpy as np
 
 from spotter.calibrate.parameters import Parameter, from_unit, to_unit
 from spotter.calibrate.rollout import Problem, evaluate
+from spotter.sim.physics import available_cores
 
 METHODS = ("random", "grid", "cma")
 _PROBLEM: Problem | None = None  # the worker processes' copy (inherited through fork)
@@ -82,7 +82,7 @@ class Evaluator:
 
 
 def default_workers() -> int:
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return available_cores()
 
 
 def grid_points(params: list[Parameter], budget: int) -> list[np.ndarray]:

@@ -40,7 +40,7 @@ from spotter.skills.rewards import TERMS, RewardContext, RobotScale
 @dataclass
 class EnvConfig:
     num_envs: int = 64
-    nthread: int = 0  # 0: all cores
+    nthread: int = 0  # 0: every core this process may use (its CPU affinity)
     seed: int = 0
     action_clip: float = 5.0  # policy outputs are clipped to +-this before scaling
     max_joint_velocity: float = 200.0  # [rad/s] beyond this a simulation counts as diverged

@@ -6,6 +6,8 @@ resets and actions are array writes. Results are bit-identical at any thread cou
 
 from __future__ import annotations
 
+import os
+
 import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
@@ -13,12 +15,17 @@ from mujoco import batch as mjbatch
 from spotter.robots import Robot
 
 
+def available_cores() -> int:
+    """The cores this process may run on (its CPU affinity, e.g. under `taskset`), not all of the machine's."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
 class BatchSim:
     def __init__(self, robot: Robot, num_envs: int, nthread: int = 0, model: mujoco.MjModel | None = None):
         self.robot = robot
         self.model = model if model is not None else robot.model
         self.num_envs = num_envs
-        self.batch = mjbatch.Batch(self.model, num_envs, nthread=nthread)
+        self.batch = mjbatch.Batch(self.model, num_envs, nthread=nthread or available_cores())
         b = self.batch
         self.qpos, self.qvel, self.ctrl, self.xfrc_applied = b.qpos, b.qvel, b.ctrl, b.xfrc_applied
         # derived outputs, bound before the first call so they are filled from then on
