@@ -80,6 +80,11 @@ def _train_config(args: argparse.Namespace):
     cfg.max_env_steps = int(args.steps) if args.steps else None
     cfg.max_wall_s = args.minutes * 60.0 if args.minutes else None
     cfg.reward_weights = weights
+    if not 0.0 <= args.assist_init_support < args.beta:
+        raise SpotterError(
+            f"--assist-init-support must be in [0, beta={args.beta:g}), got {args.assist_init_support:g}"
+        )
+    cfg.ppo = replace(cfg.ppo, init_std=args.init_std, assist_init_support=args.assist_init_support)
     cfg.eval_every = args.eval_every
     cfg.eval_episodes = args.eval_episodes
     cfg.eval_command = args.eval_command
@@ -295,8 +300,19 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="Stage-3 switch: each force's batch mean under this share of m g (default 0.10)",
     )
     p.add_argument("--beta", type=_positive(float), default=0.5, help="each force bounded by beta m g")
+    p.add_argument(
+        "--assist-init-support",
+        type=float,
+        default=0.25,
+        help="each assist point's initial upward force over m g (default 0.25; 0: the spotter starts idle)",
+    )
     _add_robustness_args(p, train=True)
     p.add_argument("--num-envs", type=_positive(int), default=128)
+    p.add_argument(
+        "--init-std",
+        type=_positive(float),
+        help="initial exploration noise of the joint actions (default: the skill's; walk 0.3, jumps 0.15)",
+    )
     p.add_argument("--threads", type=int, default=0, help="simulation threads (0: every core this process may use)")
     p.add_argument("--iterations", type=_positive(int), help="budget: PPO iterations")
     p.add_argument("--steps", type=_positive(float), help="budget: environment steps (e.g. 2e7)")

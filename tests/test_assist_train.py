@@ -98,6 +98,7 @@ def test_two_iteration_training_run_and_resume_keeps_stage(tmp_path):
     for item in ("config.json", "metrics.jsonl", "evals.jsonl", "summary.json", "checkpoints/latest.pt"):
         assert (run / item).exists(), item
     assert list((run / "tb").iterdir())
+    assert json.loads((run / "config.json").read_text())["ppo"]["init_std"] == 0.3  # the walk's noise, resolved
     rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
     assert [r["iteration"] for r in rows] == [1, 2]
     assert {
@@ -149,3 +150,21 @@ def test_bad_cli_values_exit_2(argv, capsys, tmp_path):
     assert code == 2
     err = capsys.readouterr().err
     assert "error" in err and "Traceback" not in err
+
+
+def test_jump_trains_with_its_own_exploration_noise_and_init_std_overrides_it(tmp_path):
+    from spotter.skills.jump import JUMP_NOISE_STD
+    from spotter.train.trainer import TrainConfig, Trainer
+
+    def recorded_std(name: str, extra: list[str]) -> float:
+        args = ["train", "--skill", "jump", "--iterations", "1", "--num-envs", "8", "--eval-every", "0"]
+        assert main(args + extra + ["--runs", str(tmp_path), "--name", name]) == 0
+        return json.loads((tmp_path / name / "config.json").read_text())["ppo"]["init_std"]
+
+    assert recorded_std("skill", []) == JUMP_NOISE_STD
+    assert recorded_std("flag", ["--init-std", "0.05"]) == 0.05
+    cfg = TrainConfig(skill="jump")
+    cfg.env.num_envs = 4
+    trainer = Trainer(cfg, tmp_path / "direct", quiet=True)
+    joint_std = trainer.runner.alg.get_policy().distribution.std_param.data[: trainer.env.num_joint_actions]
+    torch.testing.assert_close(joint_std, torch.full_like(joint_std, JUMP_NOISE_STD))

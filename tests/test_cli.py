@@ -50,8 +50,9 @@ def test_bad_values_exit_2(capsys):
     assert main(["train", "--reward", "no_such_term=1", "--iterations", "1"]) == 2
     assert main(["train", "--curriculum", "no_such_setting=1", "--iterations", "1"]) == 2
     assert main(["train", "--curriculum", "stage1_max_iterations=2.5", "--iterations", "1"]) == 2
+    assert main(["train", "--assist-init-support", "0.5", "--iterations", "1"]) == 2  # not below beta 0.5
     err = capsys.readouterr().err
-    assert err.count("spotter: error:") == 6 and "Traceback" not in err
+    assert err.count("spotter: error:") == 7 and "Traceback" not in err
     assert "settings: stage1_penalty" in err and "whole number" in err
     with pytest.raises(SystemExit) as bad:
         main(["train", "--reward", "alive"])
@@ -71,6 +72,9 @@ def test_curriculum_settings_reach_the_run_config():
     cfg = _train_config(args)
     assert cfg.curriculum.stage1_penalty == 2.0 and cfg.curriculum.stage1_max_iterations == 100
     assert isinstance(cfg.curriculum.stage1_max_iterations, int)
+    args = build_parser().parse_args(["train", "--assist-init-support", "0", "--init-std", "0.2", "--iterations", "1"])
+    cfg = _train_config(args)
+    assert cfg.ppo.assist_init_support == 0.0 and cfg.ppo.init_std == 0.2
 
 
 def test_bench_json_keys(capsys):

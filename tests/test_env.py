@@ -110,3 +110,19 @@ def test_walk_clock_variant_adds_a_gait_clock_and_the_default_has_none(robots):
         obs = clock.step(torch.zeros(2, clock.num_actions))[0]["policy"]
     phase = 2 * np.pi * clock.episode_step * clock.dt / clock.task.gait_period_s
     np.testing.assert_allclose(obs[:, -2:].numpy(), np.stack([np.sin(phase), np.cos(phase)], 1), atol=1e-6)
+
+
+def test_jump_critic_sees_the_flight_history_and_the_walk_critic_does_not(robots):
+    from dataclasses import replace
+
+    robot = robots["kxr"]
+    task = make_task("jump", robot)
+    assert task.critic_flight_state and not make_task("walk", robot).critic_flight_state
+    jump = SpotterEnv(robot, task, EnvConfig(num_envs=2, seed=0))
+    without = SpotterEnv(robot, replace(task, critic_flight_state=False), EnvConfig(num_envs=2, seed=0))
+    assert jump.get_observations()["critic"].shape[1] == without.get_observations()["critic"].shape[1] + 5
+    f = jump.flight  # one completed flight of 2 cm apex, landed 0.5 s ago, 90 degrees turned in the air
+    f.flights[0], f.apex[0], f.since_landing[0], f.yaw_in_air[0] = 1, 0.02, 0.5, np.pi / 2
+    tail = jump._observations()["critic"][:, -5:].numpy()
+    np.testing.assert_allclose(tail[0], [0.0, 1.0, 0.25, 0.02 / jump.scale.leg_length, 0.5], rtol=1e-6)
+    np.testing.assert_allclose(tail[1], [0.0, 0.0, 1.0, 0.0, 0.0])  # not jumped yet: no landing, capped time

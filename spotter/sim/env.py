@@ -278,7 +278,8 @@ class SpotterEnv(VecEnv):
                 s.foot_pos[:, :, 2] / leg,
                 self.assist_force.reshape(self.num_envs, 6) / self.scale.weight,
                 (self.assistant.state.level * self.assistant.state.assisted)[:, None],
-            ],
+            ]
+            + ([self._flight_state()] if self.task.critic_flight_state else []),
             axis=1,
         )
         if self.robust.noise is not None:
@@ -290,6 +291,21 @@ class SpotterEnv(VecEnv):
             },
             batch_size=[self.num_envs],
         )
+
+    def _flight_state(self) -> np.ndarray:
+        """(N, 5) the jumps' history for the critic: airborne, jumped, time since the last landing (capped at
+        2 s, over 2 s), the current or last flight's apex rise over the leg length, yaw turned in the air / pi."""
+        f = self.flight
+        return np.stack(
+            [
+                f.airborne,
+                f.flights > 0,
+                np.minimum(f.since_landing, 2.0) / 2.0,
+                f.apex / self.scale.leg_length,
+                f.yaw_in_air / np.pi,
+            ],
+            axis=1,
+        ).astype(float)
 
     def _clock(self) -> np.ndarray | None:
         period = self.task.gait_period_s

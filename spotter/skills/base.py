@@ -43,6 +43,13 @@ class TaskConfig:
     gait_period_s: float | None = None
     # the skill's eq. 1 term: the curriculum's tracking statistics read it (term / weight, 1 = exact)
     tracking_term: str = "command_tracking"
+    # PPO's initial exploration noise on the joint actions (std in action units; the target moves by
+    # action_scale x that in rad)
+    action_noise_std: float = 0.3
+    # the critic also sees the flight bookkeeping (airborne, jumped, time since landing, apex, yaw turned in the
+    # air): the jumps' eq. 1 pays after a landing by the last flight's apex or turn, history the joint state does
+    # not show, so without it the value cannot tell what a fall after the landing costs
+    critic_flight_state: bool = False
 
     def with_weights(self, weights: dict[str, float]) -> "TaskConfig":
         """A copy with some reward weights replaced (ablations: `spotter train --reward step_air_time=0`)."""

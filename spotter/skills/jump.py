@@ -17,6 +17,9 @@ from spotter.skills.base import RewardTerm, TaskConfig
 
 JUMP_RISE = (0.10, 0.25)  # commanded apex rise as a share of leg length
 WHOLE_BODY = (r"hip|knee|ankle|_leg_", r"shoulder_pitch|shoulder_roll|arm_shx|arm_ely|elbow|arm_elx", r"back_bk|chest")
+# Round 12 of results/README.md: at the walk's 0.3 the unassisted Stage-2 environments fell on nearly every
+# landing (rounds 10 and 11), and the policy gave jumping up
+JUMP_NOISE_STD = 0.15
 HELD = (r"neck|head|wrist|gripper|shoulder_yaw|arm_shz|arm_uwy|arm_mwx|arm_lwy|collar",)
 
 
@@ -50,6 +53,8 @@ def jump_task(robot: Robot) -> TaskConfig:
         episode_length_s=6.0,
         command_resample_s=1e9,
         action_scale=0.6,
+        action_noise_std=JUMP_NOISE_STD,
+        critic_flight_state=True,
         standing_fraction=0.0,
         action_joints=WHOLE_BODY,
         held_joints=HELD,
@@ -77,6 +82,8 @@ def spin_jump_task(robot: Robot, turn: float = math.pi, continuous: bool = False
         episode_length_s=12.0 if continuous else 6.0,
         command_resample_s=1e9,
         action_scale=0.6,
+        action_noise_std=JUMP_NOISE_STD,
+        critic_flight_state=True,
         standing_fraction=0.0,
         action_joints=WHOLE_BODY,
         held_joints=HELD,

@@ -43,7 +43,7 @@ class PPOConfig:
     max_grad_norm: float = 1.0
     actor_hidden: tuple[int, ...] = (128, 128)
     critic_hidden: tuple[int, ...] = (128, 128)
-    init_std: float = 0.3
+    init_std: float | None = None  # exploration noise of the joint actions at the start (None: the skill's)
     assist_init_std: float = 0.1  # exploration noise of the 6 assist outputs: no random shoves at the start
     # the spotter starts by holding: each point's initial mean force lifts this share of m g (the policy then
     # learns where it can let go; 0: start from no force, which lets early episodes end in falls as without help)
@@ -145,6 +145,8 @@ def make_runner(env: SpotterEnv, cfg: TrainConfig):
 
     from rsl_rl.runners import OnPolicyRunner
 
+    if cfg.ppo.init_std is None:  # the skill's exploration noise, resolved here so config.json records it
+        cfg.ppo = replace(cfg.ppo, init_std=env.task.action_noise_std)
     with contextlib.redirect_stdout(io.StringIO()):
         return OnPolicyRunner(env, rsl_config(cfg), log_dir=None, device="cpu")
 
