@@ -61,7 +61,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         exp.module.add_args(e)
         e.add_argument("--out", default="experiments", help="results root; this one writes OUT/%s/" % name)
         if name != "assist-trend":
-            e.add_argument("--policy", help="a trained checkpoint or run folder (default: train one, or reuse)")
+            e.add_argument(
+                "--policy",
+                help="a checkpoint, or a run folder (its best evaluated checkpoint); default: train one, or reuse",
+            )
         else:
             e.set_defaults(policy=None)
         e.add_argument(

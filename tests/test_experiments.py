@@ -185,3 +185,20 @@ def test_asymmetric_trains_its_policy_and_assist_trend_reads_the_run(tmp_path):
     res = json.loads((tmp_path / "assist-trend" / "results.json").read_text())
     assert res["rows"][0][0] == 1 and res["rows"][0][1].startswith("1-")
     assert (tmp_path / "assist-trend" / "assist_trend.png").is_file()
+
+
+def test_a_run_folder_gives_its_best_evaluated_checkpoint(tmp_path):
+    from spotter.train.checkpoint import best_checkpoint
+
+    ckpts = tmp_path / "checkpoints"
+    ckpts.mkdir()
+    (ckpts / "latest.pt").write_bytes(b"x")
+    assert best_checkpoint(tmp_path) == (ckpts / "latest.pt", None)  # no evaluations yet
+    evals = [(50, 0.5, 0.0), (100, 0.9, 0.1), (150, 0.9, 0.0), (200, 0.2, 0.0), (250, 0.9, 0.1)]
+    for it, _, _ in evals:
+        if it != 150:  # its checkpoint was not kept
+            (ckpts / f"model_{it}.pt").write_bytes(b"x")
+    lines = [json.dumps({"iteration": it, "success_rate": s, "fall_rate": f}) for it, s, f in evals]
+    (tmp_path / "evals.jsonl").write_text("\n".join(lines) + "\n")
+    ckpt, result = best_checkpoint(tmp_path)
+    assert ckpt == ckpts / "model_250.pt" and result["iteration"] == 250  # ties go to the later iteration

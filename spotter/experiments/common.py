@@ -12,6 +12,7 @@ from pathlib import Path
 
 from spotter.errors import SpotterError
 from spotter.files import atomic_write_text
+from spotter.train.checkpoint import best_checkpoint, checkpoint_path
 
 
 @dataclass
@@ -84,19 +85,16 @@ def learned_policy(
 ) -> Path:
     """A checkpoint of `skill` on `robot`: `policy` when given; else the training run `policies/ROBOT-SKILL[-lock-
     JOINTS][-TAG]/` that experiments share (torque and push use one jaxon walk), trained now with `spotter train`
-    (the curriculum, `minutes` of wall time) unless it already holds a finished run."""
+    (the curriculum, `minutes` of wall time) unless it already holds a finished run. From a run folder the
+    checkpoint of its best periodic unassisted evaluation (`best_checkpoint`)."""
     if policy:
         path = Path(policy)
-        ckpt = path / "checkpoints" / "latest.pt" if path.is_dir() else path
-        if not ckpt.is_file():
-            raise SpotterError(f"no checkpoint at {ckpt}")
-        return ckpt
+        return _chosen(path) if path.is_dir() else checkpoint_path(policy)
     name = f"{robot}-{skill}" + (f"-lock-{'-'.join(lock_joints)}" if lock_joints else "") + (f"-{tag}" if tag else "")
     run = policies / name
-    ckpt = run / "checkpoints" / "latest.pt"
-    if (run / "summary.json").is_file() and ckpt.is_file():
+    if (run / "summary.json").is_file() and (run / "checkpoints" / "latest.pt").is_file():
         print(f"using the trained policy in {run} (delete it to train again)", flush=True)
-        return ckpt
+        return _chosen(run)
     if run.exists() and any(run.iterdir()):
         cmd = [sys.executable, "-m", "spotter.cli", "train", "--resume", str(run), "--minutes", str(minutes)]
     else:
@@ -106,4 +104,16 @@ def learned_policy(
     print(f"no --policy given: training {robot} {skill} for {minutes:g} min ({' '.join(cmd[2:])})", flush=True)
     if subprocess.run(cmd).returncode != 0:
         raise SpotterError(f"training for the experiment failed; see {run}")
+    return _chosen(run)
+
+
+def _chosen(run: Path) -> Path:
+    """A run folder's best evaluated checkpoint (`best_checkpoint`), said on the terminal."""
+    ckpt, result = best_checkpoint(run)
+    if result is not None:
+        print(
+            f"policy: {ckpt} (best periodic evaluation: iteration {result['iteration']}, "
+            f"success {result['success_rate']:.0%}, falls {result['fall_rate']:.0%})",
+            flush=True,
+        )
     return ckpt

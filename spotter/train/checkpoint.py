@@ -30,6 +30,23 @@ def checkpoint_path(path_text: str) -> Path:
     return ckpt
 
 
+def best_checkpoint(run: Path) -> tuple[Path, dict | None]:
+    """The run's checkpoint whose periodic unassisted evaluation scored best (success rate, then fewer falls, then
+    the later iteration), with that evaluation; the latest checkpoint and None when no evaluated one is kept. A
+    policy can lose a skill late in training (the robust kxr walk of results/README.md stood at its end)."""
+    import json
+
+    best, best_key = None, None
+    evals = run / "evals.jsonl"
+    for line in evals.read_text().splitlines() if evals.is_file() else []:
+        result = json.loads(line)
+        ckpt = run / "checkpoints" / f"model_{result.get('iteration')}.pt"
+        key = (result.get("success_rate", 0.0), -result.get("fall_rate", 1.0), result.get("iteration", 0))
+        if ckpt.is_file() and (best_key is None or key > best_key):
+            best, best_key = (ckpt, result), key
+    return best if best is not None else (checkpoint_path(str(run)), None)
+
+
 def load_policy(path_text: str) -> LoadedPolicy:
     import torch
 
