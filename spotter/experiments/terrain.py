@@ -128,7 +128,9 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
 
 def add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--robot", default="kxr", help="built-in robot (default kxr, the seed's)")
-    p.add_argument("--speed", type=float, default=0.1, help="forward speed [m/s] (default 0.1)")
+    # both controllers walk kxr at 0.12 m/s on flat ground: the capture-point controller falls at 0.15, the
+    # learned walk (evaluated at 0.15) may stand at 0.1
+    p.add_argument("--speed", type=float, default=0.12, help="forward speed [m/s] (default 0.12)")
     p.add_argument("--duration", type=float, default=20.0, help="seconds per walk (default 20)")
     p.add_argument("--layouts", type=int, default=8, help="pipe layouts, one walk each per controller (default 8)")
     p.add_argument("--pipe-scale", type=float, default=1.0, help="scale of the pipes' radius and length (default 1)")
