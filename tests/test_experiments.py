@@ -170,7 +170,9 @@ def test_terrain_experiment(tmp_path):
         ("capture point", "flat"),
         ("learned", "flat"),
     }
-    assert all(r[5] > 0 for r in res["rows"])  # everyone stepped
+    assert all(r[6] > 0 for r in res["rows"])  # everyone stepped
+    # each controller at its own speed: the capture point's default, the policy's evaluation command
+    assert res["data"]["speeds"] == {"capture point": 0.1, "learned": 0.15}
 
 
 def test_asymmetric_trains_its_policy_and_assist_trend_reads_the_run(tmp_path):

@@ -1,6 +1,8 @@
 """terrain: walking over small free-rolling pipes scattered on the floor, with high-friction soles (the seed's
 slippery-ground test on KXR, where the model-based controller fell about every 3 steps). Both controllers walk
-the same pipe layouts; falls per metre walked and steps between falls, with flat ground as the reference.
+the same pipe layouts, each at the speed it walks on flat ground (kxr's capture-point controller falls at 0.15 m/s;
+the learned walk is trained for and evaluated at 0.15 m/s and may stand at 0.1); falls per metre walked and steps
+between falls, with flat ground as the reference.
 
 A walk stops at its first fall; distance is the net forward distance until then; steps are touchdowns (the
 capture-point controller's completed steps; the learned policy's feet landing on the floor)."""
@@ -66,8 +68,10 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
         args.policies, args.robot, "walk", args.policy, args.minutes, extra_args=("--robust",), tag="robust"
     )
     policy = load_policy(str(ckpt))
+    learned_speed = args.learned_speed or float(policy.infos.get("eval_command", [args.speed])[0])
+    speeds = {"capture point": args.speed, "learned": learned_speed}
     full = load_robot(args.robot, lock=[])
-    path_m = args.speed * args.duration + 0.5
+    path_m = max(speeds.values()) * args.duration + 0.5
     results: dict[tuple[str, str], list[dict]] = {}
     for layout in range(args.layouts):
         field = pipe_field_for(full, path_m, seed=args.seed + layout)
@@ -81,7 +85,7 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
             )
             learned_robot = with_terrain(policy.robot, fld, args.sole_friction)
             results.setdefault(("learned", ground), []).append(
-                learned_walk(policy, learned_robot, args.speed, args.duration)
+                learned_walk(policy, learned_robot, learned_speed, args.duration)
             )
     rows, table = [], {}
     for (ctrl, ground), walks in sorted(results.items(), key=lambda kv: (kv[0][1] != "pipes", kv[0][0])):
@@ -91,6 +95,7 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
             [
                 ctrl,
                 ground,
+                speeds[ctrl],
                 s["walks"],
                 s["falls"],
                 s["distance_m"],
@@ -101,7 +106,8 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
         )
     field = pipe_field_for(full, path_m)
     notes = [
-        f"{args.robot} at {args.speed} m/s for up to {args.duration:g} s per walk; {args.layouts} pipe layouts; "
+        f"{args.robot}: capture point at {args.speed} m/s, learned at {learned_speed} m/s, up to {args.duration:g} s "
+        f"per walk; {args.layouts} pipe layouts; "
         f"pipes of radius {1000 * field.radius * args.pipe_scale:.1f} mm, length {100 * field.length * args.pipe_scale:.1f} cm, "
         f"{field.mass * 1000:.0f} g, one per {100 * field.spacing:.0f} cm on average; sole friction {args.sole_friction}.",
         "steps between falls and falls per metre: totals over the walks (None: no fall).",
@@ -113,6 +119,7 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
         columns=[
             "controller",
             "ground",
+            "speed cmd [m/s]",
             "walks",
             "falls",
             "distance [m]",
@@ -122,15 +129,16 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
         ],
         rows=rows,
         notes=notes,
-        data={"results": table},
+        data={"results": table, "speeds": speeds},
     )
 
 
 def add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--robot", default="kxr", help="built-in robot (default kxr, the seed's)")
-    # both controllers walk kxr at 0.12 m/s on flat ground: the capture-point controller falls at 0.15, the
-    # learned walk (evaluated at 0.15) may stand at 0.1
-    p.add_argument("--speed", type=float, default=0.12, help="forward speed [m/s] (default 0.12)")
+    p.add_argument("--speed", type=float, default=0.1, help="capture-point controller's forward speed [m/s] (0.1)")
+    p.add_argument(
+        "--learned-speed", type=float, help="learned policy's forward speed [m/s] (default: its evaluation command's)"
+    )
     p.add_argument("--duration", type=float, default=20.0, help="seconds per walk (default 20)")
     p.add_argument("--layouts", type=int, default=8, help="pipe layouts, one walk each per controller (default 8)")
     p.add_argument("--pipe-scale", type=float, default=1.0, help="scale of the pipes' radius and length (default 1)")
