@@ -173,6 +173,9 @@ def test_terrain_experiment(tmp_path):
     assert all(r[6] > 0 for r in res["rows"])  # everyone stepped
     # each controller at its own speed: the capture point's default, the policy's evaluation command
     assert res["data"]["speeds"] == {"capture point": 0.1, "learned": 0.15}
+    assert (
+        res["figures"] == ["terrain_walks.png"] and (tmp_path / "terrain" / "terrain_walks.png").stat().st_size > 1000
+    )
 
 
 def test_asymmetric_trains_its_policy_and_assist_trend_reads_the_run(tmp_path):

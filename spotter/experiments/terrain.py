@@ -60,6 +60,35 @@ def summarize(walks: list[dict]) -> dict:
     }
 
 
+def plot_walks(results: dict[tuple[str, str], list[dict]], speeds: dict[str, float], out: Path, title: str) -> Path:
+    """Distance walked on each pipe layout per controller, a cross where the walk ended in a fall."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from spotter.plot import _save
+
+    controllers = list(speeds)
+    fig, ax = plt.subplots(figsize=(7.0, 3.5))
+    width = 0.8 / len(controllers)
+    for j, ctrl in enumerate(controllers):
+        walks = results.get((ctrl, "pipes"), [])
+        x = np.arange(len(walks)) + j * width
+        dist = [max(w["distance_m"], 0.0) for w in walks]
+        ax.bar(x, dist, width, label=f"{ctrl} ({speeds[ctrl]:g} m/s)")
+        fell = [i for i, w in enumerate(walks) if w["fell"]]
+        ax.plot(x[fell], np.asarray(dist)[fell], "kx", markersize=8, label="fell" if j == 0 else None)
+    n = max(len(results.get((c, "pipes"), [])) for c in controllers)
+    ax.set_xticks(np.arange(n) + width * (len(controllers) - 1) / 2, [str(i + 1) for i in range(n)])
+    ax.set_xlabel("pipe layout")
+    ax.set_ylabel("forward distance walked [m]")
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=8)
+    return _save(fig, out)
+
+
 def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
     from spotter.robots import load_robot
     from spotter.train.checkpoint import load_policy
@@ -113,8 +142,10 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
         "steps between falls and falls per metre: totals over the walks (None: no fall).",
         f"learned policy: {ckpt}",
     ]
+    figure = plot_walks(results, speeds, out / "terrain_walks.png", f"{args.robot} over free-rolling pipes")
     return ExperimentResult(
         name="terrain",
+        figures=[figure.name],
         title=f"Free-rolling pipes with high-friction soles ({args.robot})",
         columns=[
             "controller",
