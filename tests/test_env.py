@@ -122,7 +122,7 @@ def test_jump_critic_sees_the_flight_history_and_the_walk_critic_does_not(robots
     without = SpotterEnv(robot, replace(task, critic_flight_state=False), EnvConfig(num_envs=2, seed=0))
     assert jump.get_observations()["critic"].shape[1] == without.get_observations()["critic"].shape[1] + 5
     f = jump.flight  # one completed flight of 2 cm apex, landed 0.5 s ago, 90 degrees turned in the air
-    f.flights[0], f.apex[0], f.since_landing[0], f.yaw_in_air[0] = 1, 0.02, 0.5, np.pi / 2
+    f.flights[0], f.jump_apex[0], f.since_landing[0], f.yaw_in_air[0] = 1, 0.02, 0.5, np.pi / 2
     tail = jump._observations()["critic"][:, -5:].numpy()
-    np.testing.assert_allclose(tail[0], [0.0, 1.0, 0.25, 0.02 / jump.scale.leg_length, 0.5], rtol=1e-6)
+    np.testing.assert_allclose(tail[0], [0.0, 0.5, 0.25, 0.02 / jump.scale.leg_length, 0.5], rtol=1e-6)
     np.testing.assert_allclose(tail[1], [0.0, 0.0, 1.0, 0.0, 0.0])  # not jumped yet: no landing, capped time

@@ -173,8 +173,9 @@ def test_jump_and_spin_terms():
     s.foot_contact[:] = False
     s.com_pos[:, 2] = [0.23, 0.2]
     s.yaw_rate = np.array([10.0, 0.0])
-    flight.update(s)
     c = ctx(s, command=np.array([[0.03, math.pi], [0.03, math.pi]]), flight=flight)
+    for _ in range(3):  # 0.06 s in the air
+        flight.update(s)
     np.testing.assert_allclose(R.jump_height(c, kernel=4.0), [1.0, math.exp(-4.0)])
     np.testing.assert_allclose(R.spin_rate(c, rate=5.0), [1.0, 0.0])
     np.testing.assert_allclose(R.jump_tracking(c), [0.0, 0.0])  # paid only after the landing
@@ -184,8 +185,31 @@ def test_jump_and_spin_terms():
     flight.update(s)
     assert flight.flights.tolist() == [1, 1] and flight.just_landed.all()
     np.testing.assert_allclose(R.spin_tracking(c), [1.0, math.exp(-4.0)])
-    s.com_pos[:, 2] = 0.2  # back at home height: the last flight's apex (0.03, 0) counts
+    s.com_pos[:, 2] = 0.2  # back at home height: the flight's apex (0.03, 0) counts
     np.testing.assert_allclose(R.jump_tracking(c, kernel=4.0), [1.0, math.exp(-4.0)])
+    # one control step with both feet up is no flight: nothing changes
+    s.foot_contact[:] = False
+    flight.update(s)
+    s.foot_contact[:] = True
+    flight.update(s)
+    assert flight.flights.tolist() == [1, 1] and not flight.just_landed.any()
+    np.testing.assert_allclose(R.jump_tracking(c, kernel=4.0), [1.0, math.exp(-4.0)])
+    # a second jump: the hints are off in its flight and eq. 1 no longer pays (one jump an episode) ...
+    s.foot_contact[:] = False
+    s.com_pos[:, 2] = 0.23
+    flight.update(s)
+    np.testing.assert_allclose(R.jump_height(c, kernel=4.0), [0.0, 0.0])
+    np.testing.assert_allclose(R.spin_rate(c, rate=5.0), [0.0, 0.0])
+    np.testing.assert_allclose(R.spin_rate(c, rate=5.0, continuous=True), [1.0, 0.0])
+    flight.update(s)
+    s.foot_contact[:] = True
+    flight.update(s)
+    assert flight.flights.tolist() == [2, 2]
+    np.testing.assert_allclose(R.jump_tracking(c), [0.0, 0.0])
+    np.testing.assert_allclose(R.spin_tracking(c), [0.0, 0.0])
+    # ... but the continuous rotation jump pays each jump's turn: 2 jumps, 2 x 180 degrees commanded
+    flight.yaw_in_air[:] = [2 * math.pi, math.pi]
+    np.testing.assert_allclose(R.spin_tracking(c, continuous=True), [1.0, math.exp(-4.0 * 0.25)])
 
 
 def test_unknown_term_name_is_rejected():

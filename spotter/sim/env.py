@@ -293,15 +293,16 @@ class SpotterEnv(VecEnv):
         )
 
     def _flight_state(self) -> np.ndarray:
-        """(N, 5) the jumps' history for the critic: airborne, jumped, time since the last landing (capped at
-        2 s, over 2 s), the current or last flight's apex rise over the leg length, yaw turned in the air / pi."""
+        """(N, 5) the jumps' history for the critic: airborne, flights completed (0, 1, 2 or more, over 2), time
+        since the last landing (capped at 2 s, over 2 s), the last completed flight's apex rise over the leg
+        length, yaw turned in the air over pi."""
         f = self.flight
         return np.stack(
             [
                 f.airborne,
-                f.flights > 0,
+                np.minimum(f.flights, 2) / 2.0,
                 np.minimum(f.since_landing, 2.0) / 2.0,
-                f.apex / self.scale.leg_length,
+                f.jump_apex / self.scale.leg_length,
                 f.yaw_in_air / np.pi,
             ],
             axis=1,
