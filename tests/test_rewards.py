@@ -194,20 +194,18 @@ def test_jump_and_spin_terms():
     flight.update(s)
     assert flight.flights.tolist() == [1, 1] and not flight.just_landed.any()
     np.testing.assert_allclose(R.jump_tracking(c, kernel=4.0), [1.0, math.exp(-4.0)])
-    # a second jump: the hints are off in its flight and eq. 1 no longer pays (one jump an episode) ...
+    # a lower second jump: eq. 1 pays nothing in its flight and the best apex (0.03) after it; the hint pays in it
     s.foot_contact[:] = False
-    s.com_pos[:, 2] = 0.23
-    flight.update(s)
-    np.testing.assert_allclose(R.jump_height(c, kernel=4.0), [0.0, 0.0])
-    np.testing.assert_allclose(R.spin_rate(c, rate=5.0), [0.0, 0.0])
-    np.testing.assert_allclose(R.spin_rate(c, rate=5.0, continuous=True), [1.0, 0.0])
-    flight.update(s)
+    s.com_pos[:, 2] = 0.215
+    for _ in range(2):
+        flight.update(s)
+    np.testing.assert_allclose(R.jump_tracking(c), [0.0, 0.0])
+    np.testing.assert_allclose(R.jump_height(c, kernel=4.0), [math.exp(-4.0 * 0.25), math.exp(-4.0 * 0.25)])
     s.foot_contact[:] = True
     flight.update(s)
-    assert flight.flights.tolist() == [2, 2]
-    np.testing.assert_allclose(R.jump_tracking(c), [0.0, 0.0])
-    np.testing.assert_allclose(R.spin_tracking(c), [0.0, 0.0])
-    # ... but the continuous rotation jump pays each jump's turn: 2 jumps, 2 x 180 degrees commanded
+    assert flight.flights.tolist() == [2, 2] and np.allclose(flight.jump_apex, [0.03, 0.015])
+    np.testing.assert_allclose(R.jump_tracking(c, kernel=4.0), [1.0, math.exp(-4.0 * 0.25)])
+    # the continuous rotation jump pays each jump's turn: 2 jumps, 2 x 180 degrees commanded
     flight.yaw_in_air[:] = [2 * math.pi, math.pi]
     np.testing.assert_allclose(R.spin_tracking(c, continuous=True), [1.0, math.exp(-4.0 * 0.25)])
 

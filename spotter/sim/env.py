@@ -294,7 +294,7 @@ class SpotterEnv(VecEnv):
 
     def _flight_state(self) -> np.ndarray:
         """(N, 5) the jumps' history for the critic: airborne, flights completed (0, 1, 2 or more, over 2), time
-        since the last landing (capped at 2 s, over 2 s), the last completed flight's apex rise over the leg
+        since the last landing (capped at 2 s, over 2 s), the best apex rise of the completed flights over the leg
         length, yaw turned in the air over pi."""
         f = self.flight
         return np.stack(

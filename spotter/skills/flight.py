@@ -18,7 +18,7 @@ class FlightTracker:
         self.home_com_z, self.dt, self.min_flight_s = home_com_z, dt, min_flight_s
         self.airborne = np.zeros(num_envs, dtype=bool)  # no foot on the floor
         self.flights = np.zeros(num_envs, dtype=np.int64)  # completed flights (take-off to landing, >= min_flight_s)
-        self.jump_apex = np.zeros(num_envs)  # [m] apex rise of the last completed flight
+        self.jump_apex = np.zeros(num_envs)  # [m] highest apex rise of the episode's completed flights
         self.air_time = np.zeros(num_envs)  # [s] of the current or last flight
         self.rise = np.zeros(num_envs)  # [m] current CoM height over the home CoM height
         self.apex = np.zeros(num_envs)  # [m] highest rise in the current or last flight
@@ -38,7 +38,7 @@ class FlightTracker:
         self.yaw_in_air += np.where(airborne, s.yaw_rate * self.dt, 0.0)
         self.just_landed = landed & (self.air_time >= self.min_flight_s - 1e-9)
         self.flights += self.just_landed
-        self.jump_apex = np.where(self.just_landed, self.apex, self.jump_apex)
+        self.jump_apex = np.where(self.just_landed, np.maximum(self.jump_apex, self.apex), self.jump_apex)
         self.since_landing = np.where(self.just_landed, 0.0, self.since_landing + self.dt)
         self.airborne = airborne
 

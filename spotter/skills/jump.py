@@ -1,8 +1,8 @@
 """jump and spin_jump: leave the ground with both feet, (turn in the air,) land and stay up. Reference-free.
 
 jump: command = (apex rise [m]); success = a flight phase whose apex rise is within 50 % of the command,
-      then standing (not fallen) at least 2 s after the landing. One jump an episode: eq. 1 pays after the first
-      landing until the robot falls or jumps again.
+      then standing (not fallen) at least 2 s after the landing. Eq. 1 pays the episode's best apex while the
+      robot stands after a flight, so one good jump and standing is the best an episode can do.
 spin_jump: command = (apex rise [m], yaw turn [rad]); 180 and 360 degree variants; success = a flight phase,
       a landed yaw within 20 degrees of the command, standing at least 2 s after the landing. The continuous
       variant (`spin_jump_continuous`) pays each jump's turn again, so the robot keeps jumping around.
@@ -67,7 +67,7 @@ def spin_jump_task(robot: Robot, turn: float = math.pi, continuous: bool = False
     rise = 0.15 * leg
     rewards = {
         "spin_tracking": RewardTerm("spin_tracking", 3.0, {"kernel": 4.0, "continuous": continuous}),
-        "spin_rate": RewardTerm("spin_rate", 0.5, {"rate": turn / 0.3, "continuous": continuous}),
+        "spin_rate": RewardTerm("spin_rate", 0.5, {"rate": turn / 0.3}),
         "jump_height": RewardTerm("jump_height", 1.0, {"kernel": 2.0}),
         "tilt_rate": RewardTerm("tilt_rate", -0.05),
         **_common_terms(),

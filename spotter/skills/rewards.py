@@ -157,43 +157,42 @@ def alive(ctx: RewardContext) -> np.ndarray:
     return np.ones(ctx.state.joint_pos.shape[0])
 
 
-# not in the seed as such: the apex-rise error while airborne in the episode's first flight, a dense hint towards
-# leaving the ground (the jump's eq. 1, `jump_tracking`, pays only after the landing)
+# not in the seed as such: the apex-rise error while airborne, a dense hint towards leaving the ground (the jump's
+# eq. 1, `jump_tracking`, pays only after the landing)
 def jump_height(ctx: RewardContext, kernel: float = 4.0) -> np.ndarray:
     f = ctx.flight
     target = np.maximum(ctx.command[:, 0], 1e-3)
-    return np.exp(-kernel * ((f.rise - target) / target) ** 2) * (f.airborne & (f.flights == 0))
+    return np.exp(-kernel * ((f.rise - target) / target) ** 2) * f.airborne
 
 
-# eq. 1 for the jump: the command is the apex rise; paid on the ground after the episode's one jump, for as long
-# as the robot stays up and does not jump again (landing and standing count, as for the rotation jump), error of
-# that flight's apex relative to the command. Round 9 of results/README.md paid the rise only while airborne: the
-# assisted policy jumped and fell, and gave jumping up when the assistance went; round 12 paid after every
-# landing: the policy hopped 4-8 times an episode and seldom stood the 2 s that success asks for
+# eq. 1 for the jump: the command is the apex rise; paid on the ground after a flight, for as long as the robot
+# stays up (landing and standing count, as for the rotation jump), error of the episode's best apex relative to
+# the command. Round 9 of results/README.md paid the rise only while airborne: the assisted policy jumped and
+# fell, and gave jumping up when the assistance went. Round 12 paid the last flight's apex: the policy hopped 4-8
+# times an episode and seldom stood the 2 s that success asks for. Round 13 paid only the first jump: the
+# policy never found jumping. With the best apex another hop can only cost (no pay in the air, the risk of a
+# fall) once a good jump is done, and trying again higher still pays while learning
 def jump_tracking(ctx: RewardContext, kernel: float = 4.0) -> np.ndarray:
     f = ctx.flight
     target = np.maximum(ctx.command[:, 0], 1e-3)
-    return np.exp(-kernel * ((f.jump_apex - target) / target) ** 2) * (~f.airborne & (f.flights == 1))
+    return np.exp(-kernel * ((f.jump_apex - target) / target) ** 2) * (~f.airborne & (f.flights > 0))
 
 
-# eq. 1 for the rotation jump: the command is the yaw turn in the air; paid on the ground after the jump, for as
-# long as the robot stays up and (but for the continuous variant, which pays each jump's turn) does not jump
-# again; error relative to the command
+# eq. 1 for the rotation jump: the command is the yaw turn in the air; paid on the ground after a flight,
+# for as long as the robot stays up (so landing and standing count), error relative to the command
 def spin_tracking(ctx: RewardContext, kernel: float = 4.0, continuous: bool = False) -> np.ndarray:
     f = ctx.flight
     target = ctx.command[:, 1] * (np.maximum(f.flights, 1) if continuous else 1)
     err = (f.yaw_in_air - target) / np.maximum(np.abs(target), 1e-3)
-    jumped = f.flights > 0 if continuous else f.flights == 1
-    return np.exp(-kernel * err * err) * (~f.airborne & jumped)
+    return np.exp(-kernel * err * err) * (~f.airborne & (f.flights > 0))
 
 
-# not in the seed: yaw rate towards the commanded turn while airborne (in the first flight, but for the continuous
-# variant). Reason: the turn is paid only after landing; without a dense hint the first rotation is a rare event
-def spin_rate(ctx: RewardContext, rate: float = 6.0, continuous: bool = False) -> np.ndarray:
+# not in the seed: yaw rate towards the commanded turn while airborne. Reason: the turn is paid only after
+# landing; without a dense hint the first rotation is a rare event
+def spin_rate(ctx: RewardContext, rate: float = 6.0) -> np.ndarray:
     f = ctx.flight
     direction = np.sign(ctx.command[:, 1])
-    first = np.ones_like(f.airborne) if continuous else f.flights == 0
-    return np.clip(ctx.state.yaw_rate * direction / rate, 0.0, 1.0) * (f.airborne & first)
+    return np.clip(ctx.state.yaw_rate * direction / rate, 0.0, 1.0) * f.airborne
 
 
 # eq. 7 for the rotation jump: torso angular velocity without the commanded yaw motion
