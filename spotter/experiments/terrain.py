@@ -97,7 +97,11 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
         args.policies, args.robot, "walk", args.policy, args.minutes, extra_args=("--robust",), tag="robust"
     )
     policy = load_policy(str(ckpt))
-    learned_speed = args.learned_speed or float(policy.infos.get("eval_command", [args.speed])[0])
+    learned_speed = (
+        args.learned_speed
+        if args.learned_speed is not None
+        else float(policy.infos.get("eval_command", [args.speed])[0])
+    )
     speeds = {"capture point": args.speed, "learned": learned_speed}
     full = load_robot(args.robot, lock=[])
     path_m = max(speeds.values()) * args.duration + 0.5

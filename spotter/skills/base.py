@@ -46,8 +46,8 @@ class TaskConfig:
     # PPO's initial exploration noise on the joint actions (std in action units; the target moves by
     # action_scale x that in rad)
     action_noise_std: float = 0.3
-    # the critic also sees the flight bookkeeping (airborne, jumped, time since landing, apex, yaw turned in the
-    # air): the jumps' eq. 1 pays after a landing by the last flight's apex or turn, history the joint state does
+    # the critic also sees the flight bookkeeping (airborne, flights, time since landing, best apex, yaw turned in
+    # the air): the jumps' eq. 1 pays after a landing by the flights' apex or turn, history the joint state does
     # not show, so without it the value cannot tell what a fall after the landing costs
     critic_flight_state: bool = False
 

@@ -18,8 +18,8 @@ from spotter.skills.base import RewardTerm, TaskConfig
 
 JUMP_RISE = (0.10, 0.25)  # commanded apex rise as a share of leg length
 WHOLE_BODY = (r"hip|knee|ankle|_leg_", r"shoulder_pitch|shoulder_roll|arm_shx|arm_ely|elbow|arm_elx", r"back_bk|chest")
-# Round 12 of results/README.md: at the walk's 0.3 the unassisted Stage-2 environments fell on nearly every
-# landing (rounds 10 and 11), and the policy gave jumping up
+# at the walk's 0.3 the unassisted Stage-2 environments fell on nearly every landing (rounds 10 and 11 of
+# results/README.md), and the policy gave jumping up
 JUMP_NOISE_STD = 0.15
 HELD = (r"neck|head|wrist|gripper|shoulder_yaw|arm_shz|arm_uwy|arm_mwx|arm_lwy|collar",)
 
