@@ -59,6 +59,24 @@ def test_handover_share_and_horizontal_bound(robots):
     np.testing.assert_allclose(f[2, 0], [0.3 * bound, 0.3 * bound, bound], rtol=1e-3)
 
 
+def test_allowance_makes_the_spotter_never_cost_more_than_it_pays(robots):
+    """Assistance penalty + allowance = k_T (cap - |F|) / (m g): zero at the largest force the cap allows, k_T x
+    cap where the robot goes unhelped, nothing for the unassisted environments."""
+    env = assisted_env(robots["kxr"], n=3)
+    env.apply_curriculum(level=0.6, unassisted_share=1 / 3, penalty=2.0, allowance=1.0)
+    assert env.reward_terms["assist_allowance"].weight == 2.0
+    action = torch.zeros(3, env.num_actions)
+    action[1, env.num_joint_actions :] = 50.0  # env 1: the largest force in every axis; env 2: none
+    env.step(action)
+    terms = env.last_terms
+    per_point = 0.5 * np.sqrt(0.3**2 + 0.3**2 + 1.0)  # largest |F| per point at level 1, over m g
+    total = terms["assistance"] + terms["assist_allowance"]
+    np.testing.assert_allclose(total, [0.0, 0.0, 2.0 * 2 * per_point * 0.6 * env.dt], atol=1e-5)  # tanh(5) < 1
+    assert terms["assist_allowance"][0] == 0.0  # unassisted: no spotter, no allowance
+    env.apply_curriculum(level=0.6, unassisted_share=0.0, penalty=2.0, allowance=0.0)  # the ablation
+    assert env.reward_terms["assist_allowance"].weight == 0.0
+
+
 def test_pd_assistant_lifts_a_sagging_robot(robots):
     env = assisted_env(robots["kxr"], mode="pd", n=1)
     assert env.num_actions == env.num_joint_actions  # not learned: no extra outputs

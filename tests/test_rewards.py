@@ -163,6 +163,12 @@ def test_assistance_eq9_normalised_by_weight():
     np.testing.assert_allclose(R.assistance(ctx(FakeState(), assist_force=f)), [15.0 / 20.0, 0.0])
 
 
+def test_assist_allowance_is_the_cap_over_the_weight():
+    cap = np.array([12.0, 0.0])  # N; env 1 unassisted
+    np.testing.assert_allclose(R.assist_allowance(ctx(FakeState(), assist_cap=cap)), [12.0 / 20.0, 0.0])
+    np.testing.assert_allclose(R.assist_allowance(ctx(FakeState())), [0.0, 0.0])  # no cap given: nothing
+
+
 def test_alive():
     np.testing.assert_allclose(R.alive(ctx(FakeState())), [1.0, 1.0])
 

@@ -50,6 +50,11 @@ class AssistState:
         """(N, 1, 1) factor: level where assisted, 0 elsewhere."""
         return (self.level * self.assisted)[:, None, None]
 
+    def largest_force(self, per_point: float) -> np.ndarray:
+        """(N,) the largest |F1| + |F2| the cap allows each environment [N], given one point's largest |F| at
+        level 1 (0 where unassisted)."""
+        return 2.0 * per_point * self.level * self.assisted
+
 
 def assist_points(env: "SpotterEnv", points: str) -> tuple[np.ndarray, np.ndarray]:
     """Body ids and site ids (two each) of the chosen assist points."""
@@ -96,6 +101,10 @@ class _PointAssistant:
         self.weight = env.robot.weight  # [N]
         self.bound = cfg.beta * self.weight
 
+    def largest_force(self) -> np.ndarray:
+        """(N,) the largest |F1| + |F2| [N] the current cap allows (0 where unassisted)."""
+        return self.state.largest_force(self.bound)
+
 
 class LearnedAssistant(_PointAssistant):
     num_actions = 6
@@ -103,6 +112,9 @@ class LearnedAssistant(_PointAssistant):
     def __init__(self, cfg: AssistConfig, env: "SpotterEnv"):
         super().__init__(cfg, env)
         self.axis_bound = self.bound * np.array([cfg.horizontal_share, cfg.horizontal_share, 1.0])
+
+    def largest_force(self) -> np.ndarray:
+        return self.state.largest_force(float(np.linalg.norm(self.axis_bound)))
 
     def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
         f = self.axis_bound * np.tanh(actions.reshape(-1, 2, 3)) * self.state.gain()
@@ -149,6 +161,9 @@ class NoAssistant:
 
     def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
         return np.zeros((env.num_envs, 2, 3))
+
+    def largest_force(self) -> np.ndarray:
+        return np.zeros(len(self.state.assisted))
 
 
 ASSISTANTS = {"learned": LearnedAssistant, "pd": PDAssistant, "none": NoAssistant}

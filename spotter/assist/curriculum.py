@@ -24,6 +24,9 @@ class CurriculumConfig:
     mode: str = "learned"  # learned | pd | none (mirrors the assist mode)
     stage1_penalty: float = 0.5  # k_T in Stage 1 [reward per (|F1|+|F2|)/(m g) per second]
     penalty_max: float = 4.0  # k_T at the end of the Stage-2 ramp
+    # share of the largest penalty the cap allows that is paid back to the assisted environments each step, so
+    # that a fall never pays (rewards.assist_allowance); 0 = eq. 9 alone (the ablation)
+    penalty_allowance: float = 1.0
     stage1_min_iterations: int = 30
     stage1_max_iterations: int = 250
     entry_survival: float = 0.8  # assisted episodes without a fall, to enter Stage 2

@@ -192,6 +192,7 @@ class SpotterEnv(VecEnv):
             feet=self.feet,
             episode_time=self.episode_step * self.dt,
             filtered_velocity=self.filtered_velocity,
+            assist_cap=self.assistant.largest_force(),
         )
         total = np.zeros(self.num_envs)
         terms = {}
@@ -239,13 +240,16 @@ class SpotterEnv(VecEnv):
         cmd *= draws[:, :1] >= self.task.standing_fraction  # a share of episodes stands still
         self.command[ids] = cmd
 
-    def apply_curriculum(self, level: float, unassisted_share: float, penalty: float) -> None:
-        """Set the assistance cap, which environments get help (the first share of them does not), and k_T."""
+    def apply_curriculum(self, level: float, unassisted_share: float, penalty: float, allowance: float = 0.0) -> None:
+        """Set the assistance cap, which environments get help (the first share of them does not), k_T, and the
+        share of the largest penalty the cap allows that is paid back (`rewards.assist_allowance`)."""
         st = self.assistant.state
         st.level = level
         st.assisted[:] = np.arange(self.num_envs) >= int(round(unassisted_share * self.num_envs))
         if "assistance" in self.reward_terms:
             self.reward_terms["assistance"].weight = -abs(penalty)
+        if "assist_allowance" in self.reward_terms:
+            self.reward_terms["assist_allowance"].weight = abs(penalty) * allowance
 
     def _resample_due_commands(self) -> None:
         every = int(round(self.task.command_resample_s / self.dt))

@@ -32,6 +32,7 @@ def _common_terms() -> dict[str, RewardTerm]:
         "contact_switch": RewardTerm("contact_switch", -0.01),
         "foot_slip": RewardTerm("foot_slip", -0.1),
         "assistance": RewardTerm("assistance", 0.0),  # k_T: set by the assist curriculum
+        "assist_allowance": RewardTerm("assist_allowance", 0.0),  # k_T x allowance: set by the curriculum
         "alive": RewardTerm("alive", 0.5),
     }
 

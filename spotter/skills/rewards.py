@@ -41,6 +41,7 @@ class RewardContext:
     filtered_velocity: np.ndarray | None = None
     feet: "FootTimer | None" = None  # per-foot swing times (walking)
     episode_time: np.ndarray | None = None  # (N,) [s] since the episode began
+    assist_cap: np.ndarray | None = None  # (N,) the largest |F1| + |F2| the assistance cap allows now [N]
 
 
 def _norm(x: np.ndarray, axis: int) -> np.ndarray:
@@ -151,6 +152,19 @@ def assistance(ctx: RewardContext) -> np.ndarray:
     return _norm(ctx.assist_force, axis=2).sum(axis=1) / ctx.scale.weight
 
 
+# not in the seed: the largest value eq. 9 can take under the current cap, paid to the assisted environments with
+# the weight of k_T (times `CurriculumConfig.penalty_allowance`), so that assistance and allowance together,
+# k_T (cap - |F|) / (m g), are never negative. Reason: mid-way through the Stage-2 ramp the largest penalty
+# (k_T 1.9 x cap 0.7 m g) outweighed the alive pay (0.5) of a robot that had not yet jumped, and ending the
+# episode by a fall was the best policy: the assisted survival of every jump run fell from 0.87 to 0 within 120
+# iterations while the forces fell only from 0.29 to 0.18 m g (results/README.md, kxr jump rounds 12-15). The
+# allowance is a constant per environment and iteration, so the gradient towards less force is that of eq. 9.
+def assist_allowance(ctx: RewardContext) -> np.ndarray:
+    if ctx.assist_cap is None:
+        return np.zeros(ctx.state.joint_pos.shape[0])
+    return ctx.assist_cap / ctx.scale.weight
+
+
 # not in the seed: a constant per step alive. Reason: every seed term but eq. 1 is a penalty or small, so
 # without it ending the episode early by falling is the cheapest policy.
 def alive(ctx: RewardContext) -> np.ndarray:
@@ -214,6 +228,7 @@ TERMS = {
         step_air_time,
         gait_schedule,
         assistance,
+        assist_allowance,
         alive,
         jump_height,
         jump_tracking,

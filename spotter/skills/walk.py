@@ -48,6 +48,7 @@ def walk_task(robot: Robot) -> TaskConfig:
             # not in the seed (reason at the function): a reward per step taken, for swings of a natural length
             "step_air_time": RewardTerm("step_air_time", 1.0, swing),
             "assistance": RewardTerm("assistance", 0.0),  # k_T: set by the assist curriculum
+            "assist_allowance": RewardTerm("assist_allowance", 0.0),  # k_T x allowance: set by the curriculum
             "alive": RewardTerm("alive", 0.5),
         },
         # kernel widths from the robot's speed scale, the same for vx and vy: a narrow lateral kernel turns the

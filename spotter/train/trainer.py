@@ -324,7 +324,7 @@ class Trainer:
     # ----- the loop -----
     def _apply_curriculum(self) -> None:
         s = self.curriculum.s
-        self.env.apply_curriculum(s.level, s.unassisted_share, s.penalty)
+        self.env.apply_curriculum(s.level, s.unassisted_share, s.penalty, self.curriculum.cfg.penalty_allowance)
 
     def _budget_done(self) -> bool:
         c = self.cfg
