@@ -73,14 +73,14 @@ def _train_config(args: argparse.Namespace):
         if value < 0 or (kind is int and value != int(value)):
             raise SpotterError(f"curriculum setting {name} needs a {'whole ' if kind is int else ''}number >= 0")
         cfg.curriculum = replace(cfg.curriculum, **{name: kind(value)})
-    cfg.assist = replace(cfg.assist, mode=args.assist, points=args.assist_points, beta=args.beta)
+    cfg.assist = replace(cfg.assist, mode=args.assist, points=args.assist_points, beta=args.beta, cap=args.assist_cap)
     if args.iterations is None and args.steps is None and args.minutes is None:
         args.minutes = 30.0
     cfg.max_iterations = args.iterations
     cfg.max_env_steps = int(args.steps) if args.steps else None
     cfg.max_wall_s = args.minutes * 60.0 if args.minutes else None
     cfg.reward_weights = weights
-    if not 0.0 <= args.assist_init_support < args.beta:
+    if args.assist_init_support is not None and not 0.0 <= args.assist_init_support < args.beta:
         raise SpotterError(
             f"--assist-init-support must be in [0, beta={args.beta:g}), got {args.assist_init_support:g}"
         )
@@ -299,12 +299,18 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=0.10,
         help="Stage-3 switch: each force's batch mean under this share of m g (default 0.10)",
     )
+    p.add_argument(
+        "--assist-cap",
+        choices=["scale", "clamp"],
+        default="scale",
+        help="how the curriculum's cap limits the learned force: scale every force by it, or clamp each axis to it",
+    )
     p.add_argument("--beta", type=_positive(float), default=0.5, help="each force bounded by beta m g")
     p.add_argument(
         "--assist-init-support",
         type=float,
-        default=0.25,
-        help="each assist point's initial upward force over m g (default 0.25; 0: the spotter starts idle)",
+        help="each assist point's initial upward force over m g (default: the skill's; walk 0.25, jumps 0.1; "
+        "0: the spotter starts idle)",
     )
     _add_robustness_args(p, train=True)
     p.add_argument("--num-envs", type=_positive(int), default=128)

@@ -59,6 +59,21 @@ def test_handover_share_and_horizontal_bound(robots):
     np.testing.assert_allclose(f[2, 0], [0.3 * bound, 0.3 * bound, bound], rtol=1e-3)
 
 
+def test_clamped_cap_leaves_forces_under_it_alone(robots):
+    env = assisted_env(robots["kxr"], n=2, cap="clamp")
+    env.apply_curriculum(level=0.5, unassisted_share=0.0, penalty=1.0)
+    action = torch.zeros(2, env.num_actions)
+    action[0, env.num_joint_actions + 2] = float(np.arctanh(0.3))  # 0.3 of the bound: under the cap of 0.5
+    action[1, env.num_joint_actions + 2] = 50.0  # the whole bound: clipped to the cap
+    env.step(action)
+    bound = 0.5 * robots["kxr"].weight
+    np.testing.assert_allclose(env.assist_force[:, 0, 2], [0.3 * bound, 0.5 * bound], rtol=1e-6)
+    scaled = assisted_env(robots["kxr"], n=2)  # the default scales every force by the level
+    scaled.apply_curriculum(level=0.5, unassisted_share=0.0, penalty=1.0)
+    scaled.step(action)
+    np.testing.assert_allclose(scaled.assist_force[0, 0, 2], 0.15 * bound, rtol=1e-6)
+
+
 def test_allowance_makes_the_spotter_never_cost_more_than_it_pays(robots):
     """Assistance penalty + allowance = k_T (cap - |F|) / (m g): zero at the largest force the cap allows, k_T x
     cap where the robot goes unhelped, nothing for the unassisted environments."""
@@ -186,3 +201,19 @@ def test_jump_trains_with_its_own_exploration_noise_and_init_std_overrides_it(tm
     trainer = Trainer(cfg, tmp_path / "direct", quiet=True)
     joint_std = trainer.runner.alg.get_policy().distribution.std_param.data[: trainer.env.num_joint_actions]
     torch.testing.assert_close(joint_std, torch.full_like(joint_std, JUMP_NOISE_STD))
+
+
+def test_the_spotter_starts_with_the_skills_initial_support(tmp_path):
+    from spotter.skills.jump import JUMP_INIT_SUPPORT
+    from spotter.train.trainer import TrainConfig, Trainer
+
+    for skill, support in (("jump", JUMP_INIT_SUPPORT), ("walk", 0.25)):
+        cfg = TrainConfig(skill=skill)
+        cfg.env.num_envs = 2
+        trainer = Trainer(cfg, tmp_path / skill, quiet=True)
+        assert json.loads((tmp_path / skill / "config.json").read_text())["ppo"]["assist_init_support"] == support
+        obs = trainer.env.get_observations()
+        mean = trainer.runner.alg.get_policy().mlp(obs["policy"].float())  # near the output bias at the start
+        nj = trainer.env.num_joint_actions
+        lift = torch.tanh(mean[:, [nj + 2, nj + 5]]) * 0.5  # over m g, beta 0.5
+        torch.testing.assert_close(lift, torch.full_like(lift, support), atol=0.05, rtol=0)

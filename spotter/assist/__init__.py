@@ -3,7 +3,8 @@
 `LearnedAssistant`: 6 extra policy outputs become two world-frame forces at the two assist points,
 F_i = level * beta * m g * tanh(a_i), applied every physics substep of the control step through
 `xfrc_applied` (as a force at the point: the torque about the body's centre of mass follows).
-`level` in [0, 1] is the curriculum's cap on the force itself; `assisted` picks the environments that get
+`level` in [0, 1] is the curriculum's cap on the force itself (`cap="clamp"`: F_i = beta m g tanh(a_i) clipped
+to +-level beta m g per axis, so a force under the cap is the policy's own); `assisted` picks the environments that get
 help at all (the curriculum hands over by growing the unassisted share). In Stage 3 both are zero, so the
 forces are exactly zero.
 
@@ -32,6 +33,9 @@ class AssistConfig:
     # horizontal components are bounded by this share of the bound: the spotter holds the robot up and rights
     # it, but cannot carry it along (a fully 3-D assistant propelled METHOD.md's prototype, "walking" suspended)
     horizontal_share: float = 0.3
+    # how the curriculum's level caps the force: "scale" multiplies every force by it, "clamp" clips each axis to
+    # level x its bound (forces under the cap are left as the policy asks)
+    cap: str = "scale"
     # pd mode: lift per point = m g / 2 * gain * height error / (10 % of the home torso height), and a push back
     # over the hips of m g / 2 * tilt gain * (horizontal part of the torso's z axis)
     pd_height_gain: float = 1.0
@@ -117,7 +121,12 @@ class LearnedAssistant(_PointAssistant):
         return self.state.largest_force(float(np.linalg.norm(self.axis_bound)))
 
     def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
-        f = self.axis_bound * np.tanh(actions.reshape(-1, 2, 3)) * self.state.gain()
+        f = self.axis_bound * np.tanh(actions.reshape(-1, 2, 3))
+        if self.cfg.cap == "clamp":
+            limit = self.axis_bound * self.state.level
+            f = np.clip(f, -limit, limit) * self.state.assisted[:, None, None]
+        else:
+            f *= self.state.gain()
         apply_point_forces(env, self.bodies, self.sites, f)
         return f
 

@@ -46,6 +46,9 @@ class TaskConfig:
     # PPO's initial exploration noise on the joint actions (std in action units; the target moves by
     # action_scale x that in rad)
     action_noise_std: float = 0.3
+    # each assist point's initial upward force over m g: the spotter starts by holding (the policy then learns
+    # where it can let go; 0 starts it idle, which lets early episodes end in falls as without help)
+    assist_init_support: float = 0.25
     # the critic also sees the flight bookkeeping (airborne, flights, time since landing, best apex, yaw turned in
     # the air): the jumps' eq. 1 pays after a landing by the flights' apex or turn, history the joint state does
     # not show, so without it the value cannot tell what a fall after the landing costs

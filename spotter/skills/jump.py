@@ -21,6 +21,10 @@ WHOLE_BODY = (r"hip|knee|ankle|_leg_", r"shoulder_pitch|shoulder_roll|arm_shx|ar
 # at the walk's 0.3 the unassisted Stage-2 environments fell on nearly every landing (rounds 10 and 11 of
 # results/README.md), and the policy gave jumping up
 JUMP_NOISE_STD = 0.15
+# a spotter that starts by holding half the weight (0.25 m g per point, the walk's) taught jumping in half
+# gravity: the Stage-1 robot fell within a second without help and lost jumping when Stage 2 lowered the cap
+# (rounds 14 and 16 of results/README.md); starting at 0.1 m g per point it jumped unassisted within Stage 2
+JUMP_INIT_SUPPORT = 0.1
 HELD = (r"neck|head|wrist|gripper|shoulder_yaw|arm_shz|arm_uwy|arm_mwx|arm_lwy|collar",)
 
 
@@ -56,6 +60,7 @@ def jump_task(robot: Robot) -> TaskConfig:
         command_resample_s=1e9,
         action_scale=0.6,
         action_noise_std=JUMP_NOISE_STD,
+        assist_init_support=JUMP_INIT_SUPPORT,
         critic_flight_state=True,
         standing_fraction=0.0,
         action_joints=WHOLE_BODY,
@@ -85,6 +90,7 @@ def spin_jump_task(robot: Robot, turn: float = math.pi, continuous: bool = False
         command_resample_s=1e9,
         action_scale=0.6,
         action_noise_std=JUMP_NOISE_STD,
+        assist_init_support=JUMP_INIT_SUPPORT,
         critic_flight_state=True,
         standing_fraction=0.0,
         action_joints=WHOLE_BODY,

@@ -45,9 +45,8 @@ class PPOConfig:
     critic_hidden: tuple[int, ...] = (128, 128)
     init_std: float | None = None  # exploration noise of the joint actions at the start (None: the skill's)
     assist_init_std: float = 0.1  # exploration noise of the 6 assist outputs: no random shoves at the start
-    # the spotter starts by holding: each point's initial mean force lifts this share of m g (the policy then
-    # learns where it can let go; 0: start from no force, which lets early episodes end in falls as without help)
-    assist_init_support: float = 0.25
+    # each assist point's initial mean upward force over m g (None: the skill's, TaskConfig.assist_init_support)
+    assist_init_support: float | None = None
     num_steps_per_env: int = 24
 
 
@@ -147,6 +146,8 @@ def make_runner(env: SpotterEnv, cfg: TrainConfig):
 
     if cfg.ppo.init_std is None:  # the skill's exploration noise, resolved here so config.json records it
         cfg.ppo = replace(cfg.ppo, init_std=env.task.action_noise_std)
+    if cfg.ppo.assist_init_support is None:
+        cfg.ppo = replace(cfg.ppo, assist_init_support=env.task.assist_init_support)
     with contextlib.redirect_stdout(io.StringIO()):
         return OnPolicyRunner(env, rsl_config(cfg), log_dir=None, device="cpu")
 
