@@ -203,17 +203,27 @@ def test_jump_trains_with_its_own_exploration_noise_and_init_std_overrides_it(tm
     torch.testing.assert_close(joint_std, torch.full_like(joint_std, JUMP_NOISE_STD))
 
 
+def test_the_skills_curriculum_settings_come_before_the_flags(tmp_path):
+    from spotter.skills.jump import SPIN_CURRICULUM
+
+    args = ["train", "--skill", "spin_jump", "--iterations", "1", "--num-envs", "4", "--eval-every", "0"]
+    assert main(args + ["--runs", str(tmp_path), "--name", "skill"]) == 0
+    got = json.loads((tmp_path / "skill" / "config.json").read_text())["curriculum"]
+    assert all(got[k] == v for k, v in SPIN_CURRICULUM.items())
+    assert main(args + ["--runs", str(tmp_path), "--name", "flag", "--curriculum", "ramp_iterations=100"]) == 0
+    assert json.loads((tmp_path / "flag" / "config.json").read_text())["curriculum"]["ramp_iterations"] == 100
+
+
 def test_the_spotter_starts_with_the_skills_initial_support(tmp_path):
-    from spotter.skills.jump import JUMP_INIT_SUPPORT
+    from spotter.skills.jump import JUMP_INIT_SUPPORT, SPIN_INIT_SUPPORT
     from spotter.train.trainer import TrainConfig, Trainer
 
-    for skill, support in (("jump", JUMP_INIT_SUPPORT), ("walk", 0.25)):
+    for skill, support in (("jump", JUMP_INIT_SUPPORT), ("spin_jump", SPIN_INIT_SUPPORT), ("walk", 0.25)):
         cfg = TrainConfig(skill=skill)
         cfg.env.num_envs = 2
         trainer = Trainer(cfg, tmp_path / skill, quiet=True)
         assert json.loads((tmp_path / skill / "config.json").read_text())["ppo"]["assist_init_support"] == support
-        obs = trainer.env.get_observations()
-        mean = trainer.runner.alg.get_policy().mlp(obs["policy"].float())  # near the output bias at the start
+        bias = trainer.runner.alg.get_policy().mlp[-1].bias.detach()  # the outputs' mean force at zero input
         nj = trainer.env.num_joint_actions
-        lift = torch.tanh(mean[:, [nj + 2, nj + 5]]) * 0.5  # over m g, beta 0.5
-        torch.testing.assert_close(lift, torch.full_like(lift, support), atol=0.05, rtol=0)
+        lift = torch.tanh(bias[[nj + 2, nj + 5]]) * 0.5  # over m g, beta 0.5
+        torch.testing.assert_close(lift, torch.full_like(lift, support))

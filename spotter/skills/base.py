@@ -49,6 +49,8 @@ class TaskConfig:
     # each assist point's initial upward force over m g: the spotter starts by holding (the policy then learns
     # where it can let go; 0 starts it idle, which lets early episodes end in falls as without help)
     assist_init_support: float = 0.25
+    # the skill's own curriculum settings (CurriculumConfig field -> value), applied before `--curriculum`
+    curriculum: dict = field(default_factory=dict)
     # the critic also sees the flight bookkeeping (airborne, flights, time since landing, best apex, yaw turned in
     # the air): the jumps' eq. 1 pays after a landing by the flights' apex or turn, history the joint state does
     # not show, so without it the value cannot tell what a fall after the landing costs

@@ -25,6 +25,11 @@ JUMP_NOISE_STD = 0.15
 # gravity: the Stage-1 robot fell within a second without help and lost jumping when Stage 2 lowered the cap
 # (rounds 14 and 16 of results/README.md); starting at 0.1 m g per point it jumped unassisted within Stage 2
 JUMP_INIT_SUPPORT = 0.1
+# the rotation jump needs more of the spotter to find the turn (at 0.1 it gave jumping up in Stage 1, round 17)
+# and a slower handover: at the jump's 300-iteration ramp its assisted survival fell from 0.93 to 0 within 150
+# iterations (rounds 15 and 16); over 900 it held 0.7-0.8 and jumped and turned unassisted (round 18)
+SPIN_INIT_SUPPORT = 0.17
+SPIN_CURRICULUM = {"ramp_iterations": 900, "stage2_max_iterations": 1200}
 HELD = (r"neck|head|wrist|gripper|shoulder_yaw|arm_shz|arm_uwy|arm_mwx|arm_lwy|collar",)
 
 
@@ -73,8 +78,8 @@ def spin_jump_task(robot: Robot, turn: float = math.pi, continuous: bool = False
     rise = 0.15 * leg
     rewards = {
         "spin_tracking": RewardTerm("spin_tracking", 3.0, {"kernel": 4.0, "continuous": continuous}),
-        "spin_rate": RewardTerm("spin_rate", 0.5, {"rate": turn / 0.3}),
-        "jump_height": RewardTerm("jump_height", 1.0, {"kernel": 2.0}),
+        "spin_rate": RewardTerm("spin_rate", 0.5, {"rate": turn / 0.3, "until_turned": not continuous}),
+        "jump_height": RewardTerm("jump_height", 1.0, {"kernel": 2.0, "first_flight_only": not continuous}),
         "tilt_rate": RewardTerm("tilt_rate", -0.05),
         **_common_terms(),
     }
@@ -90,7 +95,8 @@ def spin_jump_task(robot: Robot, turn: float = math.pi, continuous: bool = False
         command_resample_s=1e9,
         action_scale=0.6,
         action_noise_std=JUMP_NOISE_STD,
-        assist_init_support=JUMP_INIT_SUPPORT,
+        assist_init_support=SPIN_INIT_SUPPORT,
+        curriculum=dict(SPIN_CURRICULUM),
         critic_flight_state=True,
         standing_fraction=0.0,
         action_joints=WHOLE_BODY,

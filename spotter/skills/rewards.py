@@ -172,11 +172,14 @@ def alive(ctx: RewardContext) -> np.ndarray:
 
 
 # not in the seed as such: the apex-rise error while airborne, a dense hint towards leaving the ground (the jump's
-# eq. 1, `jump_tracking`, pays only after the landing)
-def jump_height(ctx: RewardContext, kernel: float = 4.0) -> np.ndarray:
+# eq. 1, `jump_tracking`, pays only after the landing). `first_flight_only`: the hint pays until the episode's first
+# flight is complete (the rotation jump: hints paid in every flight taught hopping on, 10-16 times and 270-390
+# degrees an episode, round 18 of results/README.md)
+def jump_height(ctx: RewardContext, kernel: float = 4.0, first_flight_only: bool = False) -> np.ndarray:
     f = ctx.flight
     target = np.maximum(ctx.command[:, 0], 1e-3)
-    return np.exp(-kernel * ((f.rise - target) / target) ** 2) * f.airborne
+    hinted = (f.flights == 0) if first_flight_only else True
+    return np.exp(-kernel * ((f.rise - target) / target) ** 2) * f.airborne * hinted
 
 
 # eq. 1 for the jump: the command is the apex rise; paid on the ground after a flight, for as long as the robot
@@ -202,11 +205,13 @@ def spin_tracking(ctx: RewardContext, kernel: float = 4.0, continuous: bool = Fa
 
 
 # not in the seed: yaw rate towards the commanded turn while airborne. Reason: the turn is paid only after
-# landing; without a dense hint the first rotation is a rare event
-def spin_rate(ctx: RewardContext, rate: float = 6.0) -> np.ndarray:
+# landing; without a dense hint the first rotation is a rare event. `until_turned`: only while the yaw turned in
+# the air is short of the command (round 18 of results/README.md, paid always, turned 270-390 degrees in 10-16 hops)
+def spin_rate(ctx: RewardContext, rate: float = 6.0, until_turned: bool = False) -> np.ndarray:
     f = ctx.flight
     direction = np.sign(ctx.command[:, 1])
-    return np.clip(ctx.state.yaw_rate * direction / rate, 0.0, 1.0) * f.airborne
+    short = (f.yaw_in_air * direction < np.abs(ctx.command[:, 1])) if until_turned else True
+    return np.clip(ctx.state.yaw_rate * direction / rate, 0.0, 1.0) * f.airborne * short
 
 
 # eq. 7 for the rotation jump: torso angular velocity without the commanded yaw motion
