@@ -207,9 +207,8 @@ def test_jump_and_spin_terms():
         flight.update(s)
     np.testing.assert_allclose(R.jump_tracking(c), [0.0, 0.0])
     np.testing.assert_allclose(R.jump_height(c, kernel=4.0), [math.exp(-4.0 * 0.25), math.exp(-4.0 * 0.25)])
-    # the rotation jump's hints: the height hint only before the first flight is complete, the turn hint only
-    # while the turn in the air is short of the command (env 0 has turned pi, env 1 nothing)
-    np.testing.assert_allclose(R.jump_height(c, kernel=4.0, first_flight_only=True), [0.0, 0.0])
+    # the rotation jump's turn hint pays only while the turn in the air is short of the command (env 0 has
+    # turned pi, env 1 nothing)
     s.yaw_rate = np.array([10.0, 10.0])
     np.testing.assert_allclose(R.spin_rate(c, rate=5.0, until_turned=True), [0.0, 1.0])
     np.testing.assert_allclose(R.spin_rate(c, rate=5.0), [1.0, 1.0])

@@ -172,14 +172,12 @@ def alive(ctx: RewardContext) -> np.ndarray:
 
 
 # not in the seed as such: the apex-rise error while airborne, a dense hint towards leaving the ground (the jump's
-# eq. 1, `jump_tracking`, pays only after the landing). `first_flight_only`: the hint pays until the episode's first
-# flight is complete (the rotation jump: hints paid in every flight taught hopping on, 10-16 times and 270-390
-# degrees an episode, round 18 of results/README.md)
-def jump_height(ctx: RewardContext, kernel: float = 4.0, first_flight_only: bool = False) -> np.ndarray:
+# eq. 1, `jump_tracking`, pays only after the landing). Paid in every flight: paid only until the first flight was
+# complete, the rotation jump never found jumping (round 19 of results/README.md)
+def jump_height(ctx: RewardContext, kernel: float = 4.0) -> np.ndarray:
     f = ctx.flight
     target = np.maximum(ctx.command[:, 0], 1e-3)
-    hinted = (f.flights == 0) if first_flight_only else True
-    return np.exp(-kernel * ((f.rise - target) / target) ** 2) * f.airborne * hinted
+    return np.exp(-kernel * ((f.rise - target) / target) ** 2) * f.airborne
 
 
 # eq. 1 for the jump: the command is the apex rise; paid on the ground after a flight, for as long as the robot
