@@ -31,8 +31,16 @@ def fixed_command_task(task: TaskConfig, command: tuple[float, ...]) -> TaskConf
             f"{task.name} takes {len(task.command_names)} command values "
             f"({', '.join(task.command_names)}), got {len(command)}"
         )
+    # the kernel widths stay those of the training range: the policy sees each command over its width, and a
+    # fixed range's span would be 0 (floored at 0.05): atlas's jump command looked three times larger than in
+    # training, and every atlas evaluation fell (results/README.md, atlas jump round 16)
     return replace(
-        task, command_low=tuple(command), command_high=tuple(command), standing_fraction=0.0, command_resample_s=1e9
+        task,
+        command_low=tuple(command),
+        command_high=tuple(command),
+        standing_fraction=0.0,
+        command_resample_s=1e9,
+        tracking_widths=tuple(float(w) for w in task.command_scale()),
     )
 
 

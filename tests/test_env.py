@@ -126,3 +126,23 @@ def test_jump_critic_sees_the_flight_history_and_the_walk_critic_does_not(robots
     tail = jump._observations()["critic"][:, -5:].numpy()
     np.testing.assert_allclose(tail[0], [0.0, 0.5, 0.25, 0.02 / jump.scale.leg_length, 0.5], rtol=1e-6)
     np.testing.assert_allclose(tail[1], [0.0, 0.0, 1.0, 0.0, 0.0])  # not jumped yet: no landing, capped time
+
+
+@pytest.mark.parametrize("name", ["kxr", "atlas"])
+def test_an_evaluation_shows_the_policy_its_command_as_training_did(robots, name):
+    """A fixed evaluation command is scaled by the training range's width, not by its own zero span (atlas's
+    jump command looked three times larger in evaluation than in training)."""
+    from spotter.evaluate import unassisted_env
+    from spotter.skills import make_task
+
+    robot = robots[name]
+    task = make_task("jump", robot)
+    train = SpotterEnv(robot, task, EnvConfig(num_envs=1))
+    command = (0.5 * (task.command_low[0] + task.command_high[0]),)
+    evaluation = unassisted_env(robot, task, command, 1.0)
+    np.testing.assert_allclose(evaluation.command_scale, train.command_scale)
+    train.command[:] = command
+    train._obs = train._observations()
+    np.testing.assert_allclose(
+        evaluation.get_observations()["policy"].numpy(), train.get_observations()["policy"].numpy(), atol=1e-6
+    )
