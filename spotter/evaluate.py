@@ -32,7 +32,7 @@ def fixed_command_task(task: TaskConfig, command: tuple[float, ...]) -> TaskConf
             f"({', '.join(task.command_names)}), got {len(command)}"
         )
     # the kernel widths stay those of the training range: the policy sees each command over its width, and a
-    # fixed range's span would be 0 (floored at 0.05): atlas's jump command looked three times larger than in
+    # fixed range's span would be 0 (floored at 0.05): atlas's jump command looked 2.5 times larger than in
     # training, and every atlas evaluation fell (results/README.md, atlas jump round 16)
     return replace(
         task,

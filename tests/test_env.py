@@ -131,7 +131,7 @@ def test_jump_critic_sees_the_flight_history_and_the_walk_critic_does_not(robots
 @pytest.mark.parametrize("name", ["kxr", "atlas"])
 def test_an_evaluation_shows_the_policy_its_command_as_training_did(robots, name):
     """A fixed evaluation command is scaled by the training range's width, not by its own zero span (atlas's
-    jump command looked three times larger in evaluation than in training)."""
+    jump command looked 2.5 times larger in evaluation than in training)."""
     from spotter.evaluate import unassisted_env
     from spotter.skills import make_task
 
