@@ -126,6 +126,11 @@ def _train(tmp_path: Path, name: str, iterations: int, assist: str = "learned") 
     return tmp_path / name
 
 
+def test_every_evaluated_iteration_keeps_its_checkpoint(tmp_path):
+    run = _train(tmp_path, "r3", 3)  # evaluations at 2 (and the final one); periodic checkpoints only every 50
+    assert sorted(p.name for p in (run / "checkpoints").glob("model_*.pt")) == ["model_2.pt", "model_3.pt"]
+
+
 def test_two_iteration_training_run_and_resume_keeps_stage(tmp_path):
     run = _train(tmp_path, "r", 2)
     for item in ("config.json", "metrics.jsonl", "evals.jsonl", "summary.json", "checkpoints/latest.pt"):

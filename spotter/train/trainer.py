@@ -384,7 +384,10 @@ class Trainer:
                 metrics_file.flush()
                 for e in events:
                     self._print(f"curriculum: {e}")
-                if cfg.checkpoint_every and self.iteration % cfg.checkpoint_every == 0:
+                # every evaluated iteration keeps its checkpoint too, so the best evaluated policy can be picked
+                # (`checkpoint.best_checkpoint`)
+                evaluated = "eval" in row
+                if evaluated or (cfg.checkpoint_every and self.iteration % cfg.checkpoint_every == 0):
                     self.save(tag=str(self.iteration))
         finally:
             metrics_file.close()
