@@ -1,0 +1,46 @@
+"""Evaluate a run's kept checkpoints again, unassisted, at the run's evaluation command (as its periodic
+evaluations: `--eval-command`, else the skill's default), one JSON line per checkpoint: for runs whose periodic evaluations predate a fix of the
+evaluation (atlas jump, round 16 of results/README.md).
+
+    .venv/bin/python scripts/reevaluate.py runs/RUN --every 150 --first 600 [--last 2850] [--episodes 16]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+from pathlib import Path
+
+from spotter.evaluate import evaluate
+from spotter.train.checkpoint import load_policy
+from spotter.train.trainer import default_eval_command
+
+
+def kept_checkpoints(run: Path) -> list[tuple[int, Path]]:
+    found = ((re.fullmatch(r"model_(\d+)", p.stem), p) for p in (run / "checkpoints").glob("model_*.pt"))
+    return sorted((int(m.group(1)), p) for m, p in found if m)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("run", type=Path)
+    ap.add_argument("--every", type=int, default=50, help="iterations between evaluated checkpoints")
+    ap.add_argument("--first", type=int, default=0)
+    ap.add_argument("--last", type=int, default=None)
+    ap.add_argument("--episodes", type=int, default=16)
+    args = ap.parse_args()
+    for iteration, path in kept_checkpoints(args.run):
+        if iteration < args.first or iteration % args.every or (args.last is not None and iteration > args.last):
+            continue
+        policy = load_policy(str(path))
+        cfg = policy.config
+        command = tuple(cfg.eval_command) if cfg.eval_command else default_eval_command(cfg.skill, policy.robot)
+        result = evaluate(policy, policy.robot, policy.task, command, episodes=args.episodes)
+        keys = ("success_rate", "fall_rate", "flights_mean", "apex_rise_mean_m", "speed_mean", "speed_cmd")
+        row = {"iteration": iteration, "env_steps": policy.infos.get("env_steps"), "wall_s": policy.infos.get("wall_s")}
+        print(json.dumps(row | {k: result[k] for k in keys if k in result}), flush=True)
+
+
+if __name__ == "__main__":
+    main()
