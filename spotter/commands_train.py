@@ -309,8 +309,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--assist-init-support",
         type=float,
-        help="each assist point's initial upward force over m g (default: the skill's; walk 0.25, jumps 0.1; "
-        "0: the spotter starts idle)",
+        help="each assist point's initial upward force over m g (default: the skill's; walk 0.25, jump 0.1, "
+        "rotation jumps 0.17; 0: the spotter starts idle)",
     )
     _add_robustness_args(p, train=True)
     p.add_argument("--num-envs", type=_positive(int), default=128)

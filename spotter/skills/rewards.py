@@ -155,10 +155,10 @@ def assistance(ctx: RewardContext) -> np.ndarray:
 # not in the seed: the largest value eq. 9 can take under the current cap, paid to the assisted environments with
 # the weight of k_T (times `CurriculumConfig.penalty_allowance`), so that assistance and allowance together,
 # k_T (cap - |F|) / (m g), are never negative. Reason: mid-way through the Stage-2 ramp the largest penalty
-# (k_T 1.9 x cap 0.7 m g) outweighed the alive pay (0.5) of a robot that had not yet jumped, and ending the
-# episode by a fall was the best policy: the assisted survival of every jump run fell from 0.87 to 0 within 120
-# iterations while the forces fell only from 0.29 to 0.18 m g (results/README.md, kxr jump rounds 12-15). The
-# allowance is a constant per environment and iteration, so the gradient towards less force is that of eq. 9.
+# (k_T 1.9 x cap 0.7 m g) outweighs the alive pay (0.5) of a robot that has not yet jumped, so ending the
+# episode by a fall could pay. (It was not what made the jumps' Stage 2 collapse: round 16 of results/README.md
+# collapsed with it; the spotter's starting support was.) The allowance is a constant per environment and
+# iteration, so the gradient towards less force is that of eq. 9.
 def assist_allowance(ctx: RewardContext) -> np.ndarray:
     if ctx.assist_cap is None:
         return np.zeros(ctx.state.joint_pos.shape[0])
