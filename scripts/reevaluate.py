@@ -1,6 +1,6 @@
-"""Evaluate a run's kept checkpoints again, unassisted, at the run's evaluation command (as its periodic
-evaluations: `--eval-command`, else the skill's default), one JSON line per checkpoint: for runs whose periodic evaluations predate a fix of the
-evaluation (atlas jump, round 16 of results/README.md).
+"""Evaluate a run's kept checkpoints again, unassisted, at the command of its periodic evaluations, one JSON
+line per checkpoint: for runs whose periodic evaluations predate a fix of the evaluation (atlas jump, round 16
+of results/README.md).
 
     .venv/bin/python scripts/reevaluate.py runs/RUN --every 150 --first 600 [--last 2850] [--episodes 16]
 """
@@ -14,7 +14,6 @@ from pathlib import Path
 
 from spotter.evaluate import evaluate
 from spotter.train.checkpoint import load_policy
-from spotter.train.trainer import default_eval_command
 
 
 def kept_checkpoints(run: Path) -> list[tuple[int, Path]]:
@@ -34,9 +33,7 @@ def main() -> None:
         if iteration < args.first or iteration % args.every or (args.last is not None and iteration > args.last):
             continue
         policy = load_policy(str(path))
-        cfg = policy.config
-        command = tuple(cfg.eval_command) if cfg.eval_command else default_eval_command(cfg.skill, policy.robot)
-        result = evaluate(policy, policy.robot, policy.task, command, episodes=args.episodes)
+        result = evaluate(policy, policy.robot, policy.task, policy.eval_command(), episodes=args.episodes)
         keys = ("success_rate", "fall_rate", "flights_mean", "apex_rise_mean_m", "speed_mean", "speed_cmd")
         row = {"iteration": iteration, "env_steps": policy.infos.get("env_steps"), "wall_s": policy.infos.get("wall_s")}
         print(json.dumps(row | {k: result[k] for k in keys if k in result}), flush=True)

@@ -180,13 +180,13 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def cmd_eval(args: argparse.Namespace) -> int:
     from spotter.evaluate import evaluate
-    from spotter.train.trainer import default_eval_command, meets_target
+    from spotter.train.trainer import meets_target
 
     from spotter.train.checkpoint import load_policy
 
     policy = load_policy(args.run)
-    robot, task, cfg, infos = policy.robot, policy.task, policy.config, policy.infos
-    command = args.command or tuple(infos.get("eval_command") or default_eval_command(cfg.skill, robot))
+    robot, task, infos = policy.robot, policy.task, policy.infos
+    command = args.command or policy.eval_command()
     try:
         result = evaluate(
             policy,

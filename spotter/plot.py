@@ -110,11 +110,10 @@ def plot_run_torques(
     from spotter.files import atomic_write_text
     from spotter.torques import plot_torques, record_policy_torques, torque_averages
     from spotter.train.checkpoint import load_policy
-    from spotter.train.trainer import default_eval_command
 
     policy = load_policy(checkpoint or str(run))
     cfg = policy.config
-    command = tuple(command or policy.infos.get("eval_command") or default_eval_command(cfg.skill, policy.robot))
+    command = tuple(command or policy.eval_command())
     duration_s = duration_s or default_duration(policy.task)
     try:
         log = record_policy_torques(policy, policy.robot, policy.task, command, duration_s)

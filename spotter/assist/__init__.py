@@ -4,8 +4,8 @@
 F_i = level * beta * m g * tanh(a_i), applied every physics substep of the control step through
 `xfrc_applied` (as a force at the point: the torque about the body's centre of mass follows).
 `level` in [0, 1] is the curriculum's cap on the force itself (`cap="clamp"`: F_i = beta m g tanh(a_i) clipped
-to +-level beta m g per axis, so a force under the cap is the policy's own); `assisted` picks the environments that get
-help at all (the curriculum hands over by growing the unassisted share). In Stage 3 both are zero, so the
+to +-level beta m g per axis, so a force under the cap is the policy's own); `assisted` picks the environments
+that get help at all (the curriculum hands over by growing the unassisted share). In Stage 3 both are zero, so the
 forces are exactly zero.
 
 `PDAssistant` (the `--assist pd` ablation): no extra outputs; a scheduled, non-learned PD hold of torso height
@@ -54,11 +54,6 @@ class AssistState:
         """(N, 1, 1) factor: level where assisted, 0 elsewhere."""
         return (self.level * self.assisted)[:, None, None]
 
-    def largest_force(self, per_point: float) -> np.ndarray:
-        """(N,) the largest |F1| + |F2| the cap allows each environment [N], given one point's largest |F| at
-        level 1 (0 where unassisted)."""
-        return 2.0 * per_point * self.level * self.assisted
-
 
 def assist_points(env: "SpotterEnv", points: str) -> tuple[np.ndarray, np.ndarray]:
     """Body ids and site ids (two each) of the chosen assist points."""
@@ -104,10 +99,11 @@ class _PointAssistant:
         self.bodies, self.sites = assist_points(env, cfg.points)
         self.weight = env.robot.weight  # [N]
         self.bound = cfg.beta * self.weight
+        self.largest_point_force = self.bound  # [N] the largest |F| of one point at level 1
 
     def largest_force(self) -> np.ndarray:
         """(N,) the largest |F1| + |F2| [N] the current cap allows (0 where unassisted)."""
-        return self.state.largest_force(self.bound)
+        return 2.0 * self.largest_point_force * self.state.level * self.state.assisted
 
 
 class LearnedAssistant(_PointAssistant):
@@ -116,9 +112,7 @@ class LearnedAssistant(_PointAssistant):
     def __init__(self, cfg: AssistConfig, env: "SpotterEnv"):
         super().__init__(cfg, env)
         self.axis_bound = self.bound * np.array([cfg.horizontal_share, cfg.horizontal_share, 1.0])
-
-    def largest_force(self) -> np.ndarray:
-        return self.state.largest_force(float(np.linalg.norm(self.axis_bound)))
+        self.largest_point_force = float(np.linalg.norm(self.axis_bound))
 
     def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
         f = self.axis_bound * np.tanh(actions.reshape(-1, 2, 3))

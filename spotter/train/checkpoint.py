@@ -21,6 +21,12 @@ class LoadedPolicy:
     def __call__(self, obs):
         return self.model(obs)
 
+    def eval_command(self) -> tuple[float, ...]:
+        """The command of the run's periodic evaluations (recorded in the checkpoint), else the skill's default."""
+        from spotter.train.trainer import default_eval_command
+
+        return tuple(self.infos.get("eval_command") or default_eval_command(self.config.skill, self.robot))
+
 
 def checkpoint_path(path_text: str) -> Path:
     path = Path(path_text)
