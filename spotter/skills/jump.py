@@ -79,7 +79,7 @@ def spin_jump_task(robot: Robot, turn: float = math.pi, continuous: bool = False
     rewards = {
         "spin_tracking": RewardTerm("spin_tracking", 3.0, {"kernel": 4.0, "continuous": continuous}),
         "spin_rate": RewardTerm("spin_rate", 0.5, {"rate": turn / 0.3, "until_turned": not continuous}),
-        "jump_height": RewardTerm("jump_height", 1.0, {"kernel": 2.0}),
+        "jump_height": RewardTerm("jump_height", 1.0, {"kernel": 2.0, "until_turned": not continuous}),
         "tilt_rate": RewardTerm("tilt_rate", -0.05),
         **_common_terms(),
     }

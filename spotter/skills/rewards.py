@@ -173,11 +173,19 @@ def alive(ctx: RewardContext) -> np.ndarray:
 
 # not in the seed as such: the apex-rise error while airborne, a dense hint towards leaving the ground (the jump's
 # eq. 1, `jump_tracking`, pays only after the landing). Paid in every flight: paid only until the first flight was
-# complete, the rotation jump never found jumping (round 19 of results/README.md)
-def jump_height(ctx: RewardContext, kernel: float = 4.0) -> np.ndarray:
+# complete, the rotation jump never found jumping (round 19 of results/README.md). `until_turned` (the rotation
+# jumps): only until the commanded turn is done; paid in every flight, the robot hopped on after turning and
+# seldom stood the 2 s that success asks for (round 20)
+def jump_height(ctx: RewardContext, kernel: float = 4.0, until_turned: bool = False) -> np.ndarray:
     f = ctx.flight
     target = np.maximum(ctx.command[:, 0], 1e-3)
-    return np.exp(-kernel * ((f.rise - target) / target) ** 2) * f.airborne
+    short = _turn_short(ctx) if until_turned else True
+    return np.exp(-kernel * ((f.rise - target) / target) ** 2) * f.airborne * short
+
+
+def _turn_short(ctx: RewardContext) -> np.ndarray:
+    """Whether the yaw turned in the air is still short of the commanded turn (command column 1)."""
+    return ctx.flight.yaw_in_air * np.sign(ctx.command[:, 1]) < np.abs(ctx.command[:, 1])
 
 
 # eq. 1 for the jump: the command is the apex rise; paid on the ground after a flight, for as long as the robot
@@ -208,7 +216,7 @@ def spin_tracking(ctx: RewardContext, kernel: float = 4.0, continuous: bool = Fa
 def spin_rate(ctx: RewardContext, rate: float = 6.0, until_turned: bool = False) -> np.ndarray:
     f = ctx.flight
     direction = np.sign(ctx.command[:, 1])
-    short = (f.yaw_in_air * direction < np.abs(ctx.command[:, 1])) if until_turned else True
+    short = _turn_short(ctx) if until_turned else True
     return np.clip(ctx.state.yaw_rate * direction / rate, 0.0, 1.0) * f.airborne * short
 
 
