@@ -2,7 +2,10 @@
 line per checkpoint: for runs whose periodic evaluations predate a fix of the evaluation (atlas jump, round 16
 of results/README.md).
 
-    .venv/bin/python scripts/reevaluate.py runs/RUN --every 150 --first 600 [--last 2850] [--episodes 16]
+    .venv/bin/python scripts/reevaluate.py runs/RUN --every 150 --first 600 [--last 2850] [--episodes 16] [--seed 1]
+
+With a --seed other than `spotter eval`'s, it picks a checkpoint on other episodes than the ones `spotter eval`
+then reports on (kxr 180-degree spin jump, round 21).
 """
 
 from __future__ import annotations
@@ -28,13 +31,24 @@ def main() -> None:
     ap.add_argument("--first", type=int, default=0)
     ap.add_argument("--last", type=int, default=None)
     ap.add_argument("--episodes", type=int, default=16)
+    ap.add_argument("--seed", type=int, default=12345, help="evaluation seed (that of `spotter eval` by default)")
     args = ap.parse_args()
     for iteration, path in kept_checkpoints(args.run):
         if iteration < args.first or iteration % args.every or (args.last is not None and iteration > args.last):
             continue
         policy = load_policy(str(path))
-        result = evaluate(policy, policy.robot, policy.task, policy.eval_command(), episodes=args.episodes)
-        keys = ("success_rate", "fall_rate", "flights_mean", "apex_rise_mean_m", "speed_mean", "speed_cmd")
+        result = evaluate(
+            policy, policy.robot, policy.task, policy.eval_command(), episodes=args.episodes, seed=args.seed
+        )
+        keys = (
+            "success_rate",
+            "fall_rate",
+            "flights_mean",
+            "apex_rise_mean_m",
+            "landed_yaw_error_deg",
+            "speed_mean",
+            "speed_cmd",
+        )
         row = {"iteration": iteration, "env_steps": policy.infos.get("env_steps"), "wall_s": policy.infos.get("wall_s")}
         print(json.dumps(row | {k: result[k] for k in keys if k in result}), flush=True)
 
