@@ -63,7 +63,13 @@ def _train_config(args: argparse.Namespace):
         raise SpotterError(str(e)) from None
     held = [] if args.keep_held_joints else task.held_joint_names(robot.joint_names)
     cfg = TrainConfig(robot=args.robot, skill=args.skill, lock_joints=list(args.lock_joint) + held, seed=args.seed)
-    cfg.env = replace(cfg.env, num_envs=args.num_envs, nthread=args.threads, robustness=robustness_from_args(args))
+    cfg.env = replace(
+        cfg.env,
+        num_envs=args.num_envs,
+        nthread=args.threads,
+        robustness=robustness_from_args(args),
+        observe_heading=task.observe_heading,
+    )
     cfg.curriculum = replace(cfg.curriculum, mode=args.assist, threshold=args.threshold, **task.curriculum)
     fields = {f.name: f for f in dataclasses.fields(cfg.curriculum) if f.name not in ("mode", "statistic")}
     for name, value in args.curriculum:

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from spotter.errors import SpotterError
-from spotter.sim.policy_io import gait_clock, joint_targets, policy_observation, quat_to_euler
+from spotter.sim.policy_io import HeadingTracker, gait_clock, joint_targets, policy_observation, quat_to_euler
 
 METADATA_KEY = "spotter"
 
@@ -56,11 +56,21 @@ class PolicyRunner:
     def reset(self) -> None:
         self.last_action = np.zeros((1, len(self.action_index)))
         self.steps = 0  # control steps since reset (the gait clock's time, where the policy has one)
+        self.heading = HeadingTracker(1)  # the heading turned since reset, where the policy sees it
 
     def observation(self, gyro, imu_quat, joint_pos, joint_vel, command) -> np.ndarray:
         """(1, obs) float32 from one robot's signals: gyro (3) [rad/s], IMU w-x-y-z quaternion (4), joint
-        positions and velocities in `joint_names` order, the command in `command_names` order."""
-        roll_pitch = quat_to_euler(np.asarray(imu_quat, dtype=float)[None])[:, :2]
+        positions and velocities in `joint_names` order, the command in `command_names` order. Call it once per
+        control step (`act` does): where the policy sees its heading, it tracks the IMU's yaw from the reset on."""
+        euler = quat_to_euler(np.asarray(imu_quat, dtype=float)[None])
+        roll_pitch = euler[:, :2]
+        turned = None
+        if self.meta.get("observe_heading"):
+            if self.steps == 0:
+                self.heading.reset(np.arange(1), euler[:, 2])
+            else:
+                self.heading.update(euler[:, 2])
+            turned = self.heading.turned
         obs = policy_observation(
             np.asarray(gyro, dtype=float)[None],
             roll_pitch,
@@ -72,6 +82,7 @@ class PolicyRunner:
             self.command_scale,
             self.scales,
             clock=self._clock(),
+            heading_turned=turned,
         )
         return obs.astype(np.float32)
 

@@ -3,6 +3,7 @@ import pytest
 import torch
 
 from spotter.sim.env import EnvConfig, SpotterEnv
+from spotter.sim.policy_io import HeadingTracker
 from spotter.skills import make_task
 
 
@@ -146,3 +147,32 @@ def test_an_evaluation_shows_the_policy_its_command_as_training_did(robots, name
     np.testing.assert_allclose(
         evaluation.get_observations()["policy"].numpy(), train.get_observations()["policy"].numpy(), atol=1e-6
     )
+
+
+def test_heading_tracker_unwraps_the_yaw_across_pi():
+    h = HeadingTracker(2)
+    h.reset(np.arange(2), np.array([3.0, 0.0]))
+    h.update(np.array([-3.0, 0.5]))  # env 0 turned +0.283 rad through +-pi
+    h.update(np.array([-2.5, 0.2]))
+    np.testing.assert_allclose(h.turned, [2 * np.pi - 6.0 + 0.5, 0.2])
+    h.reset(np.array([1]), np.array([1.0]))
+    np.testing.assert_allclose(h.turned, [2 * np.pi - 5.5, 0.0])
+
+
+def test_rotation_jump_policy_sees_the_heading_it_turned(robots):
+    robot = robots["kxr"]
+    task = make_task("spin_jump", robot)
+    assert task.observe_heading and not make_task("walk", robot).observe_heading
+    plain = SpotterEnv(robot, task, EnvConfig(num_envs=2, seed=0))
+    env = SpotterEnv(robot, task, EnvConfig(num_envs=2, seed=0, observe_heading=True))
+    assert env.observation_layout()[-1][:2] == ("heading_turned", 1)
+    assert env.get_observations()["policy"].shape[1] == plain.get_observations()["policy"].shape[1] + 1
+    np.testing.assert_allclose(env.get_observations()["policy"][:, -1].numpy(), 0.0)
+    start = env.state.euler[:, 2].copy()
+    env.sim.qvel[:, 5] = 10.0  # spin the floating base about z (the feet's friction stops it soon)
+    for _ in range(3):
+        obs = env.step(torch.zeros(2, env.num_actions))[0]["policy"]
+    turned = env.state.euler[:, 2] - start
+    assert (turned > 0.02).all()
+    np.testing.assert_allclose(env.heading.turned, turned, atol=1e-9)
+    np.testing.assert_allclose(obs[:, -1].numpy(), turned / np.pi, atol=1e-6)

@@ -67,6 +67,31 @@ def test_runner_matches_the_training_observation(trained, robots):
     np.testing.assert_allclose(obs[0], env.get_observations()["policy"][0].numpy(), atol=1e-6)
 
 
+def test_runner_tracks_the_heading_as_the_rotation_jump_was_trained(tmp_path):
+    """A rotation jump's policy sees the heading it turned: the runner integrates it from the IMU the same way."""
+    import torch
+
+    from spotter.deploy import PolicyRunner
+    from spotter.train.checkpoint import load_policy
+
+    args = ["train", "--skill", "spin_jump", "--iterations", "1", "--num-envs", "4", "--eval-every", "0"]
+    assert main(args + ["--runs", str(tmp_path), "--name", "s"]) == 0
+    assert main(["export", str(tmp_path / "s")]) == 0
+    p = load_policy(str(tmp_path / "s"))
+    env = p.env
+    assert env.env_cfg.observe_heading and env.observation_layout()[-1][0] == "heading_turned"
+    runner = PolicyRunner(tmp_path / "s" / "policy.onnx")
+    assert runner.meta["observe_heading"]
+    env.sim.qvel[:, 5] = 10.0
+    for step in range(4):
+        s = env.state
+        obs = runner.observation(s.gyro[0], s.torso_quat[0], s.joint_pos[0], s.joint_vel[0], env.command[0])
+        np.testing.assert_allclose(obs[0], env.get_observations()["policy"][0].numpy(), atol=1e-6)
+        env.step(torch.zeros(1, env.num_actions))
+        runner.steps += 1
+    assert env.heading.turned[0] > 0.02
+
+
 def test_runner_works_without_pytorch(trained):
     code = f"""
 import sys

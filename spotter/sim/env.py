@@ -25,6 +25,7 @@ from spotter.robustness import Robustness, RobustnessConfig
 from spotter.sim.physics import BatchSim
 from spotter.sim.policy_io import (
     OBS_SCALES,
+    HeadingTracker,
     gait_clock,
     joint_targets,
     policy_layout,
@@ -47,6 +48,9 @@ class EnvConfig:
     obs_scales: dict = field(default_factory=lambda: dict(OBS_SCALES))
     robustness: RobustnessConfig = field(default_factory=RobustnessConfig)  # noise, pushes, randomisation
     velocity_filter_s: float = 0.2  # [s] time constant of the base velocity filter the tracking term reads
+    # the policy also sees the heading turned since the episode start (TaskConfig.observe_heading; `spotter train`
+    # copies the skill's choice here, so a run's checkpoints rebuild the observation they were trained with)
+    observe_heading: bool = False
 
 
 class SpotterEnv(VecEnv):
@@ -108,8 +112,10 @@ class SpotterEnv(VecEnv):
         self._filter_alpha = min(1.0, self.dt / max(self.env_cfg.velocity_filter_s, 1e-9))
         self.robust = Robustness(self.env_cfg.robustness, self)
         self.state: SimState
+        self.heading = HeadingTracker(n)
         self._reset_envs(np.arange(n))
         self.state = self._read()
+        self.heading.reset(np.arange(n), self.state.euler[:, 2])
         self._obs = self._observations()
 
     # ----- the VecEnv contract -----
@@ -119,6 +125,7 @@ class SpotterEnv(VecEnv):
     def reset(self) -> tuple[TensorDict, dict]:
         self._reset_envs(np.arange(self.num_envs))
         self.state = self._read()
+        self.heading.reset(np.arange(self.num_envs), self.state.euler[:, 2])
         self._obs = self._observations()
         return self._obs, {}
 
@@ -139,6 +146,7 @@ class SpotterEnv(VecEnv):
         self.prev_foot_contact = self.state.foot_contact
         diverged = self.sim.step(self.substeps)
         self.state = self._read()
+        self.heading.update(self.state.euler[:, 2])
         self.flight.update(self.state)
         self.feet.update(self.state)
         s = self.state
@@ -158,6 +166,7 @@ class SpotterEnv(VecEnv):
         if len(ids):
             self._reset_envs(ids)
             self.state = self._read()
+            self.heading.reset(ids, self.state.euler[ids, 2])
         self._resample_due_commands()
         self.episode_length_buf = torch.from_numpy(self.episode_step.copy())
         self._obs = self._observations()
@@ -270,6 +279,7 @@ class SpotterEnv(VecEnv):
             self.command_scale,
             self.env_cfg.obs_scales,
             clock=self._clock(),
+            heading_turned=self.heading.turned if self.env_cfg.observe_heading else None,
         )
         leg = self.scale.leg_length
         critic = np.concatenate(
@@ -324,6 +334,7 @@ class SpotterEnv(VecEnv):
             len(self.task.command_names),
             self.env_cfg.obs_scales,
             gait_clock=self.task.gait_period_s is not None,
+            heading=self.env_cfg.observe_heading,
         )
 
     def close(self) -> None:

@@ -20,17 +20,23 @@ def policy_layout(
     num_commands: int,
     scales: dict[str, float] = OBS_SCALES,
     gait_clock: bool = False,
+    heading: bool = False,
 ) -> list[tuple[str, int, float]]:
     """(name, size, scale) of each block of the policy observation, in order."""
     clock = [("gait_clock_sin_cos", 2, 1.0)] if gait_clock else []
-    return [
-        ("gyro", 3, scales["gyro"]),
-        ("roll_pitch", 2, 1.0),
-        ("joint_pos_minus_home", num_joints, 1.0),
-        ("joint_vel", num_joints, scales["joint_vel"]),
-        ("last_action", num_actions, 1.0),
-        ("command_over_range", num_commands, 1.0),
-    ] + clock
+    turned = [("heading_turned", 1, 1.0 / np.pi)] if heading else []
+    return (
+        [
+            ("gyro", 3, scales["gyro"]),
+            ("roll_pitch", 2, 1.0),
+            ("joint_pos_minus_home", num_joints, 1.0),
+            ("joint_vel", num_joints, scales["joint_vel"]),
+            ("last_action", num_actions, 1.0),
+            ("command_over_range", num_commands, 1.0),
+        ]
+        + clock
+        + turned
+    )
 
 
 def gait_clock(time_s: np.ndarray, period_s: float) -> np.ndarray:
@@ -50,9 +56,11 @@ def policy_observation(
     command_scale: np.ndarray,
     scales: dict[str, float] = OBS_SCALES,
     clock: np.ndarray | None = None,
+    heading_turned: np.ndarray | None = None,
 ) -> np.ndarray:
     """(N, obs) from (N, 3) torso gyro [rad/s], (N, 2) roll and pitch [rad], (N, nu) joint positions [rad] and
-    velocities [rad/s], the home pose, (N, na) last actions and (N, nc) commands."""
+    velocities [rad/s], the home pose, (N, na) last actions and (N, nc) commands; where the policy has them, the
+    (N, 2) gait clock and the (N,) heading turned since the episode start [rad]."""
     return np.concatenate(
         [
             gyro * scales["gyro"],
@@ -62,9 +70,27 @@ def policy_observation(
             last_action,
             command / command_scale,
         ]
-        + ([clock] if clock is not None else []),
+        + ([clock] if clock is not None else [])
+        + ([heading_turned[:, None] / np.pi] if heading_turned is not None else []),
         axis=1,
     )
+
+
+class HeadingTracker:
+    """The heading turned since a reset [rad], unwrapped from the IMU's yaw one control step at a time (a turn of
+    more than pi between two steps would alias; a rotation jump turns about 0.4 rad a step)."""
+
+    def __init__(self, num: int):
+        self.turned = np.zeros(num)
+        self.last_yaw = np.zeros(num)
+
+    def reset(self, ids: np.ndarray, yaw: np.ndarray) -> None:
+        self.turned[ids] = 0.0
+        self.last_yaw[ids] = yaw
+
+    def update(self, yaw: np.ndarray) -> None:
+        self.turned += np.angle(np.exp(1j * (yaw - self.last_yaw)))  # the step wrapped to (-pi, pi]
+        self.last_yaw = np.array(yaw, dtype=float)
 
 
 def quat_to_euler(q: np.ndarray) -> np.ndarray:

@@ -55,6 +55,11 @@ class TaskConfig:
     # the air): the jumps' eq. 1 pays after a landing by the flights' apex or turn, history the joint state does
     # not show, so without it the value cannot tell what a fall after the landing costs
     critic_flight_state: bool = False
+    # the policy also sees the heading turned since the episode start (the IMU's yaw, unwrapped): a rotation jump's
+    # robot otherwise cannot tell standing before its turn from standing after it, so it hopped on after turning
+    # and could not correct a short turn (rounds 20 and 21 of results/README.md). Recorded per run as
+    # `EnvConfig.observe_heading`, so checkpoints from before keep their observation
+    observe_heading: bool = False
 
     def with_weights(self, weights: dict[str, float]) -> "TaskConfig":
         """A copy with some reward weights replaced (ablations: `spotter train --reward step_air_time=0`)."""

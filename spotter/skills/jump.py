@@ -98,6 +98,7 @@ def spin_jump_task(robot: Robot, turn: float = math.pi, continuous: bool = False
         assist_init_support=SPIN_INIT_SUPPORT,
         curriculum=dict(SPIN_CURRICULUM),
         critic_flight_state=True,
+        observe_heading=True,
         standing_fraction=0.0,
         action_joints=WHOLE_BODY,
         held_joints=HELD,
