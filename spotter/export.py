@@ -44,7 +44,7 @@ def policy_metadata(p: LoadedPolicy) -> dict:
         "command_high": list(task.command_high),
         "control_dt": env.dt,
         "gait_period_s": task.gait_period_s,
-        "observe_heading": env.env_cfg.observe_heading,
+        "observe_heading": env.task.observe_heading,
         "episode_length_s": task.episode_length_s,
         "physics_dt": float(robot.model.opt.timestep),
         "substeps": robot.config.substeps,

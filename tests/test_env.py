@@ -163,8 +163,8 @@ def test_rotation_jump_policy_sees_the_heading_it_turned(robots):
     robot = robots["kxr"]
     task = make_task("spin_jump", robot)
     assert task.observe_heading and not make_task("walk", robot).observe_heading
-    plain = SpotterEnv(robot, task, EnvConfig(num_envs=2, seed=0))
-    env = SpotterEnv(robot, task, EnvConfig(num_envs=2, seed=0, observe_heading=True))
+    plain = SpotterEnv(robot, task, EnvConfig(num_envs=2, seed=0, observe_heading=False))
+    env = SpotterEnv(robot, task, EnvConfig(num_envs=2, seed=0))  # the skill's choice
     assert env.observation_layout()[-1][:2] == ("heading_turned", 1)
     assert env.get_observations()["policy"].shape[1] == plain.get_observations()["policy"].shape[1] + 1
     np.testing.assert_allclose(env.get_observations()["policy"][:, -1].numpy(), 0.0)

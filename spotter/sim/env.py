@@ -48,9 +48,9 @@ class EnvConfig:
     obs_scales: dict = field(default_factory=lambda: dict(OBS_SCALES))
     robustness: RobustnessConfig = field(default_factory=RobustnessConfig)  # noise, pushes, randomisation
     velocity_filter_s: float = 0.2  # [s] time constant of the base velocity filter the tracking term reads
-    # the policy also sees the heading turned since the episode start (TaskConfig.observe_heading; `spotter train`
-    # copies the skill's choice here, so a run's checkpoints rebuild the observation they were trained with)
-    observe_heading: bool = False
+    # the policy also sees the heading turned since the episode start. None: the skill's choice
+    # (TaskConfig.observe_heading); a run records the value it trained with, so its checkpoints rebuild that
+    observe_heading: bool | None = None
 
 
 class SpotterEnv(VecEnv):
@@ -64,7 +64,10 @@ class SpotterEnv(VecEnv):
         assist: AssistConfig | None = None,
         device: str = "cpu",
     ):
-        self.robot, self.task, self.env_cfg = robot, task, cfg or EnvConfig()
+        cfg = cfg or EnvConfig()
+        if cfg.observe_heading is not None:
+            task = replace(task, observe_heading=cfg.observe_heading)
+        self.robot, self.task, self.env_cfg = robot, task, cfg
         self.cfg = {"robot": robot.name, "task": task.name, "env": asdict(self.env_cfg)}
         self.device = device
         self.num_envs = self.env_cfg.num_envs
@@ -279,7 +282,7 @@ class SpotterEnv(VecEnv):
             self.command_scale,
             self.env_cfg.obs_scales,
             clock=self._clock(),
-            heading_turned=self.heading.turned if self.env_cfg.observe_heading else None,
+            heading_turned=self.heading.turned if self.task.observe_heading else None,
         )
         leg = self.scale.leg_length
         critic = np.concatenate(
@@ -334,7 +337,7 @@ class SpotterEnv(VecEnv):
             len(self.task.command_names),
             self.env_cfg.obs_scales,
             gait_clock=self.task.gait_period_s is not None,
-            heading=self.env_cfg.observe_heading,
+            heading=self.task.observe_heading,
         )
 
     def close(self) -> None:

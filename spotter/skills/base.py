@@ -57,8 +57,8 @@ class TaskConfig:
     critic_flight_state: bool = False
     # the policy also sees the heading turned since the episode start (the IMU's yaw, unwrapped): a rotation jump's
     # robot otherwise cannot tell standing before its turn from standing after it, so it hopped on after turning
-    # and could not correct a short turn (rounds 20 and 21 of results/README.md). Recorded per run as
-    # `EnvConfig.observe_heading`, so checkpoints from before keep their observation
+    # and could not correct a short turn (rounds 20 and 21 of results/README.md). `EnvConfig.observe_heading`
+    # overrides it; runs record it there, so their checkpoints rebuild the observation they were trained with
     observe_heading: bool = False
 
     def with_weights(self, weights: dict[str, float]) -> "TaskConfig":

@@ -78,6 +78,7 @@ class TrainConfig:
         d = dict(d)
         env = dict(d["env"])
         env["robustness"] = RobustnessConfig.from_dict(env.get("robustness"))
+        env.setdefault("observe_heading", False)  # runs from before the heading observation did not see it
         d["env"] = EnvConfig(**env)
         d["assist"] = AssistConfig(**d["assist"])
         d["curriculum"] = CurriculumConfig(**d["curriculum"])
