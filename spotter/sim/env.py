@@ -115,10 +115,11 @@ class SpotterEnv(VecEnv):
         self._filter_alpha = min(1.0, self.dt / max(self.env_cfg.velocity_filter_s, 1e-9))
         self.robust = Robustness(self.env_cfg.robustness, self)
         self.state: SimState
-        self.heading = HeadingTracker(n)
+        # the heading turned since the episode start, tracked only where the policy sees it
+        self.heading = HeadingTracker(n) if self.task.observe_heading else None
         self._reset_envs(np.arange(n))
         self.state = self._read()
-        self.heading.reset(np.arange(n), self.state.euler[:, 2])
+        self._reset_heading(np.arange(n))
         self._obs = self._observations()
 
     # ----- the VecEnv contract -----
@@ -128,7 +129,7 @@ class SpotterEnv(VecEnv):
     def reset(self) -> tuple[TensorDict, dict]:
         self._reset_envs(np.arange(self.num_envs))
         self.state = self._read()
-        self.heading.reset(np.arange(self.num_envs), self.state.euler[:, 2])
+        self._reset_heading(np.arange(self.num_envs))
         self._obs = self._observations()
         return self._obs, {}
 
@@ -149,7 +150,8 @@ class SpotterEnv(VecEnv):
         self.prev_foot_contact = self.state.foot_contact
         diverged = self.sim.step(self.substeps)
         self.state = self._read()
-        self.heading.update(self.state.euler[:, 2])
+        if self.heading is not None:
+            self.heading.update(self.state.euler[:, 2])
         self.flight.update(self.state)
         self.feet.update(self.state)
         s = self.state
@@ -169,7 +171,7 @@ class SpotterEnv(VecEnv):
         if len(ids):
             self._reset_envs(ids)
             self.state = self._read()
-            self.heading.reset(ids, self.state.euler[ids, 2])
+            self._reset_heading(ids)
         self._resample_due_commands()
         self.episode_length_buf = torch.from_numpy(self.episode_step.copy())
         self._obs = self._observations()
@@ -246,6 +248,11 @@ class SpotterEnv(VecEnv):
             v[ids] = 0.0
         self._sample_commands(ids)
 
+    def _reset_heading(self, ids: np.ndarray) -> None:
+        """Start the heading of the environments just reset from their current yaw (after the state was read)."""
+        if self.heading is not None:
+            self.heading.reset(ids, self.state.euler[ids, 2])
+
     def _sample_commands(self, ids: np.ndarray) -> None:
         draws = self.rng.random((len(ids), self.command.shape[1] + 1))
         cmd = self._command_low + draws[:, 1:] * self._command_span
@@ -282,7 +289,7 @@ class SpotterEnv(VecEnv):
             self.command_scale,
             self.env_cfg.obs_scales,
             clock=self._clock(),
-            heading_turned=self.heading.turned if self.task.observe_heading else None,
+            heading_turned=None if self.heading is None else self.heading.turned,
         )
         leg = self.scale.leg_length
         critic = np.concatenate(
