@@ -32,6 +32,13 @@ def _fraction(text: str) -> float:
     return value
 
 
+def _share(text: str) -> float:
+    value = float(text)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be between 0 and 1, got {text}")
+    return value
+
+
 def _command(text: str) -> tuple[float, ...]:
     try:
         return tuple(float(x) for x in text.split(","))
@@ -79,7 +86,14 @@ def _train_config(args: argparse.Namespace):
         if value < 0 or (kind is int and value != int(value)):
             raise SpotterError(f"curriculum setting {name} needs a {'whole ' if kind is int else ''}number >= 0")
         cfg.curriculum = replace(cfg.curriculum, **{name: kind(value)})
-    cfg.assist = replace(cfg.assist, mode=args.assist, points=args.assist_points, beta=args.beta, cap=args.assist_cap)
+    cfg.assist = replace(
+        cfg.assist,
+        mode=args.assist,
+        points=args.assist_points,
+        beta=args.beta,
+        cap=args.assist_cap,
+        horizontal_share=args.assist_horizontal,
+    )
     if args.iterations is None and args.steps is None and args.minutes is None:
         args.minutes = 30.0
     cfg.max_iterations = args.iterations
@@ -312,6 +326,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="how the curriculum's cap limits the learned force: scale every force by it, or clamp each axis to it",
     )
     p.add_argument("--beta", type=_positive(float), default=0.5, help="each force bounded by beta m g")
+    p.add_argument(
+        "--assist-horizontal",
+        type=_share,
+        default=0.3,
+        help="bound of each force's horizontal components as a share of beta m g (default 0.3; 0: the spotter only "
+        "lifts and cannot push the robot along)",
+    )
     p.add_argument(
         "--assist-init-support",
         type=float,
