@@ -59,6 +59,14 @@ def test_handover_share_and_horizontal_bound(robots):
     np.testing.assert_allclose(f[2, 0], [0.3 * bound, 0.3 * bound, bound], rtol=1e-3)
 
 
+def test_a_lifting_only_spotter_has_no_horizontal_force(robots):
+    env = assisted_env(robots["kxr"], n=2, horizontal_share=0.0)
+    env.step(torch.full((2, env.num_actions), -50.0))
+    f = env.assist_force
+    assert np.all(f[..., :2] == 0.0)
+    np.testing.assert_allclose(f[..., 2], -0.5 * robots["kxr"].weight, rtol=1e-3)
+
+
 def test_clamped_cap_leaves_forces_under_it_alone(robots):
     env = assisted_env(robots["kxr"], n=2, cap="clamp")
     env.apply_curriculum(level=0.5, unassisted_share=0.0, penalty=1.0)
@@ -173,6 +181,7 @@ def test_plain_ppo_eval_and_plot(tmp_path, capsys):
     [
         ["train", "--num-envs", "0"],
         ["train", "--threshold", "1.5"],
+        ["train", "--assist-horizontal", "1.5"],
         ["train", "--robot", "nobody", "--iterations", "1"],
         ["train", "--skill", "fly", "--iterations", "1"],
         ["eval", "/no/such/run"],

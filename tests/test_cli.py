@@ -75,6 +75,9 @@ def test_curriculum_settings_reach_the_run_config():
     args = build_parser().parse_args(["train", "--assist-init-support", "0", "--init-std", "0.2", "--iterations", "1"])
     cfg = _train_config(args)
     assert cfg.ppo.assist_init_support == 0.0 and cfg.ppo.init_std == 0.2
+    assert cfg.assist.horizontal_share == 0.3  # the default
+    cfg = _train_config(build_parser().parse_args(["train", "--assist-horizontal", "0", "--iterations", "1"]))
+    assert cfg.assist.horizontal_share == 0.0
 
 
 def test_bench_json_keys(capsys):
