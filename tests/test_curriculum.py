@@ -62,6 +62,18 @@ def test_stage2_schedule_penalty_level_handover():
     assert abs(c.s.level - 0.1) < 1e-9 and abs(c.s.penalty - 4.0) < 1e-9
 
 
+def test_an_unassisted_share_from_the_start_grows_from_there():
+    from dataclasses import replace
+
+    c = Curriculum(replace(CFG, unassisted_start=0.4))
+    assert c.s.unassisted_share == 0.4
+    for _ in range(3):
+        c.update(stats())
+    assert c.stage == 2 and c.s.unassisted_share == 0.4
+    c.update(stats(unassisted=0.0))  # 1 of 4 ramp iterations: a quarter of the way from 0.4 to 0.8
+    assert abs(c.s.unassisted_share - (0.4 + 0.25 * 0.4)) < 1e-9
+
+
 def test_stage3_needs_each_force_low_and_unassisted_survival():
     c = Curriculum(CFG)
     for _ in range(3):

@@ -36,6 +36,9 @@ class CurriculumConfig:
     ramp_iterations: int = 300  # Stage-2 schedule length
     level_floor: float = 0.1  # the cap at the end of the ramp (0.1 x beta x m g per force)
     handover_max: float = 0.75  # unassisted share of environments at the end of the ramp
+    # unassisted share from the start (Stage 1): those environments keep showing the policy, which does not know
+    # which kind it is in, what its behaviour does without help; the Stage-2 ramp grows the share from here
+    unassisted_start: float = 0.0
     threshold: float = 0.10  # each force's statistic over m g, to switch to Stage 3 (the seed's 10 %)
     statistic: str = "mean"  # mean | p90 over the iteration's assisted steps
     stage3_survival: float = 0.6  # unassisted episodes without a fall, to switch to Stage 3
@@ -76,6 +79,7 @@ class Curriculum:
             self.s.stage, self.s.level, self.s.penalty = 3, 0.0, 0.0
         else:
             self.s.penalty = cfg.stage1_penalty if cfg.mode == "learned" else 0.0
+            self.s.unassisted_share = cfg.unassisted_start if cfg.mode == "learned" else 0.0
 
     @property
     def stage(self) -> int:
@@ -107,7 +111,7 @@ class Curriculum:
         progress = min(1.0, in_stage / max(1, c.ramp_iterations))
         s.penalty = c.stage1_penalty + progress * (c.penalty_max - c.stage1_penalty)
         s.level = 1.0 - progress * (1.0 - c.level_floor)
-        s.unassisted_share = progress * c.handover_max
+        s.unassisted_share = c.unassisted_start + progress * max(0.0, c.handover_max - c.unassisted_start)
         low = max(stats.assist) < c.threshold
         survives = stats.unassisted_survival is not None and stats.unassisted_survival >= c.stage3_survival
         skilled = stats.unassisted_tracking is not None and stats.unassisted_tracking >= c.stage3_tracking
