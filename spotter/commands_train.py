@@ -312,7 +312,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         default="learned",
         help="learned assistive force (default), a scheduled PD hold, or none (plain PPO)",
     )
-    p.add_argument("--assist-points", choices=["shoulders", "hands", "pelvis_torso"], default="shoulders")
+    p.add_argument(
+        "--assist-points",
+        choices=["shoulders", "hands", "pelvis_torso", "com"],
+        default="shoulders",
+        help="where the two forces act (default shoulders; com: on the pelvis at the home centre of mass's height)",
+    )
     p.add_argument(
         "--threshold",
         type=_fraction,

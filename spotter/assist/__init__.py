@@ -29,7 +29,9 @@ if TYPE_CHECKING:
 class AssistConfig:
     mode: str = "learned"  # learned | pd | none
     beta: float = 0.5  # each force is bounded by beta * m g
-    points: str = "shoulders"  # shoulders (the robot's default points) | hands | pelvis_torso
+    # shoulders (the robot's default points) | hands | pelvis_torso | com (on the pelvis at the home centre of mass's
+    # height: body-weight support without a righting moment)
+    points: str = "shoulders"
     # horizontal components are bounded by this share of the bound: the spotter holds the robot up and rights
     # it, but cannot carry it along (a fully 3-D assistant propelled METHOD.md's prototype, "walking" suspended)
     horizontal_share: float = 0.3
@@ -65,6 +67,11 @@ def assist_points(env: "SpotterEnv", points: str) -> tuple[np.ndarray, np.ndarra
 
         sites = [mujoco.mj_name2id(r.model, mujoco.mjtObj.mjOBJ_SITE, f"hand_{s}") for s in ("left", "right")]
         return np.array(r.hand_bodies), np.array(sites)
+    if points == "com":
+        import mujoco
+
+        sites = [mujoco.mj_name2id(r.model, mujoco.mjtObj.mjOBJ_SITE, f"assist_com_{s}") for s in ("left", "right")]
+        return np.array([r.pelvis_body, r.pelvis_body]), np.array(sites)
     if points == "pelvis_torso":
         import mujoco
 
