@@ -40,6 +40,29 @@ def test_full_weight_holds_the_robot_up_in_the_air(robots):
     assert xf[2] == pytest.approx(robot.weight, rel=1e-3)
 
 
+def test_com_points_sit_at_the_centre_of_mass_and_hold_the_robot(robots):
+    import mujoco
+
+    robot = robots["kxr"]
+    env = assisted_env(robot, n=1, points="com")
+    assert env.assistant.bodies.tolist() == [robot.pelvis_body] * 2
+    data = mujoco.MjData(robot.model)
+    data.qpos[:] = robot.qpos_home
+    mujoco.mj_forward(robot.model, data)
+    points = data.site_xpos[env.assistant.sites]
+    np.testing.assert_allclose(points[:, 2], data.subtree_com[1, 2], atol=1e-9)
+    np.testing.assert_allclose(points.mean(axis=0)[:2], data.subtree_com[1, :2], atol=1e-9)
+    env.sim.qpos[:, 2] += 0.05
+    env.sim.forward()
+    env.state = env._read()
+    action = torch.zeros(1, env.num_actions)
+    action[:, env.num_joint_actions + 2] = action[:, env.num_joint_actions + 5] = 50.0
+    z0 = env.sim.qpos[0, 2].copy()
+    for _ in range(10):
+        env.step(action)
+    assert abs(env.sim.qpos[0, 2] - z0) < 0.01
+
+
 def test_stage3_forces_exactly_zero(robots):
     env = assisted_env(robots["kxr"], n=3)
     env.apply_curriculum(level=0.0, unassisted_share=1.0, penalty=0.0)
