@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
+import signal
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -192,10 +194,36 @@ def cmd_train(args: argparse.Namespace) -> int:
             raise SpotterError(f"run folder {run_dir} exists; use --resume {run_dir} or another --name")
         trainer = Trainer(cfg, run_dir)
         print(f"run folder: {run_dir}")
-    summary = trainer.train()
+    with _stop_on_signals(trainer):
+        summary = trainer.train()
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
     print(json.dumps({k: v for k, v in summary.items() if k != "final_eval"}, default=str))
+    if summary["stopped_early"]:
+        print(f"stopped at iteration {summary['iterations']}; continue with: spotter train --resume {run_dir}")
+        return 130
     return 0
+
+
+@contextlib.contextmanager
+def _stop_on_signals(trainer):
+    """Ctrl-C or SIGTERM: the trainer finishes its iteration and checkpoints; a second Ctrl-C aborts at once."""
+
+    def stop(signum, frame):
+        trainer.request_stop()
+        print("stopping after this iteration (Ctrl-C again to abort at once)", flush=True)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():  # handlers can only be set from the main thread
+        yield
+        return
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def cmd_eval(args: argparse.Namespace) -> int:

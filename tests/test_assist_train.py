@@ -162,6 +162,30 @@ def test_every_evaluated_iteration_keeps_its_checkpoint(tmp_path):
     assert sorted(p.name for p in (run / "checkpoints").glob("model_*.pt")) == ["model_2.pt", "model_3.pt"]
 
 
+def test_sigterm_stops_after_the_iteration_with_a_checkpoint(tmp_path, monkeypatch, capsys):
+    import os
+    import signal
+
+    from spotter.train.trainer import Trainer
+
+    log_iteration = Trainer._log_iteration
+
+    def log_and_signal(self, *args):
+        if self.iteration == 2:
+            os.kill(os.getpid(), signal.SIGTERM)  # as `kill` or a cluster's scheduler would
+        return log_iteration(self, *args)
+
+    monkeypatch.setattr(Trainer, "_log_iteration", log_and_signal)
+    code = main(["train", "--iterations", "50", "--num-envs", "4", "--eval-every", "0", "--runs", str(tmp_path)])
+    assert code == 130
+    run = next(tmp_path.iterdir())
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["stopped_early"] and summary["iterations"] == 2
+    assert torch.load(run / "checkpoints" / "latest.pt", weights_only=False)["iter"] == 2
+    assert "spotter train --resume" in capsys.readouterr().out
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the handlers are put back
+
+
 def test_two_iteration_training_run_and_resume_keeps_stage(tmp_path):
     run = _train(tmp_path, "r", 2)
     for item in ("config.json", "metrics.jsonl", "evals.jsonl", "summary.json", "checkpoints/latest.pt"):

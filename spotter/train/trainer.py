@@ -255,6 +255,7 @@ class Trainer:
         from torch.utils.tensorboard import SummaryWriter
 
         self.cfg, self.run_dir, self.quiet = cfg, Path(run_dir), quiet
+        self.stop_requested = False  # set by `request_stop` (Ctrl-C, SIGTERM): stop after the current iteration
         torch.manual_seed(cfg.seed)
         torch.set_num_threads(1)  # the simulation's threads have the cores; small MLPs gain nothing from more
         np.random.seed(cfg.seed)
@@ -353,7 +354,7 @@ class Trainer:
         alg.train_mode()
         metrics_file = open(self.run_dir / "metrics.jsonl", "a")
         try:
-            while not self._budget_done():
+            while not self._budget_done() and not self.stop_requested:
                 t0 = time.perf_counter()
                 stats = StatsCollector(env)
                 logs: dict[str, list[float]] = {}
@@ -393,10 +394,12 @@ class Trainer:
         finally:
             metrics_file.close()
         self.save(tag=str(self.iteration))
-        final = self.periodic_eval() if cfg.eval_every else None
+        # a stopped run exits promptly: no final evaluation (`spotter eval` gives one, `--resume` continues)
+        final = self.periodic_eval() if cfg.eval_every and not self.stop_requested else None
         self.save()
         self.writer.close()
         return {
+            "stopped_early": self.stop_requested,
             "iterations": self.iteration,
             "env_steps": self.env_steps,
             "wall_s": self.wall_s,
@@ -405,6 +408,10 @@ class Trainer:
             "first_success": self.first_success,
             "final_eval": final,
         }
+
+    def request_stop(self) -> None:
+        """Finish the current iteration, then checkpoint and return from `train` (safe from a signal handler)."""
+        self.stop_requested = True
 
     def policy_fn(self):
         policy = self.runner.alg.get_policy()
