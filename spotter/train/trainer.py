@@ -486,11 +486,12 @@ class Trainer:
         done = self._progress_fraction()
         eta = self.wall_s * (1 - done) / done if done > 0 else float("nan")
         ep_len = scalars.get("Episode/length_s")
+        ep_text = f"{ep_len:.1f} s" if ep_len is not None else "- (none ended)"
         self._print(
             f"it {self.iteration:5d} | stage {cur.stage} | assist {st.assist[0]:.2f}+{st.assist[1]:.2f} mg "
             f"(cap {cur.level:.2f}, unassisted {cur.unassisted_share:.0%}, k_T {cur.penalty:.2f}) | "
             f"reward {scalars['Train/mean_step_reward']:.4f} | "
-            f"ep {ep_len if ep_len is not None else float('nan'):.1f} s | {steps_per_iter / iter_s:,.0f} steps/s | "
+            f"ep {ep_text} | {steps_per_iter / iter_s:,.0f} steps/s | "
             f"{self.env_steps / 1e6:.2f} M | "
             f"{_fmt_time(self.wall_s)} | ETA {_fmt_time(eta) if eta == eta else '?'}"
         )
