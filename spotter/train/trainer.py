@@ -24,6 +24,7 @@ from spotter.assist import AssistConfig
 from spotter.assist.curriculum import Curriculum, CurriculumConfig, IterationStats
 from spotter.errors import SpotterError
 from spotter.evaluate import evaluate, summary_line
+from spotter.files import atomic_write_text
 from spotter.robots import Robot, load_robot
 from spotter.robustness import RobustnessConfig
 from spotter.sim.env import EnvConfig, SpotterEnv
@@ -245,6 +246,18 @@ def _atomic_torch_save(obj: dict, path: Path) -> None:
     os.replace(tmp, path)
 
 
+def _drop_rows_after(path: Path, iteration: int) -> int:
+    """Remove the JSON lines of iterations after `iteration` (a run that died after its last checkpoint redoes
+    them on resume, so they would appear twice); returns how many went."""
+    if not path.is_file():
+        return 0
+    lines = path.read_text().splitlines()
+    kept = [line for line in lines if line.strip() and json.loads(line).get("iteration", 0) <= iteration]
+    if len(kept) < len(lines):
+        atomic_write_text(path, "".join(line + "\n" for line in kept))
+    return len(lines) - len(kept)
+
+
 def _fmt_time(seconds: float) -> str:
     seconds = int(max(0, seconds))
     return f"{seconds // 3600}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
@@ -318,6 +331,8 @@ class Trainer:
         self.runner.alg.load(data, None, True)
         infos = data["infos"]
         self.iteration = int(data["iter"])
+        for log in ("metrics.jsonl", "evals.jsonl"):
+            _drop_rows_after(self.run_dir / log, self.iteration)
         self.curriculum.load_state_dict(infos["curriculum"])
         self.env_steps, self.wall_s = int(infos["env_steps"]), float(infos["wall_s"])
         self.first_success = infos.get("first_success")
