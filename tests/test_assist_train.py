@@ -205,7 +205,7 @@ def test_two_iteration_training_run_and_resume_keeps_stage(tmp_path):
     cur["stage"], cur["stage_start"], cur["level"] = 2, 2, 0.7  # as if Stage 2 had begun
     torch.save(data, run / "checkpoints" / "latest.pt")
     with open(run / "metrics.jsonl", "a") as f:  # as if the run had died after iterating past its checkpoint
-        f.write(json.dumps({"iteration": 3, "died": True}) + "\n")
+        f.write(json.dumps({"iteration": 3, "died": True}) + "\n" + '{"iteration": 4, "cut sh')
     assert main(["train", "--resume", str(run), "--iterations", "3"]) == 0
     rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
     assert [r["iteration"] for r in rows] == [1, 2, 3] and "died" not in rows[-1]

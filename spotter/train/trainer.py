@@ -252,7 +252,14 @@ def _drop_rows_after(path: Path, iteration: int) -> int:
     if not path.is_file():
         return 0
     lines = path.read_text().splitlines()
-    kept = [line for line in lines if line.strip() and json.loads(line).get("iteration", 0) <= iteration]
+
+    def keep(line: str) -> bool:
+        try:
+            return json.loads(line).get("iteration", 0) <= iteration
+        except json.JSONDecodeError:  # a line cut short when the run died
+            return False
+
+    kept = [line for line in lines if line.strip() and keep(line)]
     if len(kept) < len(lines):
         atomic_write_text(path, "".join(line + "\n" for line in kept))
     return len(lines) - len(kept)
