@@ -41,6 +41,16 @@ def _share(text: str) -> float:
     return value
 
 
+def _tilt_range(text: str) -> tuple[float, float]:
+    try:
+        start, full = (float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"two comma-separated angles in degrees, e.g. 15,35; got {text!r}") from None
+    if not 0.0 <= start < full <= 90.0:
+        raise argparse.ArgumentTypeError(f"needs 0 <= START < FULL <= 90 degrees, got {text}")
+    return (start, full)
+
+
 def _command(text: str) -> tuple[float, ...]:
     try:
         return tuple(float(x) for x in text.split(","))
@@ -95,6 +105,7 @@ def _train_config(args: argparse.Namespace):
         beta=args.beta,
         cap=args.assist_cap,
         horizontal_share=args.assist_horizontal,
+        catch_tilt_deg=args.assist_catch,
     )
     if args.iterations is None and args.steps is None and args.minutes is None:
         args.minutes = 30.0
@@ -365,6 +376,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=0.3,
         help="bound of each force's horizontal components as a share of beta m g (default 0.3; 0: the spotter only "
         "lifts and cannot push the robot along)",
+    )
+    p.add_argument(
+        "--assist-catch",
+        type=_tilt_range,
+        metavar="START,FULL",
+        help="the spotter only catches: no help while the torso tilts under START degrees, full help from FULL "
+        "(the fall is at 60), e.g. 15,35; default: help at any tilt",
     )
     p.add_argument(
         "--assist-init-support",

@@ -38,6 +38,10 @@ class AssistConfig:
     # how the curriculum's level caps the force: "scale" multiplies every force by it, "clamp" clips each axis to
     # level x its bound (forces under the cap are left as the policy asks)
     cap: str = "scale"
+    # the spotter as a catcher, not a harness: (start, full) torso tilts [deg]. The learned force is scaled by 0
+    # while the torso tilts less than `start`, rising linearly to 1 at `full` (the fall is at 60 deg), so the
+    # nominal motion gets no help and only a fall in the making is caught. None: help at any tilt
+    catch_tilt_deg: tuple[float, float] | None = None
     # pd mode: lift per point = m g / 2 * gain * height error / (10 % of the home torso height), and a push back
     # over the hips of m g / 2 * tilt gain * (horizontal part of the torso's z axis)
     pd_height_gain: float = 1.0
@@ -128,8 +132,17 @@ class LearnedAssistant(_PointAssistant):
             f = np.clip(f, -limit, limit) * self.state.assisted[:, None, None]
         else:
             f *= self.state.gain()
+        if self.cfg.catch_tilt_deg is not None:
+            f *= catch_gain(env.state.up_z, self.cfg.catch_tilt_deg)[:, None, None]
         apply_point_forces(env, self.bodies, self.sites, f)
         return f
+
+
+def catch_gain(up_z: np.ndarray, tilt_deg: tuple[float, float]) -> np.ndarray:
+    """(N,) 0 while the torso's tilt from vertical is under tilt_deg[0], rising linearly to 1 at tilt_deg[1]."""
+    tilt = np.degrees(np.arccos(np.clip(up_z, -1.0, 1.0)))
+    start, full = tilt_deg
+    return np.clip((tilt - start) / max(full - start, 1e-6), 0.0, 1.0)
 
 
 class PDAssistant(_PointAssistant):
