@@ -90,6 +90,21 @@ def test_a_lifting_only_spotter_has_no_horizontal_force(robots):
     np.testing.assert_allclose(f[..., 2], -0.5 * robots["kxr"].weight, rtol=1e-3)
 
 
+def test_a_catching_spotter_helps_only_a_tilted_robot(robots):
+    from spotter.assist import catch_gain
+
+    np.testing.assert_allclose(catch_gain(np.cos(np.radians([0.0, 15.0, 45.0, 80.0])), (15.0, 75.0)), [0, 0, 0.5, 1])
+    env = assisted_env(robots["kxr"], n=2, catch_tilt_deg=(15.0, 75.0))
+    half = np.radians(45.0) / 2  # env 1 pitched 45 degrees about y (root quaternion w, x, y, z)
+    env.sim.qpos[1, 3:7] = [np.cos(half), 0.0, np.sin(half), 0.0]
+    env.sim.forward()
+    env.state = env._read()
+    env.step(torch.full((2, env.num_actions), 50.0))
+    bound = 0.5 * robots["kxr"].weight
+    assert np.all(env.assist_force[0] == 0.0)  # upright: no help
+    np.testing.assert_allclose(env.assist_force[1, :, 2], [0.5 * bound] * 2, rtol=1e-3)  # halfway up the gate
+
+
 def test_clamped_cap_leaves_forces_under_it_alone(robots):
     env = assisted_env(robots["kxr"], n=2, cap="clamp")
     env.apply_curriculum(level=0.5, unassisted_share=0.0, penalty=1.0)
@@ -232,6 +247,8 @@ def test_plain_ppo_eval_and_plot(tmp_path, capsys):
         ["train", "--num-envs", "0"],
         ["train", "--threshold", "1.5"],
         ["train", "--assist-horizontal", "1.5"],
+        ["train", "--assist-catch", "40,20"],
+        ["train", "--assist-catch", "fast"],
         ["train", "--robot", "nobody", "--iterations", "1"],
         ["train", "--skill", "fly", "--iterations", "1"],
         ["eval", "/no/such/run"],

@@ -78,6 +78,8 @@ def test_curriculum_settings_reach_the_run_config():
     assert cfg.assist.horizontal_share == 0.3  # the default
     cfg = _train_config(build_parser().parse_args(["train", "--assist-horizontal", "0", "--iterations", "1"]))
     assert cfg.assist.horizontal_share == 0.0
+    cfg = _train_config(build_parser().parse_args(["train", "--assist-catch", "15,35", "--iterations", "1"]))
+    assert cfg.assist.catch_tilt_deg == (15.0, 35.0)
 
 
 def test_bench_json_keys(capsys):
