@@ -106,6 +106,7 @@ def _train_config(args: argparse.Namespace):
         cap=args.assist_cap,
         horizontal_share=args.assist_horizontal,
         catch_tilt_deg=args.assist_catch,
+        roll_only=args.assist_roll_only,
     )
     if args.iterations is None and args.steps is None and args.minutes is None:
         args.minutes = 30.0
@@ -383,6 +384,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="START,FULL",
         help="the spotter only catches: no help while the torso tilts under START degrees, full help from FULL "
         "(the fall is at 60), e.g. 15,35; default: help at any tilt",
+    )
+    p.add_argument(
+        "--assist-roll-only",
+        action="store_true",
+        help="the spotter only rights roll: a vertical couple at the two points, no lift, no pitch moment",
     )
     p.add_argument(
         "--assist-init-support",

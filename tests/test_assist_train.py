@@ -105,6 +105,18 @@ def test_a_catching_spotter_helps_only_a_tilted_robot(robots):
     np.testing.assert_allclose(env.assist_force[1, :, 2], [0.5 * bound] * 2, rtol=1e-3)  # halfway up the gate
 
 
+def test_a_roll_only_spotter_applies_a_pure_couple(robots):
+    env = assisted_env(robots["kxr"], n=2, roll_only=True)
+    action = torch.zeros(2, env.num_actions)
+    action[:, env.num_joint_actions :] = 50.0  # both vertical outputs equal: no couple
+    action[1, env.num_joint_actions + 5] = -50.0  # left up, right down: the full couple
+    env.step(action)
+    f, bound = env.assist_force, 0.5 * robots["kxr"].weight
+    assert np.all(f[0] == 0.0) and np.all(f[1, :, :2] == 0.0)
+    np.testing.assert_allclose(f[1, :, 2], [bound, -bound], rtol=1e-3)
+    np.testing.assert_allclose(f[1].sum(axis=0), 0.0, atol=1e-9)  # no net force: it cannot lift
+
+
 def test_clamped_cap_leaves_forces_under_it_alone(robots):
     env = assisted_env(robots["kxr"], n=2, cap="clamp")
     env.apply_curriculum(level=0.5, unassisted_share=0.0, penalty=1.0)

@@ -42,6 +42,10 @@ class AssistConfig:
     # while the torso tilts less than `start`, rising linearly to 1 at `full` (the fall is at 60 deg), so the
     # nominal motion gets no help and only a fall in the making is caught. None: help at any tilt
     catch_tilt_deg: tuple[float, float] | None = None
+    # the spotter only rights roll: equal and opposite vertical forces at the two points (a couple about the
+    # robot's forward axis; no net force, no pitch moment), so it steadies single support but cannot hold a
+    # forward lean (with the full spotter the kxr walk leaned on it and fell without it, results/README.md round 23)
+    roll_only: bool = False
     # pd mode: lift per point = m g / 2 * gain * height error / (10 % of the home torso height), and a push back
     # over the hips of m g / 2 * tilt gain * (horizontal part of the torso's z axis)
     pd_height_gain: float = 1.0
@@ -127,6 +131,10 @@ class LearnedAssistant(_PointAssistant):
 
     def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
         f = self.axis_bound * np.tanh(actions.reshape(-1, 2, 3))
+        if self.cfg.roll_only:  # the couple: half the difference of the two vertical outputs (0 at equal biases)
+            couple = 0.5 * (f[:, 0, 2] - f[:, 1, 2])
+            f[:] = 0.0
+            f[:, 0, 2], f[:, 1, 2] = couple, -couple
         if self.cfg.cap == "clamp":
             limit = self.axis_bound * self.state.level
             f = np.clip(f, -limit, limit) * self.state.assisted[:, None, None]
