@@ -107,6 +107,7 @@ def _train_config(args: argparse.Namespace):
         horizontal_share=args.assist_horizontal,
         catch_tilt_deg=args.assist_catch,
         roll_only=args.assist_roll_only,
+        vertical_share=args.assist_vertical,
     )
     if args.iterations is None and args.steps is None and args.minutes is None:
         args.minutes = 30.0
@@ -377,6 +378,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=0.3,
         help="bound of each force's horizontal components as a share of beta m g (default 0.3; 0: the spotter only "
         "lifts and cannot push the robot along)",
+    )
+    p.add_argument(
+        "--assist-vertical",
+        type=_share,
+        default=1.0,
+        help="bound of each force's vertical component as a share of beta m g (default 1; 0 with "
+        "--assist-horizontal 1: the spotter only pushes the robot along, never holds it up)",
     )
     p.add_argument(
         "--assist-catch",

@@ -105,6 +105,13 @@ def test_a_catching_spotter_helps_only_a_tilted_robot(robots):
     np.testing.assert_allclose(env.assist_force[1, :, 2], [0.5 * bound] * 2, rtol=1e-3)  # halfway up the gate
 
 
+def test_a_pushing_only_spotter_has_no_vertical_force(robots):
+    env = assisted_env(robots["kxr"], n=1, horizontal_share=1.0, vertical_share=0.0)
+    env.step(torch.full((1, env.num_actions), 50.0))
+    bound = 0.5 * robots["kxr"].weight
+    np.testing.assert_allclose(env.assist_force[0], [[bound, bound, 0.0]] * 2, rtol=1e-3)
+
+
 def test_a_roll_only_spotter_applies_a_pure_couple(robots):
     env = assisted_env(robots["kxr"], n=2, roll_only=True)
     action = torch.zeros(2, env.num_actions)
@@ -260,6 +267,7 @@ def test_plain_ppo_eval_and_plot(tmp_path, capsys):
         ["train", "--threshold", "1.5"],
         ["train", "--assist-horizontal", "1.5"],
         ["train", "--assist-catch", "40,20"],
+        ["train", "--assist-vertical", "-0.1"],
         ["train", "--assist-catch", "fast"],
         ["train", "--robot", "nobody", "--iterations", "1"],
         ["train", "--skill", "fly", "--iterations", "1"],

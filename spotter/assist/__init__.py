@@ -35,6 +35,9 @@ class AssistConfig:
     # horizontal components are bounded by this share of the bound: the spotter holds the robot up and rights
     # it, but cannot carry it along (a fully 3-D assistant propelled METHOD.md's prototype, "walking" suspended)
     horizontal_share: float = 0.3
+    # the bound of the vertical component as a share of the bound (0 with a horizontal share: a spotter that only
+    # pushes the robot along, never holds it up)
+    vertical_share: float = 1.0
     # how the curriculum's level caps the force: "scale" multiplies every force by it, "clamp" clips each axis to
     # level x its bound (forces under the cap are left as the policy asks)
     cap: str = "scale"
@@ -126,7 +129,7 @@ class LearnedAssistant(_PointAssistant):
 
     def __init__(self, cfg: AssistConfig, env: "SpotterEnv"):
         super().__init__(cfg, env)
-        self.axis_bound = self.bound * np.array([cfg.horizontal_share, cfg.horizontal_share, 1.0])
+        self.axis_bound = self.bound * np.array([cfg.horizontal_share, cfg.horizontal_share, cfg.vertical_share])
         self.largest_point_force = float(np.linalg.norm(self.axis_bound))
 
     def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
