@@ -41,6 +41,13 @@ def _share(text: str) -> float:
     return value
 
 
+def _tilt(text: str) -> float:
+    value = float(text)
+    if not 0.0 < value <= 90.0:
+        raise argparse.ArgumentTypeError(f"an angle in degrees in (0, 90], got {text}")
+    return value
+
+
 def _tilt_range(text: str) -> tuple[float, float]:
     try:
         start, full = (float(x) for x in text.split(","))
@@ -108,6 +115,7 @@ def _train_config(args: argparse.Namespace):
         catch_tilt_deg=args.assist_catch,
         roll_only=args.assist_roll_only,
         vertical_share=args.assist_vertical,
+        release_tilt_deg=args.assist_release,
     )
     if args.iterations is None and args.steps is None and args.minutes is None:
         args.minutes = 30.0
@@ -392,6 +400,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="START,FULL",
         help="the spotter only catches: no help while the torso tilts under START degrees, full help from FULL "
         "(the fall is at 60), e.g. 15,35; default: help at any tilt",
+    )
+    p.add_argument(
+        "--assist-release",
+        type=_tilt,
+        metavar="DEG",
+        help="the spotter lets go of a lunge: an assisted episode ends as a fall once the torso tilts past DEG "
+        "degrees (unassisted ones at 60); default: at 60 like the rest",
     )
     p.add_argument(
         "--assist-roll-only",

@@ -112,6 +112,19 @@ def test_a_pushing_only_spotter_has_no_vertical_force(robots):
     np.testing.assert_allclose(env.assist_force[0], [[bound, bound, 0.0]] * 2, rtol=1e-3)
 
 
+def test_the_spotter_lets_go_of_a_lunge_past_the_release_tilt(robots):
+    env = assisted_env(robots["kxr"], n=3, release_tilt_deg=20.0)
+    env.apply_curriculum(level=1.0, unassisted_share=1 / 3, penalty=0.0)  # env 0 unassisted
+    half = np.radians(30.0) / 2  # all pitched 30 degrees: past the release, short of the 60-degree fall
+    env.sim.qpos[:, 3:7] = [np.cos(half), 0.0, np.sin(half), 0.0]
+    env.sim.qpos[:, 2] += 0.02
+    env.sim.forward()
+    held_falls = env._fallen(env._read())
+    assert held_falls.tolist() == [False, True, True]  # only the held robots are let go
+    env.apply_curriculum(level=0.0, unassisted_share=1.0, penalty=0.0)  # Stage 3: nobody is held
+    assert not env._fallen(env._read()).any()
+
+
 def test_a_roll_only_spotter_applies_a_pure_couple(robots):
     env = assisted_env(robots["kxr"], n=2, roll_only=True)
     action = torch.zeros(2, env.num_actions)
@@ -268,6 +281,7 @@ def test_plain_ppo_eval_and_plot(tmp_path, capsys):
         ["train", "--assist-horizontal", "1.5"],
         ["train", "--assist-catch", "40,20"],
         ["train", "--assist-vertical", "-0.1"],
+        ["train", "--assist-release", "0"],
         ["train", "--assist-catch", "fast"],
         ["train", "--robot", "nobody", "--iterations", "1"],
         ["train", "--skill", "fly", "--iterations", "1"],

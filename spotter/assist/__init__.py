@@ -49,6 +49,10 @@ class AssistConfig:
     # robot's forward axis; no net force, no pitch moment), so it steadies single support but cannot hold a
     # forward lean (with the full spotter the kxr walk leaned on it and fell without it, results/README.md round 23)
     roll_only: bool = False
+    # the spotter lets go of a lunge: an assisted environment's episode ends as a fall once its torso tilts more
+    # than this [deg] (unassisted ones fall at the task's 60 deg), so the assisted motion stays in states an
+    # unassisted robot can recover from. None: assisted robots fall where unassisted ones do
+    release_tilt_deg: float | None = None
     # pd mode: lift per point = m g / 2 * gain * height error / (10 % of the home torso height), and a push back
     # over the hips of m g / 2 * tilt gain * (horizontal part of the torso's z axis)
     pd_height_gain: float = 1.0

@@ -189,6 +189,11 @@ class SpotterEnv(VecEnv):
     def _fallen(self, s: SimState) -> np.ndarray:
         low = s.torso_pos[:, 2] < self.task.fall_height * self.home_torso_z
         tilted = s.up_z < self.task.fall_up_z
+        release = self.assist_cfg.release_tilt_deg
+        if release is not None:  # the spotter lets go of a held robot that leans past the release tilt
+            st = self.assistant.state
+            held = st.assisted & (st.level > 0.0)
+            tilted |= held & (s.up_z < np.cos(np.radians(release)))
         return low | tilted | s.nonfoot_contact
 
     def _rewards(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
