@@ -41,6 +41,13 @@ def _share(text: str) -> float:
     return value
 
 
+def _non_negative(text: str) -> float:
+    value = float(text)
+    if not value >= 0.0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return value
+
+
 def _tilt(text: str) -> float:
     value = float(text)
     if not 0.0 < value <= 90.0:
@@ -116,6 +123,7 @@ def _train_config(args: argparse.Namespace):
         roll_only=args.assist_roll_only,
         vertical_share=args.assist_vertical,
         release_tilt_deg=args.assist_release,
+        pd_lead_gain=args.pd_lead,
     )
     if args.iterations is None and args.steps is None and args.minutes is None:
         args.minutes = 30.0
@@ -407,6 +415,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="DEG",
         help="the spotter lets go of a lunge: an assisted episode ends as a fall once the torso tilts past DEG "
         "degrees (unassisted ones at 60); default: at 60 like the rest",
+    )
+    p.add_argument(
+        "--pd-lead",
+        type=_non_negative,
+        default=0.0,
+        metavar="GAIN",
+        help="--assist pd: also lead the robot at the commanded velocity, a pull of m x GAIN x the velocity error "
+        "[1/s] (default 0: the hold only)",
     )
     p.add_argument(
         "--assist-roll-only",

@@ -125,6 +125,20 @@ def test_the_spotter_lets_go_of_a_lunge_past_the_release_tilt(robots):
     assert not env._fallen(env._read()).any()
 
 
+def test_the_pd_lead_pulls_towards_the_commanded_velocity(robots):
+    robot = robots["kxr"]
+    env = assisted_env(robot, mode="pd", n=2, pd_lead_gain=2.0, pd_tilt_gain=0.0, pd_height_gain=0.0, pd_damping=0.0)
+    env.command[:] = [[0.1, 0.0, 0.0], [0.0, -0.1, 0.0]]
+    yaw = np.pi / 2  # env 1 faces world +y: its commanded "right" is world +x
+    env.sim.qpos[1, 3:7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
+    env.sim.forward()
+    env.state = env._read()
+    f = env.assistant.forces(np.zeros((2, 0)), env)
+    pull = 0.5 * robot.weight / 9.81 * 2.0 * 0.1  # per point, the robot standing still
+    np.testing.assert_allclose(f[0, :, :2], [[pull, 0.0]] * 2, atol=1e-6)
+    np.testing.assert_allclose(f[1, :, :2], [[pull, 0.0]] * 2, atol=1e-6)
+
+
 def test_a_roll_only_spotter_applies_a_pure_couple(robots):
     env = assisted_env(robots["kxr"], n=2, roll_only=True)
     action = torch.zeros(2, env.num_actions)
@@ -282,6 +296,7 @@ def test_plain_ppo_eval_and_plot(tmp_path, capsys):
         ["train", "--assist-catch", "40,20"],
         ["train", "--assist-vertical", "-0.1"],
         ["train", "--assist-release", "0"],
+        ["train", "--pd-lead", "-1"],
         ["train", "--assist-catch", "fast"],
         ["train", "--robot", "nobody", "--iterations", "1"],
         ["train", "--skill", "fly", "--iterations", "1"],

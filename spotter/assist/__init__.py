@@ -58,6 +58,9 @@ class AssistConfig:
     pd_height_gain: float = 1.0
     pd_tilt_gain: float = 1.0
     pd_damping: float = 0.2  # [s] velocity feedback, as a time constant
+    # [1/s] pd mode: also lead the robot at the commanded velocity, a pull of m x gain x (v_cmd - v) on the
+    # heading-frame vx, vy shared by the two points (a parent walking a toddler by the hands); 0: hold only
+    pd_lead_gain: float = 0.0
 
 
 class AssistState:
@@ -180,10 +183,22 @@ class PDAssistant(_PointAssistant):
         f[:, :, 0] = (-0.5 * c.pd_tilt_gain * self.weight * up[:, 0])[:, None]
         f[:, :, 1] = (-0.5 * c.pd_tilt_gain * self.weight * up[:, 1])[:, None]
         f[:, :, 2] = np.maximum(lift, 0.0)[:, None]
+        if c.pd_lead_gain > 0.0:
+            f[:, :, :2] += self._lead(env)[:, None, :]
         np.clip(f, -self.bound, self.bound, out=f)
         f *= self.state.gain()
         apply_point_forces(env, self.bodies, self.sites, f)
         return f
+
+
+    def _lead(self, env: "SpotterEnv") -> np.ndarray:
+        """(N, 2) world-frame horizontal pull per point towards the commanded heading-frame vx, vy."""
+        s = env.state
+        error = env.command[:, :2] - s.base_linvel_heading[:, :2]
+        pull = 0.5 * self.weight / 9.81 * self.cfg.pd_lead_gain * error  # [N] per point, heading frame
+        yaw = s.euler[:, 2]
+        cos, sin = np.cos(yaw), np.sin(yaw)
+        return np.stack([cos * pull[:, 0] - sin * pull[:, 1], sin * pull[:, 0] + cos * pull[:, 1]], axis=1)
 
 
 class NoAssistant:
