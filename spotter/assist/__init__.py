@@ -190,7 +190,6 @@ class PDAssistant(_PointAssistant):
         apply_point_forces(env, self.bodies, self.sites, f)
         return f
 
-
     def _lead(self, env: "SpotterEnv") -> np.ndarray:
         """(N, 2) world-frame horizontal pull per point towards the commanded heading-frame vx, vy."""
         s = env.state
