@@ -125,6 +125,13 @@ def _train_config(args: argparse.Namespace):
         release_tilt_deg=args.assist_release,
         pd_lead_gain=args.pd_lead,
     )
+    learned_only = {"--assist-catch": args.assist_catch is not None, "--assist-roll-only": args.assist_roll_only}
+    learned_only["--assist-vertical"] = args.assist_vertical != 1.0
+    for flag, given in learned_only.items():
+        if given and args.assist != "learned":
+            raise SpotterError(f"{flag} shapes the learned spotter; it needs --assist learned, not {args.assist}")
+    if args.pd_lead > 0.0 and args.assist != "pd":
+        raise SpotterError(f"--pd-lead is a setting of the scheduled hold; it needs --assist pd, not {args.assist}")
     if args.iterations is None and args.steps is None and args.minutes is None:
         args.minutes = 30.0
     cfg.max_iterations = args.iterations

@@ -297,6 +297,8 @@ def test_plain_ppo_eval_and_plot(tmp_path, capsys):
         ["train", "--assist-vertical", "-0.1"],
         ["train", "--assist-release", "0"],
         ["train", "--pd-lead", "-1"],
+        ["train", "--pd-lead", "4", "--iterations", "1"],  # the learned spotter has no lead
+        ["train", "--assist", "none", "--assist-catch", "15,35", "--iterations", "1"],
         ["train", "--assist-catch", "fast"],
         ["train", "--robot", "nobody", "--iterations", "1"],
         ["train", "--skill", "fly", "--iterations", "1"],
