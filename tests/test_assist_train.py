@@ -274,6 +274,22 @@ def test_two_iteration_training_run_and_resume_keeps_stage(tmp_path):
     assert json.loads((run / "summary.json").read_text())["stage"] == 2
 
 
+def test_held_gait_rolls_a_checkpoint_out_held_and_alone(tmp_path):
+    import importlib.util
+
+    from spotter.train.checkpoint import load_policy
+
+    spec = importlib.util.spec_from_file_location("held_gait", Path(__file__).parents[1] / "scripts" / "held_gait.py")
+    held_gait = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(held_gait)
+    loaded = load_policy(str(_train(tmp_path, "held", 1)))
+    held, alone = (
+        held_gait.rollout(loaded, loaded.config, loaded.robot, h, (0.15, 0, 0), 0.2, 2) for h in (True, False)
+    )
+    assert held["lift"] > 0.3  # the spotter starts by holding 0.25 m g at each point
+    assert alone["lift"] == 0.0 and alone["push"] == 0.0 and alone["episodes"] == 2
+
+
 def test_plain_ppo_eval_and_plot(tmp_path, capsys):
     run = _train(tmp_path, "plain", 2, assist="none")
     capsys.readouterr()
