@@ -14,14 +14,14 @@ from pathlib import Path
 from spotter.errors import SpotterError
 
 
-def _positive(kind):
+def _positive(kind, allow_zero: bool = False):
     def parse(text: str):
         try:
             value = kind(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-        if value <= 0:
-            raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+        if not (value > 0 or (allow_zero and value == 0)):  # NaN fails both
+            raise argparse.ArgumentTypeError(f"must be {'>= 0' if allow_zero else 'positive'}, got {text}")
         return value
 
     return parse
@@ -38,13 +38,6 @@ def _share(text: str) -> float:
     value = float(text)
     if not 0.0 <= value <= 1.0:
         raise argparse.ArgumentTypeError(f"must be between 0 and 1, got {text}")
-    return value
-
-
-def _non_negative(text: str) -> float:
-    value = float(text)
-    if not value >= 0.0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
     return value
 
 
@@ -125,8 +118,11 @@ def _train_config(args: argparse.Namespace):
         release_tilt_deg=args.assist_release,
         pd_lead_gain=args.pd_lead,
     )
-    learned_only = {"--assist-catch": args.assist_catch is not None, "--assist-roll-only": args.assist_roll_only}
-    learned_only["--assist-vertical"] = args.assist_vertical != 1.0
+    learned_only = {
+        "--assist-catch": args.assist_catch is not None,
+        "--assist-roll-only": args.assist_roll_only,
+        "--assist-vertical": args.assist_vertical != 1.0,
+    }
     for flag, given in learned_only.items():
         if given and args.assist != "learned":
             raise SpotterError(f"{flag} shapes the learned spotter; it needs --assist learned, not {args.assist}")
@@ -425,7 +421,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--pd-lead",
-        type=_non_negative,
+        type=_positive(float, allow_zero=True),
         default=0.0,
         metavar="GAIN",
         help="--assist pd: also lead the robot at the commanded velocity, a pull of m x GAIN x the velocity error "

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from spotter.sim.state import quat_z_axis
+from spotter.sim.state import quat_z_axis, rotate_to_heading
 
 if TYPE_CHECKING:
     from spotter.sim.env import SpotterEnv
@@ -193,11 +193,9 @@ class PDAssistant(_PointAssistant):
     def _lead(self, env: "SpotterEnv") -> np.ndarray:
         """(N, 2) world-frame horizontal pull per point towards the commanded heading-frame vx, vy."""
         s = env.state
-        error = env.command[:, :2] - s.base_linvel_heading[:, :2]
-        pull = 0.5 * self.weight / 9.81 * self.cfg.pd_lead_gain * error  # [N] per point, heading frame
-        yaw = s.euler[:, 2]
-        cos, sin = np.cos(yaw), np.sin(yaw)
-        return np.stack([cos * pull[:, 0] - sin * pull[:, 1], sin * pull[:, 0] + cos * pull[:, 1]], axis=1)
+        pull = np.zeros((env.num_envs, 3))  # [N] per point, heading frame
+        pull[:, :2] = 0.5 * env.robot.mass * self.cfg.pd_lead_gain * (env.command[:, :2] - s.base_linvel_heading[:, :2])
+        return rotate_to_heading(pull, -s.euler[:, 2])[:, :2]  # back from the heading frame to the world
 
 
 class NoAssistant:
