@@ -117,6 +117,7 @@ def _train_config(args: argparse.Namespace):
         vertical_share=args.assist_vertical,
         release_tilt_deg=args.assist_release,
         pd_lead_gain=args.pd_lead,
+        pd_hold=args.pd_hold,
     )
     learned_only = {
         "--assist-catch": args.assist_catch is not None,
@@ -126,8 +127,11 @@ def _train_config(args: argparse.Namespace):
     for flag, given in learned_only.items():
         if given and args.assist != "learned":
             raise SpotterError(f"{flag} shapes the learned spotter; it needs --assist learned, not {args.assist}")
-    if args.pd_lead > 0.0 and args.assist != "pd":
-        raise SpotterError(f"--pd-lead is a setting of the scheduled hold; it needs --assist pd, not {args.assist}")
+    for flag, given in {"--pd-lead": args.pd_lead > 0.0, "--pd-hold": args.pd_hold != 1.0}.items():
+        if given and args.assist != "pd":
+            raise SpotterError(f"{flag} is a setting of the scheduled hold; it needs --assist pd, not {args.assist}")
+    if args.pd_hold == 0.0 and args.pd_lead == 0.0:
+        raise SpotterError("--pd-hold 0 without --pd-lead leaves the scheduled spotter nothing to do")
     if args.iterations is None and args.steps is None and args.minutes is None:
         args.minutes = 30.0
     cfg.max_iterations = args.iterations
@@ -426,6 +430,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="GAIN",
         help="--assist pd: also lead the robot at the commanded velocity, a pull of m x GAIN x the velocity error "
         "[1/s] (default 0: the hold only)",
+    )
+    p.add_argument(
+        "--pd-hold",
+        type=_share,
+        default=1.0,
+        metavar="SHARE",
+        help="--assist pd: the share of the height and tilt hold applied (default 1; 0 with --pd-lead: the spotter "
+        "only drags the robot along at the command)",
     )
     p.add_argument(
         "--assist-roll-only",

@@ -139,6 +139,38 @@ def test_the_pd_lead_pulls_towards_the_commanded_velocity(robots):
     np.testing.assert_allclose(f[1, :, :2], [[pull, 0.0]] * 2, atol=1e-6)
 
 
+def test_the_timed_release_lets_go_part_way_through_each_episode(robots):
+    robot = robots["kxr"]
+    task = make_task("walk", robot)
+    task.episode_length_s = 0.2  # 10 control steps
+    env = SpotterEnv(robot, task, EnvConfig(num_envs=2), assist=AssistConfig())
+    env.apply_curriculum(level=1.0, unassisted_share=0.5, penalty=0.0, hold_share=0.3)  # env 0: never helped
+    action = torch.zeros(2, env.num_actions)
+    action[:, env.num_joint_actions + 2] = action[:, env.num_joint_actions + 5] = 50.0
+    held = []
+    for _ in range(12):
+        env.step(action)
+        held.append(bool(np.abs(env.assist_force[1]).sum() > 0))
+        assert np.all(env.assist_force[0] == 0.0)
+    # held for the first 3 steps of each episode; the episode times out after 10 and the next is held again
+    assert held == [True] * 3 + [False] * 7 + [True] * 2
+    env.apply_curriculum(level=1.0, unassisted_share=0.0, penalty=0.0)  # hold_share 1: whole episodes again
+    assert env.assistant.state.assisted.all()
+
+
+def test_a_drag_only_spotter_pulls_without_holding(robots):
+    robot = robots["kxr"]
+    env = assisted_env(robot, mode="pd", n=1, pd_lead_gain=2.0, pd_hold=0.0)
+    env.command[:] = [[0.1, 0.0, 0.0]]
+    env.sim.qpos[0, 2] -= 0.02  # sunk under the home height and tilted: a full hold would lift and push back
+    env.sim.qpos[0, 3:7] = [np.cos(0.1), np.sin(0.1), 0.0, 0.0]
+    env.sim.forward()
+    env.state = env._read()
+    f = env.assistant.forces(np.zeros((1, 0)), env)
+    pull = 0.5 * robot.weight / 9.81 * 2.0 * 0.1
+    np.testing.assert_allclose(f[0], [[pull, 0.0, 0.0]] * 2, atol=1e-6)
+
+
 def test_a_roll_only_spotter_applies_a_pure_couple(robots):
     env = assisted_env(robots["kxr"], n=2, roll_only=True)
     action = torch.zeros(2, env.num_actions)
@@ -314,6 +346,8 @@ def test_plain_ppo_eval_and_plot(tmp_path, capsys):
         ["train", "--assist-release", "0"],
         ["train", "--pd-lead", "-1"],
         ["train", "--pd-lead", "4", "--iterations", "1"],  # the learned spotter has no lead
+        ["train", "--assist", "pd", "--pd-hold", "0", "--iterations", "1"],  # neither hold nor lead
+        ["train", "--pd-hold", "1.5"],
         ["train", "--assist", "none", "--assist-catch", "15,35", "--iterations", "1"],
         ["train", "--assist-catch", "fast"],
         ["train", "--robot", "nobody", "--iterations", "1"],

@@ -74,6 +74,25 @@ def test_an_unassisted_share_from_the_start_grows_from_there():
     assert abs(c.s.unassisted_share - (0.4 + 0.25 * 0.4)) < 1e-9
 
 
+def test_the_timed_release_shortens_the_held_part_of_each_episode_over_the_ramp():
+    from dataclasses import replace
+
+    c = Curriculum(replace(CFG, hold_floor=0.2))
+    assert c.s.hold_share == 1.0
+    for _ in range(3):
+        c.update(stats())
+    assert c.stage == 2 and c.s.hold_share == 1.0
+    c.update(stats(unassisted=0.0))  # 1 of 4 ramp iterations
+    assert abs(c.s.hold_share - (1.0 - 0.25 * 0.8)) < 1e-9
+    for _ in range(5):
+        c.update(stats(unassisted=0.0))
+    assert abs(c.s.hold_share - 0.2) < 1e-9
+    for _ in range(20):
+        c.update(stats(unassisted=0.0))
+    assert c.stage == 3 and c.s.hold_share == 0.0
+    assert Curriculum(CFG).s.hold_share == 1.0 and CFG.hold_floor == 1.0  # the default holds whole episodes
+
+
 def test_stage3_needs_each_force_low_and_unassisted_survival():
     c = Curriculum(CFG)
     for _ in range(3):

@@ -61,6 +61,9 @@ class AssistConfig:
     # [1/s] pd mode: also lead the robot at the commanded velocity, a pull of m x gain x (v_cmd - v) on the
     # heading-frame vx, vy shared by the two points (a parent walking a toddler by the hands); 0: hold only
     pd_lead_gain: float = 0.0
+    # pd mode: the share of the hold (lift and tilt push) applied; 0 with a lead: a spotter that only drags the
+    # robot along at the command and never holds it up, so it must step to keep its feet under it
+    pd_hold: float = 1.0
 
 
 class AssistState:
@@ -68,7 +71,16 @@ class AssistState:
 
     def __init__(self, num_envs: int):
         self.level = 1.0  # cap on the force as a share of its bound
-        self.assisted = np.ones(num_envs, dtype=bool)
+        self.chosen = np.ones(num_envs, dtype=bool)  # the environments the curriculum hands help to
+        # help for the first `hold_steps` control steps of each episode only (the timed release); None: throughout
+        self.hold_steps: int | None = None
+        self.assisted = np.ones(num_envs, dtype=bool)  # chosen and still within the held part of the episode
+
+    def update(self, episode_step: np.ndarray) -> None:
+        """Recompute `assisted` for the coming control step."""
+        np.copyto(self.assisted, self.chosen)
+        if self.hold_steps is not None:
+            self.assisted &= episode_step < self.hold_steps
 
     def gain(self) -> np.ndarray:
         """(N, 1, 1) factor: level where assisted, 0 elsewhere."""
@@ -183,6 +195,7 @@ class PDAssistant(_PointAssistant):
         f[:, :, 0] = (-0.5 * c.pd_tilt_gain * self.weight * up[:, 0])[:, None]
         f[:, :, 1] = (-0.5 * c.pd_tilt_gain * self.weight * up[:, 1])[:, None]
         f[:, :, 2] = np.maximum(lift, 0.0)[:, None]
+        f *= c.pd_hold
         if c.pd_lead_gain > 0.0:
             f[:, :, :2] += self._lead(env)[:, None, :]
         np.clip(f, -self.bound, self.bound, out=f)
@@ -207,6 +220,7 @@ class NoAssistant:
         self.cfg = cfg
         self.state = AssistState(env.num_envs)
         self.state.level = 0.0
+        self.state.chosen[:] = False
         self.state.assisted[:] = False
 
     def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:

@@ -39,6 +39,11 @@ class CurriculumConfig:
     # unassisted share from the start (Stage 1): those environments keep showing the policy, which does not know
     # which kind it is in, what its behaviour does without help; the Stage-2 ramp grows the share from here
     unassisted_start: float = 0.0
+    # the timed release: the share of each episode, from its start, for which the assisted environments are held at
+    # the end of the ramp (it falls from 1 over the ramp). Below 1, a held robot is let go mid-episode, so the
+    # unassisted experience starts from the held motion (a gait under way) rather than from a standstill at reset,
+    # where the share handover's unassisted environments start. 1: held for whole episodes
+    hold_floor: float = 1.0
     threshold: float = 0.10  # each force's statistic over m g, to switch to Stage 3 (the seed's 10 %)
     statistic: str = "mean"  # mean | p90 over the iteration's assisted steps
     stage3_survival: float = 0.6  # unassisted episodes without a fall, to switch to Stage 3
@@ -68,6 +73,7 @@ class CurriculumState:
     penalty: float = 0.0  # k_T
     level: float = 1.0  # cap on the force as a share of its bound
     unassisted_share: float = 0.0
+    hold_share: float = 1.0  # share of each episode, from its start, that the assisted environments are held
     switches: list = field(default_factory=list)  # [{"stage": 2, "iteration": 37, "forced": False}, ...]
 
 
@@ -112,6 +118,7 @@ class Curriculum:
         s.penalty = c.stage1_penalty + progress * (c.penalty_max - c.stage1_penalty)
         s.level = 1.0 - progress * (1.0 - c.level_floor)
         s.unassisted_share = c.unassisted_start + progress * max(0.0, c.handover_max - c.unassisted_start)
+        s.hold_share = 1.0 - progress * (1.0 - c.hold_floor)
         low = max(stats.assist) < c.threshold
         survives = stats.unassisted_survival is not None and stats.unassisted_survival >= c.stage3_survival
         skilled = stats.unassisted_tracking is not None and stats.unassisted_tracking >= c.stage3_tracking
@@ -136,10 +143,10 @@ class Curriculum:
 
     def _enter_stage3(self, forced: bool) -> None:
         self._switch(3, forced)
-        self.s.level, self.s.unassisted_share, self.s.penalty = 0.0, 1.0, 0.0
+        self.s.level, self.s.unassisted_share, self.s.penalty, self.s.hold_share = 0.0, 1.0, 0.0, 0.0
 
     def state_dict(self) -> dict:
         return {"config": asdict(self.cfg), "state": asdict(self.s)}
 
     def load_state_dict(self, data: dict) -> None:
-        self.s = CurriculumState(**data["state"])
+        self.s = CurriculumState(**data["state"])  # a checkpoint from before the timed release: hold_share 1

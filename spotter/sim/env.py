@@ -173,6 +173,7 @@ class SpotterEnv(VecEnv):
             self.state = self._read()
             self._reset_heading(ids)
         self._resample_due_commands()
+        self.assistant.state.update(self.episode_step)  # the timed release: help ends part-way through an episode
         self.episode_length_buf = torch.from_numpy(self.episode_step.copy())
         self._obs = self._observations()
         extras = {"time_outs": torch.from_numpy(time_out), "log": log, "fallen": fallen, "diverged": diverged}
@@ -264,12 +265,22 @@ class SpotterEnv(VecEnv):
         cmd *= draws[:, :1] >= self.task.standing_fraction  # a share of episodes stands still
         self.command[ids] = cmd
 
-    def apply_curriculum(self, level: float, unassisted_share: float, penalty: float, allowance: float = 0.0) -> None:
-        """Set the assistance cap, which environments get help (the first share of them does not), k_T, and the
-        share of the largest penalty the cap allows that is paid back (`rewards.assist_allowance`)."""
+    def apply_curriculum(
+        self,
+        level: float,
+        unassisted_share: float,
+        penalty: float,
+        allowance: float = 0.0,
+        hold_share: float = 1.0,
+    ) -> None:
+        """Set the assistance cap, which environments get help (the first share of them does not), k_T, the
+        share of the largest penalty the cap allows that is paid back (`rewards.assist_allowance`), and the share
+        of each episode, from its start, for which help lasts (the timed release; 1: the whole episode)."""
         st = self.assistant.state
         st.level = level
-        st.assisted[:] = np.arange(self.num_envs) >= int(round(unassisted_share * self.num_envs))
+        st.chosen[:] = np.arange(self.num_envs) >= int(round(unassisted_share * self.num_envs))
+        st.hold_steps = None if hold_share >= 1.0 else int(round(hold_share * self.max_episode_length))
+        st.update(self.episode_step)
         if "assistance" in self.reward_terms:
             self.reward_terms["assistance"].weight = -abs(penalty)
         if "assist_allowance" in self.reward_terms:

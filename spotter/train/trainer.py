@@ -349,7 +349,9 @@ class Trainer:
     # ----- the loop -----
     def _apply_curriculum(self) -> None:
         s = self.curriculum.s
-        self.env.apply_curriculum(s.level, s.unassisted_share, s.penalty, self.curriculum.cfg.penalty_allowance)
+        self.env.apply_curriculum(
+            s.level, s.unassisted_share, s.penalty, self.curriculum.cfg.penalty_allowance, hold_share=s.hold_share
+        )
 
     def _budget_done(self) -> bool:
         c = self.cfg
@@ -489,6 +491,7 @@ class Trainer:
             "Curriculum/penalty_k_T": cur.penalty,
             "Curriculum/level": cur.level,
             "Curriculum/unassisted_share": cur.unassisted_share,
+            "Curriculum/hold_share": cur.hold_share,
             "Curriculum/assisted_survival": st.assisted_survival,
             "Curriculum/tracking": st.tracking,
             "Perf/steps_per_s": steps_per_iter / iter_s,
@@ -511,7 +514,9 @@ class Trainer:
         ep_text = f"{ep_len:.1f} s" if ep_len is not None else "- (none ended)"
         self._print(
             f"it {self.iteration:5d} | stage {cur.stage} | assist {st.assist[0]:.2f}+{st.assist[1]:.2f} mg "
-            f"(cap {cur.level:.2f}, unassisted {cur.unassisted_share:.0%}, k_T {cur.penalty:.2f}) | "
+            f"(cap {cur.level:.2f}, unassisted {cur.unassisted_share:.0%}, k_T {cur.penalty:.2f}"
+            + (f", held {cur.hold_share:.0%} of episodes" if cur.hold_share < 1.0 and cur.stage < 3 else "")
+            + ") | "
             f"reward {scalars['Train/mean_step_reward']:.4f} | "
             f"ep {ep_text} | {steps_per_iter / iter_s:,.0f} steps/s | "
             f"{self.env_steps / 1e6:.2f} M | "
