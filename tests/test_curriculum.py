@@ -62,26 +62,27 @@ def test_stage2_schedule_penalty_level_handover():
     assert abs(c.s.level - 0.1) < 1e-9 and abs(c.s.penalty - 4.0) < 1e-9
 
 
-def test_an_unassisted_share_from_the_start_grows_from_there():
+def in_stage2(**changes) -> Curriculum:
+    """A curriculum with CFG's settings changed by `changes`, just past its (criterion) entry into Stage 2."""
     from dataclasses import replace
 
-    c = Curriculum(replace(CFG, unassisted_start=0.4))
-    assert c.s.unassisted_share == 0.4
+    c = Curriculum(replace(CFG, **changes))
     for _ in range(3):
         c.update(stats())
-    assert c.stage == 2 and c.s.unassisted_share == 0.4
+    assert c.stage == 2
+    return c
+
+
+def test_an_unassisted_share_from_the_start_grows_from_there():
+    c = in_stage2(unassisted_start=0.4)
+    assert c.s.unassisted_share == 0.4  # unchanged from the start until the ramp begins
     c.update(stats(unassisted=0.0))  # 1 of 4 ramp iterations: a quarter of the way from 0.4 to 0.8
     assert abs(c.s.unassisted_share - (0.4 + 0.25 * 0.4)) < 1e-9
 
 
 def test_the_timed_release_shortens_the_held_part_of_each_episode_over_the_ramp():
-    from dataclasses import replace
-
-    c = Curriculum(replace(CFG, hold_floor=0.2))
+    c = in_stage2(hold_floor=0.2)
     assert c.s.hold_share == 1.0
-    for _ in range(3):
-        c.update(stats())
-    assert c.stage == 2 and c.s.hold_share == 1.0
     c.update(stats(unassisted=0.0))  # 1 of 4 ramp iterations
     assert abs(c.s.hold_share - (1.0 - 0.25 * 0.8)) < 1e-9
     for _ in range(5):
