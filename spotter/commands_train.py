@@ -119,17 +119,17 @@ def _train_config(args: argparse.Namespace):
         pd_lead_gain=args.pd_lead,
         pd_hold=args.pd_hold,
     )
-    learned_only = {
-        "--assist-catch": args.assist_catch is not None,
-        "--assist-roll-only": args.assist_roll_only,
-        "--assist-vertical": args.assist_vertical != 1.0,
+    spotter_names = {"learned": "the learned spotter", "pd": "the scheduled hold"}
+    mode_flags = {  # flag: (the assist mode it shapes, whether it was given)
+        "--assist-catch": ("learned", args.assist_catch is not None),
+        "--assist-roll-only": ("learned", args.assist_roll_only),
+        "--assist-vertical": ("learned", args.assist_vertical != 1.0),
+        "--pd-lead": ("pd", args.pd_lead > 0.0),
+        "--pd-hold": ("pd", args.pd_hold != 1.0),
     }
-    for flag, given in learned_only.items():
-        if given and args.assist != "learned":
-            raise SpotterError(f"{flag} shapes the learned spotter; it needs --assist learned, not {args.assist}")
-    for flag, given in {"--pd-lead": args.pd_lead > 0.0, "--pd-hold": args.pd_hold != 1.0}.items():
-        if given and args.assist != "pd":
-            raise SpotterError(f"{flag} is a setting of the scheduled hold; it needs --assist pd, not {args.assist}")
+    for flag, (mode, given) in mode_flags.items():
+        if given and args.assist != mode:
+            raise SpotterError(f"{flag} shapes {spotter_names[mode]}; it needs --assist {mode}, not {args.assist}")
     if args.pd_hold == 0.0 and args.pd_lead == 0.0:
         raise SpotterError("--pd-hold 0 without --pd-lead leaves the scheduled spotter nothing to do")
     if args.iterations is None and args.steps is None and args.minutes is None:
