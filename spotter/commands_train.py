@@ -118,12 +118,14 @@ def _train_config(args: argparse.Namespace):
         release_tilt_deg=args.assist_release,
         pd_lead_gain=args.pd_lead,
         pd_hold=args.pd_hold,
+        prior=args.assist_prior,
     )
     spotter_names = {"learned": "the learned spotter", "pd": "the scheduled hold"}
     mode_flags = {  # flag: (the assist mode it shapes, whether it was given)
         "--assist-catch": ("learned", args.assist_catch is not None),
         "--assist-roll-only": ("learned", args.assist_roll_only),
         "--assist-vertical": ("learned", args.assist_vertical != 1.0),
+        "--assist-prior": ("learned", args.assist_prior != "none"),
         "--pd-lead": ("pd", args.pd_lead > 0.0),
         "--pd-hold": ("pd", args.pd_hold != 1.0),
     }
@@ -438,6 +440,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="SHARE",
         help="--assist pd: the share of the height and tilt hold applied (default 1; 0 with --pd-lead: the spotter "
         "only drags the robot along at the command)",
+    )
+    p.add_argument(
+        "--assist-prior",
+        choices=["none", "pd"],
+        default="none",
+        help="the learned spotter's starting point: none (default: the outputs are the force) or pd (the outputs "
+        "correct the scheduled PD hold, so zero outputs hold the robot and letting go is learned)",
     )
     p.add_argument(
         "--assist-roll-only",

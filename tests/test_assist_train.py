@@ -171,6 +171,28 @@ def test_a_drag_only_spotter_pulls_without_holding(robots):
     np.testing.assert_allclose(f[0], [[pull, 0.0, 0.0]] * 2, atol=1e-6)
 
 
+def test_the_pd_prior_holds_at_zero_outputs_and_learns_the_correction(robots):
+    """--assist-prior pd: zero assist outputs give exactly the scheduled hold; outputs add to it, clipped per axis."""
+    robot = robots["kxr"]
+    envs = [assisted_env(robot, mode=m, n=2, prior=p) for m, p in (("pd", "none"), ("learned", "pd"))]
+    for env in envs:
+        env.sim.qpos[:, 2] -= 0.02  # sunk under the home height and tilted: the hold lifts and pushes back
+        env.sim.qpos[:, 3:7] = [np.cos(0.1), np.sin(0.1), 0.0, 0.0]
+        env.sim.forward()
+        env.state = env._read()
+    hold = envs[0].assistant.forces(np.zeros((2, 0)), envs[0])
+    assert hold[0, :, 2].min() > 0 and np.abs(hold[0, :, 1]).min() > 0
+    actions = np.zeros((2, 6))
+    actions[1] = [0.0, 0.0, -50.0, 50.0, 0.0, 0.0]  # env 1: drop the left lift, push the right point along x
+    f = envs[1].assistant.forces(actions, envs[1])
+    bound = 0.5 * robot.weight
+    np.testing.assert_allclose(f[0], hold[0], atol=1e-9)  # zero outputs: the hold
+    np.testing.assert_allclose(f[1, 0, 2], max(hold[1, 0, 2] - bound, -bound), atol=1e-6)  # the lift cancelled
+    np.testing.assert_allclose(f[1, 1, 0], min(hold[1, 1, 0] + 0.3 * bound, bound), atol=1e-6)
+    envs[1].apply_curriculum(level=0.0, unassisted_share=0.0, penalty=0.0)  # Stage 3: the hold goes too
+    assert np.all(envs[1].assistant.forces(actions, envs[1]) == 0.0)
+
+
 def test_a_roll_only_spotter_applies_a_pure_couple(robots):
     env = assisted_env(robots["kxr"], n=2, roll_only=True)
     action = torch.zeros(2, env.num_actions)
@@ -348,6 +370,7 @@ def test_plain_ppo_eval_and_plot(tmp_path, capsys):
         ["train", "--pd-lead", "4", "--iterations", "1"],  # the learned spotter has no lead
         ["train", "--assist", "pd", "--pd-hold", "0", "--iterations", "1"],  # neither hold nor lead
         ["train", "--pd-hold", "1.5"],
+        ["train", "--assist", "pd", "--assist-prior", "pd", "--iterations", "1"],  # the prior is the learned one's
         ["train", "--assist", "none", "--assist-catch", "15,35", "--iterations", "1"],
         ["train", "--assist-catch", "fast"],
         ["train", "--robot", "nobody", "--iterations", "1"],
@@ -409,3 +432,7 @@ def test_the_spotter_starts_with_the_skills_initial_support(tmp_path):
         nj = trainer.env.num_joint_actions
         lift = torch.tanh(bias[[nj + 2, nj + 5]]) * 0.5  # over m g, beta 0.5
         torch.testing.assert_close(lift, torch.full_like(lift, support))
+    cfg = TrainConfig()
+    cfg.env.num_envs, cfg.assist.prior = 2, "pd"  # the PD prior is the initial support: no learned lift on top
+    bias = Trainer(cfg, tmp_path / "prior", quiet=True).runner.alg.get_policy().mlp[-1].bias.detach()
+    assert torch.all(bias[[-4, -1]] == 0.0)  # the two vertical corrections

@@ -10,6 +10,10 @@ forces are exactly zero.
 
 `PDAssistant` (the `--assist pd` ablation): no extra outputs; a scheduled, non-learned PD hold of torso height
 and orientation whose gain `level` decays to zero.
+
+`prior="pd"` (`--assist-prior pd`): the learned force is a correction added to that PD hold, so zero assist outputs
+hold the robot the way `--assist pd` does from the first step, and letting go (cancelling the hold under the
+penalty) is what the policy learns; the force applied, penalised and switched on is the sum.
 """
 
 from __future__ import annotations
@@ -64,6 +68,10 @@ class AssistConfig:
     # pd mode: the share of the hold (lift and tilt push) applied; 0 with a lead: a spotter that only drags the
     # robot along at the command and never holds it up, so it must step to keep its feet under it
     pd_hold: float = 1.0
+    # learned mode: none | pd. "pd": the 6 outputs are a correction added to the PD hold above (each axis of the sum
+    # clipped to +-beta m g), so the spotter holds a sagging or tilting robot before the policy has learned to ask
+    # (with a zero-mean learned force the held robots of round 25's cost-of-living walk fell like the unheld ones)
+    prior: str = "none"
 
 
 class AssistState:
@@ -148,8 +156,13 @@ class LearnedAssistant(_PointAssistant):
 
     def __init__(self, cfg: AssistConfig, env: "SpotterEnv"):
         super().__init__(cfg, env)
+        if cfg.prior not in ("none", "pd"):
+            raise ValueError(f"unknown assist prior {cfg.prior!r}")
         self.axis_bound = self.bound * np.array([cfg.horizontal_share, cfg.horizontal_share, cfg.vertical_share])
         self.largest_point_force = float(np.linalg.norm(self.axis_bound))
+        if cfg.prior == "pd":  # the sum is clipped to the bound on every axis
+            self.largest_point_force = float(np.sqrt(3.0) * self.bound)
+        self.z_home = env.home_torso_z
 
     def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
         f = self.axis_bound * np.tanh(actions.reshape(-1, 2, 3))
@@ -157,6 +170,9 @@ class LearnedAssistant(_PointAssistant):
             couple = 0.5 * (f[:, 0, 2] - f[:, 1, 2])
             f[:] = 0.0
             f[:, 0, 2], f[:, 1, 2] = couple, -couple
+        if self.cfg.prior == "pd":
+            f += pd_hold_forces(self.cfg, env, self.weight, self.z_home)
+            np.clip(f, -self.bound, self.bound, out=f)
         if self.cfg.cap == "clamp":
             limit = self.axis_bound * self.state.level
             f = np.clip(f, -limit, limit) * self.state.assisted[:, None, None]
@@ -175,40 +191,41 @@ def catch_gain(up_z: np.ndarray, tilt_deg: tuple[float, float]) -> np.ndarray:
     return np.clip((tilt - start) / max(full - start, 1e-6), 0.0, 1.0)
 
 
+def pd_hold_forces(cfg: AssistConfig, env: "SpotterEnv", weight: float, z_home: float) -> np.ndarray:
+    """(N, 2, 3) world forces of the PD hold at full gain, each axis within +-beta m g: each point lifts half the
+    weight times the height error (PD) and pushes back over the hips by the tilt; plus the lead, if any."""
+    s = env.state
+    scale = 0.1 * z_home  # [m] height error that asks for the full gain
+    lift = 0.5 * weight * (cfg.pd_height_gain * (z_home - s.torso_pos[:, 2]) - cfg.pd_damping * env.sim.qvel[:, 2]) / scale
+    up = quat_z_axis(s.torso_quat)  # horizontal part = tilt direction
+    f = np.empty((env.num_envs, 2, 3))
+    f[:, :, 0] = (-0.5 * cfg.pd_tilt_gain * weight * up[:, 0])[:, None]
+    f[:, :, 1] = (-0.5 * cfg.pd_tilt_gain * weight * up[:, 1])[:, None]
+    f[:, :, 2] = np.maximum(lift, 0.0)[:, None]
+    f *= cfg.pd_hold
+    if cfg.pd_lead_gain > 0.0:
+        f[:, :, :2] += _lead(cfg, env)[:, None, :]
+    bound = cfg.beta * weight
+    return np.clip(f, -bound, bound, out=f)
+
+
+def _lead(cfg: AssistConfig, env: "SpotterEnv") -> np.ndarray:
+    """(N, 2) world-frame horizontal pull per point towards the commanded heading-frame vx, vy."""
+    s = env.state
+    pull = np.zeros((env.num_envs, 3))  # [N] per point, heading frame
+    pull[:, :2] = 0.5 * env.robot.mass * cfg.pd_lead_gain * (env.command[:, :2] - s.base_linvel_heading[:, :2])
+    return rotate_to_heading(pull, -s.euler[:, 2])[:, :2]  # back from the heading frame to the world
+
+
 class PDAssistant(_PointAssistant):
     def __init__(self, cfg: AssistConfig, env: "SpotterEnv"):
         super().__init__(cfg, env)
         self.z_home = env.home_torso_z
 
     def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
-        """Each point: lift half the weight times the height error (PD), and push back over the hips by the tilt."""
-        s, c = env.state, self.cfg
-        scale = 0.1 * self.z_home  # [m] height error that asks for the full gain
-        lift = (
-            0.5
-            * self.weight
-            * (c.pd_height_gain * (self.z_home - s.torso_pos[:, 2]) - c.pd_damping * env.sim.qvel[:, 2])
-            / scale
-        )
-        up = quat_z_axis(s.torso_quat)  # horizontal part = tilt direction
-        f = np.empty((env.num_envs, 2, 3))
-        f[:, :, 0] = (-0.5 * c.pd_tilt_gain * self.weight * up[:, 0])[:, None]
-        f[:, :, 1] = (-0.5 * c.pd_tilt_gain * self.weight * up[:, 1])[:, None]
-        f[:, :, 2] = np.maximum(lift, 0.0)[:, None]
-        f *= c.pd_hold
-        if c.pd_lead_gain > 0.0:
-            f[:, :, :2] += self._lead(env)[:, None, :]
-        np.clip(f, -self.bound, self.bound, out=f)
-        f *= self.state.gain()
+        f = pd_hold_forces(self.cfg, env, self.weight, self.z_home) * self.state.gain()
         apply_point_forces(env, self.bodies, self.sites, f)
         return f
-
-    def _lead(self, env: "SpotterEnv") -> np.ndarray:
-        """(N, 2) world-frame horizontal pull per point towards the commanded heading-frame vx, vy."""
-        s = env.state
-        pull = np.zeros((env.num_envs, 3))  # [N] per point, heading frame
-        pull[:, :2] = 0.5 * env.robot.mass * self.cfg.pd_lead_gain * (env.command[:, :2] - s.base_linvel_heading[:, :2])
-        return rotate_to_heading(pull, -s.euler[:, 2])[:, :2]  # back from the heading frame to the world
 
 
 class NoAssistant:

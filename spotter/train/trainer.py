@@ -304,7 +304,9 @@ class Trainer:
         policy, nj, p = self.runner.alg.get_policy(), self.env.num_joint_actions, self.cfg.ppo
         policy.distribution.std_param.data[nj:] = p.assist_init_std
         last = policy.mlp[-1]
-        share = min(p.assist_init_support / self.cfg.assist.beta, 0.99)  # tanh(bias) = share of the bound
+        # tanh(bias) = share of the bound; with the PD prior the hold is the initial support and the correction is 0
+        support = 0.0 if self.cfg.assist.prior == "pd" else p.assist_init_support
+        share = min(support / self.cfg.assist.beta, 0.99)
         with torch.no_grad():
             last.bias[nj + 2] = float(np.arctanh(share))  # z of the left force
             last.bias[nj + 5] = float(np.arctanh(share))  # z of the right force
