@@ -196,7 +196,8 @@ def pd_hold_forces(cfg: AssistConfig, env: "SpotterEnv", weight: float, z_home: 
     weight times the height error (PD) and pushes back over the hips by the tilt; plus the lead, if any."""
     s = env.state
     scale = 0.1 * z_home  # [m] height error that asks for the full gain
-    lift = 0.5 * weight * (cfg.pd_height_gain * (z_home - s.torso_pos[:, 2]) - cfg.pd_damping * env.sim.qvel[:, 2]) / scale
+    error = cfg.pd_height_gain * (z_home - s.torso_pos[:, 2]) - cfg.pd_damping * env.sim.qvel[:, 2]  # [m]
+    lift = 0.5 * weight * error / scale
     up = quat_z_axis(s.torso_quat)  # horizontal part = tilt direction
     f = np.empty((env.num_envs, 2, 3))
     f[:, :, 0] = (-0.5 * cfg.pd_tilt_gain * weight * up[:, 0])[:, None]
