@@ -118,20 +118,26 @@ def _train_config(args: argparse.Namespace):
         release_tilt_deg=args.assist_release,
         pd_lead_gain=args.pd_lead,
         pd_hold=args.pd_hold,
+        pd_tilt_gain=args.pd_tilt,
         prior=args.assist_prior,
     )
     spotter_names = {"learned": "the learned spotter", "pd": "the scheduled hold"}
-    mode_flags = {  # flag: (the assist mode it shapes, whether it was given)
-        "--assist-catch": ("learned", args.assist_catch is not None),
-        "--assist-roll-only": ("learned", args.assist_roll_only),
-        "--assist-vertical": ("learned", args.assist_vertical != 1.0),
-        "--assist-prior": ("learned", args.assist_prior != "none"),
-        "--pd-lead": ("pd", args.pd_lead > 0.0),
-        "--pd-hold": ("pd", args.pd_hold != 1.0),
+    pd_hold_used = args.assist == "pd" or args.assist_prior == "pd"  # the PD hold alone, or under a learned correction
+    mode_flags = {  # flag: (the assist mode it shapes, whether it was given, whether that spotter is in use)
+        "--assist-catch": ("learned", args.assist_catch is not None, args.assist == "learned"),
+        "--assist-roll-only": ("learned", args.assist_roll_only, args.assist == "learned"),
+        "--assist-vertical": ("learned", args.assist_vertical != 1.0, args.assist == "learned"),
+        "--assist-prior": ("learned", args.assist_prior != "none", args.assist == "learned"),
+        "--pd-lead": ("pd", args.pd_lead > 0.0, pd_hold_used),
+        "--pd-hold": ("pd", args.pd_hold != 1.0, pd_hold_used),
+        "--pd-tilt": ("pd", args.pd_tilt != 1.0, pd_hold_used),
     }
-    for flag, (mode, given) in mode_flags.items():
-        if given and args.assist != mode:
-            raise SpotterError(f"{flag} shapes {spotter_names[mode]}; it needs --assist {mode}, not {args.assist}")
+    for flag, (mode, given, in_use) in mode_flags.items():
+        if given and not in_use:
+            prior = " (or --assist-prior pd)" if mode == "pd" else ""
+            raise SpotterError(
+                f"{flag} shapes {spotter_names[mode]}; it needs --assist {mode}{prior}, not {args.assist}"
+            )
     if args.pd_hold == 0.0 and args.pd_lead == 0.0:
         raise SpotterError("--pd-hold 0 without --pd-lead leaves the scheduled spotter nothing to do")
     if args.iterations is None and args.steps is None and args.minutes is None:
@@ -440,6 +446,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="SHARE",
         help="--assist pd: the share of the height and tilt hold applied (default 1; 0 with --pd-lead: the spotter "
         "only drags the robot along at the command)",
+    )
+    p.add_argument(
+        "--pd-tilt",
+        type=_positive(float, allow_zero=True),
+        default=1.0,
+        metavar="GAIN",
+        help="--assist pd or --assist-prior pd: the tilt push's gain (default 1; 0: the hold carries weight but "
+        "leaves balance to the robot, best with --assist-points com)",
     )
     p.add_argument(
         "--assist-prior",
