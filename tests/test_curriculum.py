@@ -147,3 +147,42 @@ def test_none_and_pd_modes():
     for _ in range(4):
         pd.update(stats())
     assert pd.stage == 3 and pd.s.level == 0.0
+
+
+def test_the_adaptive_decay_follows_the_held_robots_survival():
+    """adaptive_survival 0.8: full rate with no falls, standstill at the target, backing off below it."""
+    pd = Curriculum(
+        CurriculumConfig(mode="pd", pd_decay_iterations=10, adaptive_survival=0.8, stage2_max_iterations=50)
+    )
+    pd.update(stats(survival=1.0))  # enters Stage 2 with the level at 1
+    pd.update(stats(survival=1.0))
+    assert pd.stage == 2 and abs(pd.s.level - 0.9) < 1e-9
+    pd.update(stats(survival=0.8))
+    assert abs(pd.s.level - 0.9) < 1e-9  # at the target: no progress
+    pd.update(stats(survival=0.7))
+    assert abs(pd.s.level - 0.95) < 1e-9  # half the margin below the target: back by half a step
+    pd.update(stats(survival=0.0))
+    assert pd.s.level == 1.0  # never above full help
+    for _ in range(10):
+        pd.update(stats(survival=1.0))
+    assert pd.stage == 3 and pd.s.switches[-1] == {"stage": 3, "iteration": 15, "forced": False}
+    stuck = Curriculum(
+        CurriculumConfig(mode="pd", pd_decay_iterations=10, adaptive_survival=0.8, stage2_max_iterations=5)
+    )
+    for _ in range(6):
+        stuck.update(stats(survival=0.5))
+    assert stuck.stage == 3 and stuck.s.switches[-1]["forced"] and stuck.s.level == 0.0
+
+
+def test_the_adaptive_ramp_drives_the_learned_schedule_and_survives_a_resume():
+    cfg = CurriculumConfig(**{**CFG.__dict__, "adaptive_survival": 0.8})
+    c = Curriculum(cfg)
+    for _ in range(3):
+        c.update(stats(survival=0.9))  # Stage 2 at the third iteration
+    c.update(stats(survival=0.9, unassisted=0.0))  # half the full rate: 1/8 of the ramp
+    assert c.stage == 2 and abs(c.s.progress - 0.125) < 1e-9
+    assert abs(c.s.penalty - (0.5 + 0.125 * 3.5)) < 1e-9 and abs(c.s.unassisted_share - 0.125 * 0.8) < 1e-9
+    resumed = Curriculum(cfg)
+    resumed.load_state_dict(c.state_dict())
+    resumed.update(stats(survival=1.0, unassisted=0.0))
+    assert abs(resumed.s.progress - 0.375) < 1e-9

@@ -52,6 +52,11 @@ class CurriculumConfig:
     stage3_tracking: float = 0.55
     stage2_max_iterations: int = 600  # force the switch after this many Stage-2 iterations
     pd_decay_iterations: int = 200  # pd mode: the hold decays linearly to zero over this many iterations
+    # > 0: a learner-centred schedule (after Yu, Turk and Liu 2018). The Stage-2 ramp (pd mode: the decay) advances
+    # only as fast as the assisted robots keep surviving this share of their episode time: at its full rate while
+    # none falls, not at all at the target, backing off below it; forced on to Stage 3 after
+    # `stage2_max_iterations`. 0: the fixed ramp
+    adaptive_survival: float = 0.0
 
 
 @dataclass
@@ -74,6 +79,7 @@ class CurriculumState:
     level: float = 1.0  # cap on the force as a share of its bound
     unassisted_share: float = 0.0
     hold_share: float = 1.0  # share of each episode, from its start, that the assisted environments are held
+    progress: float = 0.0  # how far along the Stage-2 ramp (pd mode: the decay), 0 to 1
     switches: list = field(default_factory=list)  # [{"stage": 2, "iteration": 37, "forced": False}, ...]
 
 
@@ -104,7 +110,7 @@ class Curriculum:
             return events
         in_stage = s.iteration - s.stage_start
         if c.mode == "pd":
-            return self._update_pd(events)
+            return self._update_pd(stats, events)
 
         if s.stage == 1:
             ready = stats.assisted_survival >= c.entry_survival and stats.tracking >= c.entry_tracking
@@ -114,7 +120,7 @@ class Curriculum:
             return events
 
         # stage 2
-        progress = min(1.0, in_stage / max(1, c.ramp_iterations))
+        progress = self._advance(stats, in_stage, c.ramp_iterations)
         s.penalty = c.stage1_penalty + progress * (c.penalty_max - c.stage1_penalty)
         s.level = 1.0 - progress * (1.0 - c.level_floor)
         s.unassisted_share = c.unassisted_start + progress * max(0.0, c.handover_max - c.unassisted_start)
@@ -129,16 +135,29 @@ class Curriculum:
             events.append(f"stage 3 at iteration {s.iteration}" + (" (iteration cap)" if forced else ""))
         return events
 
-    def _update_pd(self, events: list[str]) -> list[str]:
+    def _advance(self, stats: IterationStats, in_stage: int, length: int) -> float:
+        """The ramp's progress after this iteration: by the clock, or (adaptive) by the assisted survival."""
+        c, s = self.cfg, self.s
+        if c.adaptive_survival <= 0.0:
+            s.progress = min(1.0, in_stage / max(1, length))
+        elif in_stage > 0:  # the iteration that enters the stage leaves the ramp at its start
+            margin = (stats.assisted_survival - c.adaptive_survival) / max(1.0 - c.adaptive_survival, 1e-6)
+            progress = s.progress + min(1.0, max(-1.0, margin)) / max(1, length)
+            s.progress = 1.0 if progress > 1.0 - 1e-9 else max(0.0, progress)  # sums of 1/length reach 1
+        return s.progress
+
+    def _update_pd(self, stats: IterationStats, events: list[str]) -> list[str]:
         c, s = self.cfg, self.s
         if s.stage == 1:
             self._switch(2, forced=False)  # the scheduled hold starts decaying at once
             events.append(f"stage 2 at iteration {s.iteration}")
-        progress = min(1.0, (s.iteration - s.stage_start) / max(1, c.pd_decay_iterations))
-        s.level = 1.0 - progress
-        if s.level <= 0.0:
-            self._enter_stage3(forced=False)
-            events.append(f"stage 3 at iteration {s.iteration}")
+        in_stage = s.iteration - s.stage_start
+        s.level = 1.0 - self._advance(stats, in_stage, c.pd_decay_iterations)
+        capped = c.adaptive_survival > 0.0 and in_stage >= c.stage2_max_iterations
+        if s.level <= 0.0 or capped:
+            forced = s.level > 0.0
+            self._enter_stage3(forced)
+            events.append(f"stage 3 at iteration {s.iteration}" + (" (iteration cap)" if forced else ""))
         return events
 
     def _enter_stage3(self, forced: bool) -> None:
