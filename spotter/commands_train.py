@@ -119,6 +119,7 @@ def _train_config(args: argparse.Namespace):
         pd_lead_gain=args.pd_lead,
         pd_hold=args.pd_hold,
         pd_tilt_gain=args.pd_tilt,
+        pd_tilt_roll_only=args.pd_tilt_roll,
         prior=args.assist_prior,
     )
     spotter_names = {"learned": "the learned spotter", "pd": "the scheduled hold"}
@@ -131,6 +132,7 @@ def _train_config(args: argparse.Namespace):
         "--pd-lead": ("pd", args.pd_lead > 0.0, pd_hold_used),
         "--pd-hold": ("pd", args.pd_hold != 1.0, pd_hold_used),
         "--pd-tilt": ("pd", args.pd_tilt != 1.0, pd_hold_used),
+        "--pd-tilt-roll": ("pd", args.pd_tilt_roll, pd_hold_used),
     }
     for flag, (mode, given, in_use) in mode_flags.items():
         if given and not in_use:
@@ -454,6 +456,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="GAIN",
         help="--assist pd or --assist-prior pd: the tilt push's gain (default 1; 0: the hold carries weight but "
         "leaves balance to the robot, best with --assist-points com)",
+    )
+    p.add_argument(
+        "--pd-tilt-roll",
+        action="store_true",
+        help="--assist pd or --assist-prior pd: the tilt push rights the sideways lean only, leaving pitch (a forward "
+        "lunge) to the robot",
     )
     p.add_argument(
         "--assist-prior",

@@ -193,6 +193,25 @@ def test_the_pd_prior_holds_at_zero_outputs_and_learns_the_correction(robots):
     assert np.all(envs[1].assistant.forces(actions, envs[1]) == 0.0)
 
 
+def test_a_roll_righting_hold_leaves_a_forward_lean_alone(robots):
+    """--pd-tilt-roll: a torso pitched forward gets no push back, one rolled sideways does (the full one's)."""
+    robot = robots["kxr"]
+    envs = {
+        roll: assisted_env(robot, mode="pd", n=2, pd_tilt_roll_only=roll, pd_height_gain=0.0, pd_damping=0.0)
+        for roll in (False, True)
+    }
+    for env in envs.values():
+        env.sim.qpos[0, 3:7] = [np.cos(0.1), 0.0, np.sin(0.1), 0.0]  # env 0: pitched forward about y
+        env.sim.qpos[1, 3:7] = [np.cos(0.1), np.sin(0.1), 0.0, 0.0]  # env 1: rolled about x
+        env.sim.forward()
+        env.state = env._read()
+    full = envs[False].assistant.forces(np.zeros((2, 0)), envs[False])
+    roll = envs[True].assistant.forces(np.zeros((2, 0)), envs[True])
+    assert np.abs(full[0, :, 0]).min() > 0.01 * robot.weight  # the full hold pushes a forward lean back
+    np.testing.assert_allclose(roll[0], 0.0, atol=1e-9)
+    np.testing.assert_allclose(roll[1], full[1], atol=1e-9)
+
+
 def test_a_roll_only_spotter_applies_a_pure_couple(robots):
     env = assisted_env(robots["kxr"], n=2, roll_only=True)
     action = torch.zeros(2, env.num_actions)

@@ -61,6 +61,9 @@ class AssistConfig:
     # over the hips of m g / 2 * tilt gain * (horizontal part of the torso's z axis)
     pd_height_gain: float = 1.0
     pd_tilt_gain: float = 1.0
+    # pd: the tilt push rights the sideways lean only (the heading frame's lateral part of the torso's tilt), so the
+    # held gait keeps its own pitch balance and cannot lunge forward on the spotter (every held kxr walk did)
+    pd_tilt_roll_only: bool = False
     pd_damping: float = 0.2  # [s] velocity feedback, as a time constant
     # [1/s] pd mode: also lead the robot at the commanded velocity, a pull of m x gain x (v_cmd - v) on the
     # heading-frame vx, vy shared by the two points (a parent walking a toddler by the hands); 0: hold only
@@ -198,10 +201,14 @@ def pd_hold_forces(cfg: AssistConfig, env: "SpotterEnv", weight: float, z_home: 
     scale = 0.1 * z_home  # [m] height error that asks for the full gain
     error = cfg.pd_height_gain * (z_home - s.torso_pos[:, 2]) - cfg.pd_damping * env.sim.qvel[:, 2]  # [m]
     lift = 0.5 * weight * error / scale
-    up = quat_z_axis(s.torso_quat)  # horizontal part = tilt direction
+    tilt = quat_z_axis(s.torso_quat)[:, :2]  # horizontal part of the torso's z axis = tilt direction
+    if cfg.pd_tilt_roll_only:
+        yaw = s.euler[:, 2]
+        lateral = np.stack([-np.sin(yaw), np.cos(yaw)], axis=1)
+        tilt = np.sum(tilt * lateral, axis=1, keepdims=True) * lateral
     f = np.empty((env.num_envs, 2, 3))
-    f[:, :, 0] = (-0.5 * cfg.pd_tilt_gain * weight * up[:, 0])[:, None]
-    f[:, :, 1] = (-0.5 * cfg.pd_tilt_gain * weight * up[:, 1])[:, None]
+    f[:, :, 0] = (-0.5 * cfg.pd_tilt_gain * weight * tilt[:, 0])[:, None]
+    f[:, :, 1] = (-0.5 * cfg.pd_tilt_gain * weight * tilt[:, 1])[:, None]
     f[:, :, 2] = np.maximum(lift, 0.0)[:, None]
     f *= cfg.pd_hold
     if cfg.pd_lead_gain > 0.0:
