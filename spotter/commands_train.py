@@ -433,30 +433,36 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="the spotter lets go of a lunge: an assisted episode ends as a fall once the torso tilts past DEG "
         "degrees (unassisted ones at 60); default: at 60 like the rest",
     )
-    p.add_argument(
-        "--pd-lead",
-        type=_positive(float, allow_zero=True),
-        default=0.0,
-        metavar="GAIN",
-        help="--assist pd: also lead the robot at the commanded velocity, a pull of m x GAIN x the velocity error "
-        "[1/s] (default 0: the hold only)",
+    pd_gains = (  # the PD hold's settings, for --assist pd and for the learned spotter's --assist-prior pd
+        (
+            "--pd-lead",
+            _positive(float, allow_zero=True),
+            0.0,
+            "GAIN",
+            "also lead the robot at the commanded velocity, a pull of m x GAIN x the velocity error [1/s] (default 0: "
+            "the hold only)",
+        ),
+        (
+            "--pd-hold",
+            _share,
+            1.0,
+            "SHARE",
+            "the share of the height and tilt hold applied (default 1; 0 with --pd-lead: the spotter only drags the "
+            "robot along at the command)",
+        ),
+        (
+            "--pd-tilt",
+            _positive(float, allow_zero=True),
+            1.0,
+            "GAIN",
+            "the tilt push's gain (default 1; 0: the hold carries weight but leaves balance to the robot, best with "
+            "--assist-points com)",
+        ),
     )
-    p.add_argument(
-        "--pd-hold",
-        type=_share,
-        default=1.0,
-        metavar="SHARE",
-        help="--assist pd: the share of the height and tilt hold applied (default 1; 0 with --pd-lead: the spotter "
-        "only drags the robot along at the command)",
-    )
-    p.add_argument(
-        "--pd-tilt",
-        type=_positive(float, allow_zero=True),
-        default=1.0,
-        metavar="GAIN",
-        help="--assist pd or --assist-prior pd: the tilt push's gain (default 1; 0: the hold carries weight but "
-        "leaves balance to the robot, best with --assist-points com)",
-    )
+    for flag, kind, default, metavar, text in pd_gains:
+        p.add_argument(
+            flag, type=kind, default=default, metavar=metavar, help="--assist pd or --assist-prior pd: " + text
+        )
     p.add_argument(
         "--pd-tilt-roll",
         action="store_true",
