@@ -162,9 +162,9 @@ class LearnedAssistant(_PointAssistant):
         if cfg.prior not in ("none", "pd"):
             raise ValueError(f"unknown assist prior {cfg.prior!r}")
         self.axis_bound = self.bound * np.array([cfg.horizontal_share, cfg.horizontal_share, cfg.vertical_share])
-        self.largest_point_force = float(np.linalg.norm(self.axis_bound))
-        if cfg.prior == "pd":  # the sum is clipped to the bound on every axis
-            self.largest_point_force = float(np.sqrt(3.0) * self.bound)
+        # the bound of each axis of the applied force: the outputs' own, or with the PD prior the hold's (beta m g)
+        self.force_bound = np.full(3, self.bound) if cfg.prior == "pd" else self.axis_bound
+        self.largest_point_force = float(np.linalg.norm(self.force_bound))
         self.z_home = env.home_torso_z
 
     def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
@@ -175,9 +175,9 @@ class LearnedAssistant(_PointAssistant):
             f[:, 0, 2], f[:, 1, 2] = couple, -couple
         if self.cfg.prior == "pd":
             f += pd_hold_forces(self.cfg, env, self.weight, self.z_home)
-            np.clip(f, -self.bound, self.bound, out=f)
+            np.clip(f, -self.force_bound, self.force_bound, out=f)
         if self.cfg.cap == "clamp":
-            limit = self.axis_bound * self.state.level
+            limit = self.force_bound * self.state.level
             f = np.clip(f, -limit, limit) * self.state.assisted[:, None, None]
         else:
             f *= self.state.gain()
