@@ -123,19 +123,20 @@ def _train_config(args: argparse.Namespace):
         prior=args.assist_prior,
     )
     spotter_names = {"learned": "the learned spotter", "pd": "the scheduled hold"}
-    pd_hold_used = args.assist == "pd" or args.assist_prior == "pd"  # the PD hold alone, or under a learned correction
-    mode_flags = {  # flag: (the assist mode it shapes, whether it was given, whether that spotter is in use)
-        "--assist-catch": ("learned", args.assist_catch is not None, args.assist == "learned"),
-        "--assist-roll-only": ("learned", args.assist_roll_only, args.assist == "learned"),
-        "--assist-vertical": ("learned", args.assist_vertical != 1.0, args.assist == "learned"),
-        "--assist-prior": ("learned", args.assist_prior != "none", args.assist == "learned"),
-        "--pd-lead": ("pd", args.pd_lead > 0.0, pd_hold_used),
-        "--pd-hold": ("pd", args.pd_hold != 1.0, pd_hold_used),
-        "--pd-tilt": ("pd", args.pd_tilt != 1.0, pd_hold_used),
-        "--pd-tilt-roll": ("pd", args.pd_tilt_roll, pd_hold_used),
+    # the PD hold is in use alone (--assist pd) or under a learned correction (--assist-prior pd)
+    in_use = {"learned": args.assist == "learned", "pd": args.assist == "pd" or args.assist_prior == "pd"}
+    mode_flags = {  # flag: (the spotter it shapes, whether it was given)
+        "--assist-catch": ("learned", args.assist_catch is not None),
+        "--assist-roll-only": ("learned", args.assist_roll_only),
+        "--assist-vertical": ("learned", args.assist_vertical != 1.0),
+        "--assist-prior": ("learned", args.assist_prior != "none"),
+        "--pd-lead": ("pd", args.pd_lead > 0.0),
+        "--pd-hold": ("pd", args.pd_hold != 1.0),
+        "--pd-tilt": ("pd", args.pd_tilt != 1.0),
+        "--pd-tilt-roll": ("pd", args.pd_tilt_roll),
     }
-    for flag, (mode, given, in_use) in mode_flags.items():
-        if given and not in_use:
+    for flag, (mode, given) in mode_flags.items():
+        if given and not in_use[mode]:
             prior = " (or --assist-prior pd)" if mode == "pd" else ""
             raise SpotterError(
                 f"{flag} shapes {spotter_names[mode]}; it needs --assist {mode}{prior}, not {args.assist}"

@@ -148,6 +148,7 @@ class _PointAssistant:
         self.weight = env.robot.weight  # [N]
         self.bound = cfg.beta * self.weight
         self.largest_point_force = self.bound  # [N] the largest |F| of one point at level 1
+        self.z_home = env.home_torso_z  # [m] the PD hold's target torso height
 
     def largest_force(self) -> np.ndarray:
         """(N,) the largest |F1| + |F2| [N] the current cap allows (0 where unassisted)."""
@@ -165,7 +166,6 @@ class LearnedAssistant(_PointAssistant):
         # the bound of each axis of the applied force: the outputs' own, or with the PD prior the hold's (beta m g)
         self.force_bound = np.full(3, self.bound) if cfg.prior == "pd" else self.axis_bound
         self.largest_point_force = float(np.linalg.norm(self.force_bound))
-        self.z_home = env.home_torso_z
 
     def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
         f = self.axis_bound * np.tanh(actions.reshape(-1, 2, 3))
@@ -226,10 +226,6 @@ def _lead(cfg: AssistConfig, env: "SpotterEnv") -> np.ndarray:
 
 
 class PDAssistant(_PointAssistant):
-    def __init__(self, cfg: AssistConfig, env: "SpotterEnv"):
-        super().__init__(cfg, env)
-        self.z_home = env.home_torso_z
-
     def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
         f = pd_hold_forces(self.cfg, env, self.weight, self.z_home) * self.state.gain()
         apply_point_forces(env, self.bodies, self.sites, f)
