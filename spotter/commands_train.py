@@ -7,6 +7,7 @@ import contextlib
 import dataclasses
 import json
 import signal
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -75,6 +76,49 @@ def _name_number(text: str) -> tuple[str, float]:
         raise argparse.ArgumentTypeError(f"expected NAME=NUMBER, e.g. step_air_time=0; got {text!r}") from None
 
 
+# the spotter's flags: flag -> (AssistConfig field, the spotter it shapes: "learned", "pd" or None for both).
+# Unset (None) flags take the skill's value (TaskConfig.assist), else AssistConfig's default
+ASSIST_FLAGS = {
+    "--assist-points": ("points", None),
+    "--beta": ("beta", None),
+    "--assist-cap": ("cap", None),
+    "--assist-horizontal": ("horizontal_share", None),
+    "--assist-vertical": ("vertical_share", "learned"),
+    "--assist-catch": ("catch_tilt_deg", "learned"),
+    "--assist-roll-only": ("roll_only", "learned"),
+    "--assist-release": ("release_tilt_deg", None),
+    "--assist-prior": ("prior", "learned"),
+    "--pd-lead": ("pd_lead_gain", "pd"),
+    "--pd-hold": ("pd_hold", "pd"),
+    "--pd-tilt": ("pd_tilt_gain", "pd"),
+    "--pd-tilt-roll": ("pd_tilt_roll_only", "pd"),
+}
+
+
+def _assist_config(args: argparse.Namespace, skill_assist: dict):
+    """The spotter's settings: AssistConfig's defaults, then the skill's for the spotters in use, then the flags
+    given; a flag that shapes a spotter not in use is a one-line error."""
+    from spotter.assist import AssistConfig
+
+    given = {flag: v for flag in ASSIST_FLAGS if (v := getattr(args, flag[2:].replace("-", "_"))) is not None}
+    prior = given.get("--assist-prior", skill_assist.get("prior", "none")) if args.assist == "learned" else "none"
+    # the PD hold is in use alone (--assist pd) or under a learned correction (prior pd)
+    in_use = {"learned": args.assist == "learned", "pd": args.assist == "pd" or prior == "pd", None: True}
+    shapes = {field: spotter for field, spotter in ASSIST_FLAGS.values()}
+    skill = {k: v for k, v in skill_assist.items() if in_use[shapes.get(k)]}
+    cfg = replace(AssistConfig(mode=args.assist), **skill)
+    cfg = replace(cfg, **{ASSIST_FLAGS[flag][0]: v for flag, v in given.items()})
+    names = {"learned": "the learned spotter", "pd": "the scheduled hold"}
+    for flag in given:
+        spotter = ASSIST_FLAGS[flag][1]
+        if not in_use[spotter]:
+            alt = " (or --assist-prior pd)" if spotter == "pd" else ""
+            raise SpotterError(f"{flag} shapes {names[spotter]}; it needs --assist {spotter}{alt}, not {args.assist}")
+    if in_use["pd"] and cfg.pd_hold == 0.0 and cfg.pd_lead_gain == 0.0:
+        raise SpotterError("--pd-hold 0 without --pd-lead leaves the scheduled spotter nothing to do")
+    return cfg
+
+
 def _train_config(args: argparse.Namespace):
     from spotter.robots import load_robot
     from spotter.skills import make_task
@@ -82,9 +126,8 @@ def _train_config(args: argparse.Namespace):
 
     robot = load_robot(args.robot, lock=args.lock_joint)  # fail early, one line, on a bad robot or joint
     task = make_task(args.skill, robot)
-    weights = dict(args.reward)
-    try:
-        task.with_weights(weights)
+    try:  # every weight recorded, so a run rebuilds its rewards whatever later defaults are
+        weights = {name: term.weight for name, term in task.with_weights(dict(args.reward)).rewards.items()}
     except ValueError as e:
         raise SpotterError(str(e)) from None
     held = [] if args.keep_held_joints else task.held_joint_names(robot.joint_names)
@@ -105,54 +148,16 @@ def _train_config(args: argparse.Namespace):
         if value < 0 or (kind is int and value != int(value)):
             raise SpotterError(f"curriculum setting {name} needs a {'whole ' if kind is int else ''}number >= 0")
         cfg.curriculum = replace(cfg.curriculum, **{name: kind(value)})
-    cfg.assist = replace(
-        cfg.assist,
-        mode=args.assist,
-        points=args.assist_points,
-        beta=args.beta,
-        cap=args.assist_cap,
-        horizontal_share=args.assist_horizontal,
-        catch_tilt_deg=args.assist_catch,
-        roll_only=args.assist_roll_only,
-        vertical_share=args.assist_vertical,
-        release_tilt_deg=args.assist_release,
-        pd_lead_gain=args.pd_lead,
-        pd_hold=args.pd_hold,
-        pd_tilt_gain=args.pd_tilt,
-        pd_tilt_roll_only=args.pd_tilt_roll,
-        prior=args.assist_prior,
-    )
-    spotter_names = {"learned": "the learned spotter", "pd": "the scheduled hold"}
-    # the PD hold is in use alone (--assist pd) or under a learned correction (--assist-prior pd)
-    in_use = {"learned": args.assist == "learned", "pd": args.assist == "pd" or args.assist_prior == "pd"}
-    mode_flags = {  # flag: (the spotter it shapes, whether it was given)
-        "--assist-catch": ("learned", args.assist_catch is not None),
-        "--assist-roll-only": ("learned", args.assist_roll_only),
-        "--assist-vertical": ("learned", args.assist_vertical != 1.0),
-        "--assist-prior": ("learned", args.assist_prior != "none"),
-        "--pd-lead": ("pd", args.pd_lead > 0.0),
-        "--pd-hold": ("pd", args.pd_hold != 1.0),
-        "--pd-tilt": ("pd", args.pd_tilt != 1.0),
-        "--pd-tilt-roll": ("pd", args.pd_tilt_roll),
-    }
-    for flag, (mode, given) in mode_flags.items():
-        if given and not in_use[mode]:
-            prior = " (or --assist-prior pd)" if mode == "pd" else ""
-            raise SpotterError(
-                f"{flag} shapes {spotter_names[mode]}; it needs --assist {mode}{prior}, not {args.assist}"
-            )
-    if args.pd_hold == 0.0 and args.pd_lead == 0.0:
-        raise SpotterError("--pd-hold 0 without --pd-lead leaves the scheduled spotter nothing to do")
+    cfg.assist = _assist_config(args, task.assist)
     if args.iterations is None and args.steps is None and args.minutes is None:
         args.minutes = 30.0
     cfg.max_iterations = args.iterations
     cfg.max_env_steps = int(args.steps) if args.steps else None
     cfg.max_wall_s = args.minutes * 60.0 if args.minutes else None
     cfg.reward_weights = weights
-    if args.assist_init_support is not None and not 0.0 <= args.assist_init_support < args.beta:
-        raise SpotterError(
-            f"--assist-init-support must be in [0, beta={args.beta:g}), got {args.assist_init_support:g}"
-        )
+    beta = cfg.assist.beta
+    if args.assist_init_support is not None and not 0.0 <= args.assist_init_support < beta:
+        raise SpotterError(f"--assist-init-support must be in [0, beta={beta:g}), got {args.assist_init_support:g}")
     cfg.ppo = replace(cfg.ppo, init_std=args.init_std, assist_init_support=args.assist_init_support)
     cfg.eval_every = args.eval_every
     cfg.eval_episodes = args.eval_episodes
@@ -273,13 +278,29 @@ def _stop_on_signals(trainer):
             signal.signal(sig, handler)
 
 
+def _chosen_checkpoint(args: argparse.Namespace) -> str:
+    """RUN as given, or with --best the run folder's best evaluated checkpoint (`checkpoint.best_checkpoint`)."""
+    if not args.best:
+        return args.run
+    from spotter.evaluate import summary_line
+    from spotter.train.checkpoint import best_checkpoint
+
+    run = Path(args.run)
+    if not (run / "checkpoints").is_dir():
+        raise SpotterError(f"--best needs a run folder with checkpoints; {run} is not one")
+    ckpt, periodic = best_checkpoint(run)
+    said = f" (its periodic evaluation: {summary_line(periodic)})" if periodic else " (none evaluated is kept)"
+    print(f"best evaluated checkpoint: {ckpt}{said}", file=sys.stderr)
+    return str(ckpt)
+
+
 def cmd_eval(args: argparse.Namespace) -> int:
     from spotter.evaluate import evaluate
     from spotter.train.trainer import meets_target
 
     from spotter.train.checkpoint import load_policy
 
-    policy = load_policy(args.run)
+    policy = load_policy(_chosen_checkpoint(args))
     robot, task, infos = policy.robot, policy.task, policy.infos
     command = args.command or policy.eval_command()
     try:
@@ -301,7 +322,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
     result["robustness"] = summarize(robustness_from_args(args))
     result["checkpoint_iteration"] = infos.get("curriculum", {}).get("state", {}).get("iteration")
-    out = Path(args.out) if args.out else (Path(args.run) / "eval.json" if Path(args.run).is_dir() else None)
+    default_out = Path(args.run) / ("eval_best.json" if args.best else "eval.json")
+    out = Path(args.out) if args.out else (default_out if Path(args.run).is_dir() else None)
     if out is not None:
         from spotter.files import atomic_write_text
 
@@ -333,7 +355,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 def cmd_export(args: argparse.Namespace) -> int:
     from spotter.export import export_onnx
 
-    path = export_onnx(args.run, args.out)
+    path = export_onnx(_chosen_checkpoint(args), args.out)
     print(f"wrote {path}")
     return 0
 
@@ -363,6 +385,15 @@ def cmd_play(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_best_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--best",
+        action="store_true",
+        help="a run folder's best evaluated checkpoint (its periodic unassisted evaluations: success, then fewer "
+        "falls, then the later iteration) instead of its latest",
+    )
+
+
 def _add_episode_args(p: argparse.ArgumentParser, episodes: int) -> None:
     p.add_argument("--episodes", type=_positive(int), default=episodes)
     p.add_argument(
@@ -390,7 +421,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--assist-points",
         choices=["shoulders", "hands", "pelvis_torso", "com"],
-        default="shoulders",
         help="where the two forces act (default shoulders; com: on the pelvis at the home centre of mass's height)",
     )
     p.add_argument(
@@ -402,21 +432,19 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--assist-cap",
         choices=["scale", "clamp"],
-        default="scale",
-        help="how the curriculum's cap limits the learned force: scale every force by it, or clamp each axis to it",
+        help="how the curriculum's cap limits the learned force: scale every force by it (default), or clamp each axis "
+        "to it",
     )
-    p.add_argument("--beta", type=_positive(float), default=0.5, help="each force bounded by beta m g")
+    p.add_argument("--beta", type=_positive(float), help="each force bounded by beta m g (default 0.5)")
     p.add_argument(
         "--assist-horizontal",
         type=_share,
-        default=0.3,
         help="bound of each force's horizontal components as a share of beta m g (default 0.3; 0: the spotter only "
         "lifts and cannot push the robot along)",
     )
     p.add_argument(
         "--assist-vertical",
         type=_share,
-        default=1.0,
         help="bound of each force's vertical component as a share of beta m g (default 1; 0 with "
         "--assist-horizontal 1: the spotter only pushes the robot along, never holds it up)",
     )
@@ -438,15 +466,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         (
             "--pd-lead",
             _positive(float, allow_zero=True),
-            0.0,
             "GAIN",
-            "also lead the robot at the commanded velocity, a pull of m x GAIN x the velocity error [1/s] (default 0: "
-            "the hold only)",
+            "also lead the robot at the commanded velocity, a pull of m x GAIN x the velocity error [1/s] (default: "
+            "the skill's; walk 8, others 0: the hold only)",
         ),
         (
             "--pd-hold",
             _share,
-            1.0,
             "SHARE",
             "the share of the height and tilt hold applied (default 1; 0 with --pd-lead: the spotter only drags the "
             "robot along at the command)",
@@ -454,32 +480,30 @@ def register(sub: argparse._SubParsersAction) -> None:
         (
             "--pd-tilt",
             _positive(float, allow_zero=True),
-            1.0,
             "GAIN",
             "the tilt push's gain (default 1; 0: the hold carries weight but leaves balance to the robot, best with "
             "--assist-points com)",
         ),
     )
-    for flag, kind, default, metavar, text in pd_gains:
-        p.add_argument(
-            flag, type=kind, default=default, metavar=metavar, help="--assist pd or --assist-prior pd: " + text
-        )
+    for flag, kind, metavar, text in pd_gains:
+        p.add_argument(flag, type=kind, metavar=metavar, help="--assist pd or --assist-prior pd: " + text)
     p.add_argument(
         "--pd-tilt-roll",
-        action="store_true",
+        action=argparse.BooleanOptionalAction,
         help="--assist pd or --assist-prior pd: the tilt push rights the sideways lean only, leaving pitch (a forward "
-        "lunge) to the robot",
+        "lunge) to the robot (default: the skill's; walk yes, others no)",
     )
     p.add_argument(
         "--assist-prior",
         choices=["none", "pd"],
-        default="none",
-        help="the learned spotter's starting point: none (default: the outputs are the force) or pd (the outputs "
-        "correct the scheduled PD hold, so zero outputs hold the robot and letting go is learned)",
+        help="the learned spotter's starting point: none (the outputs are the force) or pd (the outputs correct the "
+        "scheduled PD hold, so zero outputs hold the robot and letting go is learned); default: the skill's, walk "
+        "pd, others none",
     )
     p.add_argument(
         "--assist-roll-only",
         action="store_true",
+        default=None,
         help="the spotter only rights roll: a vertical couple at the two points, no lift, no pitch moment",
     )
     p.add_argument(
@@ -537,13 +561,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         "differ (default 1; 0: every episode the same)",
     )
     _add_robustness_args(p, train=False)
-    p.add_argument("--out", help="JSON path (default RUN/eval.json for a run folder)")
+    p.add_argument("--out", help="JSON path (default RUN/eval.json for a run folder, RUN/eval_best.json with --best)")
     p.add_argument("--json", action="store_true", help="print the JSON instead of the table")
+    _add_best_arg(p)
     p.set_defaults(func=cmd_eval)
 
     p = sub.add_parser("export", help="write an ONNX policy (joint outputs only) with its metadata")
     p.add_argument("run", help="run folder or checkpoint file")
     p.add_argument("--out", help="ONNX path (default RUN/policy.onnx)")
+    _add_best_arg(p)
     p.set_defaults(func=cmd_export)
 
     p = sub.add_parser("play", help="replay a policy in a fresh MuJoCo simulation through the ONNX runner")

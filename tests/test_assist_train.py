@@ -267,7 +267,7 @@ def test_pd_assistant_lifts_a_sagging_robot(robots):
     assert env.assist_force[0, :, 2].min() > 0
 
 
-def _train(tmp_path: Path, name: str, iterations: int, assist: str = "learned") -> Path:
+def _train(tmp_path: Path, name: str, iterations: int, assist: str = "learned", extra: tuple[str, ...] = ()) -> Path:
     code = main(
         [
             "train",
@@ -285,6 +285,7 @@ def _train(tmp_path: Path, name: str, iterations: int, assist: str = "learned") 
             str(tmp_path),
             "--name",
             name,
+            *extra,
         ]
     )
     assert code == 0
@@ -355,7 +356,7 @@ def test_held_gait_rolls_a_checkpoint_out_held_and_alone(tmp_path):
     spec = importlib.util.spec_from_file_location("held_gait", Path(__file__).parents[1] / "scripts" / "held_gait.py")
     held_gait = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(held_gait)
-    loaded = load_policy(str(_train(tmp_path, "held", 1)))
+    loaded = load_policy(str(_train(tmp_path, "held", 1, extra=("--assist-prior", "none"))))
     held, alone = (
         held_gait.rollout(loaded, loaded.config, loaded.robot, h, (0.15, 0, 0), 0.2, 2) for h in (True, False)
     )
@@ -376,6 +377,20 @@ def test_plain_ppo_eval_and_plot(tmp_path, capsys):
     assert (run / "plots" / "learning_curves.png").stat().st_size > 1000
 
 
+def test_eval_best_takes_the_run_s_best_evaluated_checkpoint(tmp_path, capsys):
+    run = _train(tmp_path, "best", 4, assist="none")
+    evals = [json.loads(line) for line in (run / "evals.jsonl").read_text().splitlines()]
+    assert {e["iteration"] for e in evals} == {2, 4}
+    evals[0]["success_rate"] = 1.0  # iteration 2 now scored best
+    (run / "evals.jsonl").write_text("".join(json.dumps(e) + "\n" for e in evals))
+    capsys.readouterr()
+    assert main(["eval", str(run), "--best", "--episodes", "2", "--duration", "1", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["checkpoint_iteration"] == 2 and "model_2.pt" in captured.err
+    assert json.loads((run / "eval_best.json").read_text())["checkpoint_iteration"] == 2
+    assert not (run / "eval.json").exists()
+
+
 @pytest.mark.parametrize(
     "argv",
     [
@@ -386,8 +401,9 @@ def test_plain_ppo_eval_and_plot(tmp_path, capsys):
         ["train", "--assist-vertical", "-0.1"],
         ["train", "--assist-release", "0"],
         ["train", "--pd-lead", "-1"],
-        ["train", "--pd-lead", "4", "--iterations", "1"],  # the learned spotter has no lead
-        ["train", "--assist", "pd", "--pd-hold", "0", "--iterations", "1"],  # neither hold nor lead
+        ["train", "--assist-prior", "none", "--pd-lead", "4", "--iterations", "1"],  # no PD hold to lead with
+        ["train", "--assist", "pd", "--pd-hold", "0", "--pd-lead", "0", "--iterations", "1"],  # neither hold nor lead
+        ["train", "--skill", "jump", "--pd-tilt-roll", "--iterations", "1"],  # the jump's spotter has no PD prior
         ["train", "--pd-hold", "1.5"],
         ["train", "--assist", "pd", "--assist-prior", "pd", "--iterations", "1"],  # the prior is the learned one's
         ["train", "--assist", "none", "--assist-catch", "15,35", "--iterations", "1"],
@@ -396,6 +412,7 @@ def test_plain_ppo_eval_and_plot(tmp_path, capsys):
         ["train", "--skill", "fly", "--iterations", "1"],
         ["eval", "/no/such/run"],
         ["eval", "/no/such/run", "--command", "fast"],
+        ["eval", "/no/such/run", "--best"],
         ["plot", "/no/such/run"],
     ],
 )

@@ -82,6 +82,36 @@ def test_curriculum_settings_reach_the_run_config():
     assert cfg.assist.catch_tilt_deg == (15.0, 35.0)
 
 
+def test_the_skills_spotter_and_rewards_are_the_defaults_and_flags_override_them():
+    from spotter.commands_train import _train_config
+    from spotter.cli import build_parser
+    from spotter.skills.walk import WALK_ASSIST, WALK_CURRICULUM
+
+    def config(*flags: str):
+        return _train_config(build_parser().parse_args(["train", *flags, "--iterations", "1"]))
+
+    walk = config()  # kxr walk: the learned correction to the PD hold, rights roll only, leads at 8/s
+    assert (walk.assist.prior, walk.assist.pd_tilt_roll_only, walk.assist.pd_lead_gain) == ("pd", True, 8.0)
+    assert WALK_ASSIST == {"prior": "pd", "pd_tilt_roll_only": True, "pd_lead_gain": 8.0}
+    assert all(getattr(walk.curriculum, k) == v for k, v in WALK_CURRICULUM.items())
+    assert walk.reward_weights["alive"] == -2.0 and walk.reward_weights["command_tracking"] == 4.0  # every term
+    plain = config("--assist", "none")  # plain PPO: the same rewards, no prior recorded
+    assert plain.assist.prior == "none" and plain.reward_weights == walk.reward_weights
+    scheduled = config("--assist", "pd")  # the scheduled hold: the same hold, without the learned correction
+    assert (scheduled.assist.prior, scheduled.assist.pd_lead_gain, scheduled.assist.pd_tilt_roll_only) == (
+        "none",
+        8.0,
+        True,
+    )
+    old = config("--assist-prior", "none", "--reward", "alive=0.5")  # no PD hold in use: none of its settings
+    assert (old.assist.prior, old.assist.pd_tilt_roll_only, old.assist.pd_lead_gain) == ("none", False, 0.0)
+    assert old.reward_weights["alive"] == 0.5
+    assert not config("--assist", "pd", "--no-pd-tilt-roll").assist.pd_tilt_roll_only
+    jump = config("--skill", "jump")  # a skill without its own spotter settings: AssistConfig's defaults
+    assert (jump.assist.prior, jump.assist.pd_lead_gain, jump.assist.pd_tilt_roll_only) == ("none", 0.0, False)
+    assert config("--skill", "jump", "--beta", "0.4").assist.beta == 0.4
+
+
 def test_bench_json_keys(capsys):
     assert main(["bench", "--robots", "kxr", "--num-envs", "4", "--seconds", "0.2", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)

@@ -51,6 +51,9 @@ class TaskConfig:
     assist_init_support: float = 0.25
     # the skill's own curriculum settings (CurriculumConfig field -> value), applied before `--curriculum`
     curriculum: dict = field(default_factory=dict)
+    # the skill's own spotter settings (AssistConfig field -> value), applied before the `--assist-*`/`--pd-*` flags;
+    # `prior` applies to the learned spotter only
+    assist: dict = field(default_factory=dict)
     # the critic also sees the flight bookkeeping (airborne, flights, time since landing, best apex, yaw turned in
     # the air): the jumps' eq. 1 pays after a landing by the flights' apex or turn, history the joint state does
     # not show, so without it the value cannot tell what a fall after the landing costs

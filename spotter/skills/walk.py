@@ -49,7 +49,10 @@ def walk_task(robot: Robot) -> TaskConfig:
             "step_air_time": RewardTerm("step_air_time", 1.0, swing),
             "assistance": RewardTerm("assistance", 0.0),  # k_T: set by the assist curriculum
             "assist_allowance": RewardTerm("assist_allowance", 0.0),  # k_T x allowance: set by the curriculum
-            "alive": RewardTerm("alive", 0.5),
+            # a cost of living (the seed's regime: standing still pays about nothing, so plain PPO "is discouraged by
+            # the early termination"). With +0.5 plain PPO walked first (round 7 of results/README.md); with -2 a
+            # learned correction to the PD hold walks with fewer samples on three seeds (round 26)
+            "alive": RewardTerm("alive", -2.0),
         },
         # kernel widths from the robot's speed scale, the same for vx and vy: a narrow lateral kernel turns the
         # small robot's step-to-step sway into a tracking loss that no gait can avoid (measured: run round1)
@@ -60,7 +63,24 @@ def walk_task(robot: Robot) -> TaskConfig:
         # legs and arm swing; neck, wrists and grippers hold still (fewer outputs, faster learning)
         action_joints=LOCOMOTION_JOINTS,
         held_joints=HELD_JOINTS,
+        assist=dict(WALK_ASSIST),
+        curriculum=dict(WALK_CURRICULUM),
     )
+
+
+# the walk's spotter (round 26 of results/README.md): the learned force corrects a PD hold (zero outputs hold the
+# robot, letting go is what it learns), the hold's tilt push rights the sideways lean only (a pitch push let every
+# held gait lunge forward on it), and it leads the robot at the commanded velocity (m x 8/s x the velocity error)
+WALK_ASSIST = {"prior": "pd", "pd_tilt_roll_only": True, "pd_lead_gain": 8.0}
+# every robot held until Stage 3 (no unassisted share): 30 iterations of Stage 1, the cap ramped 1 -> 0 over 400,
+# Stage 3 at the latest 400 iterations into Stage 2
+WALK_CURRICULUM = {
+    "stage1_max_iterations": 30,
+    "level_floor": 0.0,
+    "ramp_iterations": 400,
+    "stage2_max_iterations": 400,
+    "handover_max": 0.0,
+}
 
 
 GAIT_PERIOD_S = {"kxr": 0.5}  # a full left-right cycle; larger robots step slower (pendulum time scale)

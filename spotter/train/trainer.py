@@ -64,7 +64,8 @@ class TrainConfig:
     max_iterations: int | None = None
     max_env_steps: int | None = None
     max_wall_s: float | None = None
-    reward_weights: dict[str, float] = field(default_factory=dict)  # overrides of the skill's reward weights
+    # the reward weights (spotter train records every term; older runs recorded only the changed ones)
+    reward_weights: dict[str, float] = field(default_factory=dict)
     eval_every: int = 50  # iterations between unassisted evaluations (0: never)
     eval_episodes: int = 16
     eval_duration_s: float | None = None  # None: the skill's (20 s of walking, a jump's episode)
