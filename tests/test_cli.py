@@ -107,6 +107,9 @@ def test_the_skills_spotter_and_rewards_are_the_defaults_and_flags_override_them
     assert (old.assist.prior, old.assist.pd_tilt_roll_only, old.assist.pd_lead_gain) == ("none", False, 0.0)
     assert old.reward_weights["alive"] == 0.5
     assert not config("--assist", "pd", "--no-pd-tilt-roll").assist.pd_tilt_roll_only
+    jaxon = config("--robot", "jaxon")  # measured with the learned force alone and an alive bonus (round 24)
+    assert (jaxon.assist.prior, jaxon.assist.pd_lead_gain, jaxon.reward_weights["alive"]) == ("none", 0.0, 0.5)
+    assert jaxon.curriculum.handover_max == 0.75 and jaxon.curriculum.ramp_iterations == 300
     jump = config("--skill", "jump")  # a skill without its own spotter settings: AssistConfig's defaults
     assert (jump.assist.prior, jump.assist.pd_lead_gain, jump.assist.pd_tilt_roll_only) == ("none", 0.0, False)
     assert config("--skill", "jump", "--beta", "0.4").assist.beta == 0.4

@@ -21,6 +21,7 @@ def walk_task(robot: Robot) -> TaskConfig:
     vmax = MAX_FORWARD_SPEED.get(robot.name, DEFAULT_FORWARD_PER_LEG * leg)
     pendulum_s = math.sqrt(leg / GRAVITY)  # time scale of a leg as an inverted pendulum (kxr 0.14 s, atlas 0.29 s)
     swing = {"min_s": 1.0 * pendulum_s, "max_s": 2.5 * pendulum_s}
+    design = SPOTTER_DESIGN.get(robot.name, {})
     return TaskConfig(
         name="walk",
         command_names=("vx", "vy", "wz"),
@@ -49,10 +50,8 @@ def walk_task(robot: Robot) -> TaskConfig:
             "step_air_time": RewardTerm("step_air_time", 1.0, swing),
             "assistance": RewardTerm("assistance", 0.0),  # k_T: set by the assist curriculum
             "assist_allowance": RewardTerm("assist_allowance", 0.0),  # k_T x allowance: set by the curriculum
-            # a cost of living (the seed's regime: standing still pays about nothing, so plain PPO "is discouraged by
-            # the early termination"). With +0.5 plain PPO walked first (round 7 of results/README.md); with -2 a
-            # learned correction to the PD hold walks with fewer samples on three seeds (round 26)
-            "alive": RewardTerm("alive", -2.0),
+            # so that falling is never the cheapest policy; kxr: a cost of living instead (SPOTTER_DESIGN)
+            "alive": RewardTerm("alive", design.get("alive", 0.5)),
         },
         # kernel widths from the robot's speed scale, the same for vx and vy: a narrow lateral kernel turns the
         # small robot's step-to-step sway into a tracking loss that no gait can avoid (measured: run round1)
@@ -63,17 +62,22 @@ def walk_task(robot: Robot) -> TaskConfig:
         # legs and arm swing; neck, wrists and grippers hold still (fewer outputs, faster learning)
         action_joints=LOCOMOTION_JOINTS,
         held_joints=HELD_JOINTS,
-        assist=dict(WALK_ASSIST),
-        curriculum=dict(WALK_CURRICULUM),
+        assist=dict(design.get("assist", {})),
+        curriculum=dict(design.get("curriculum", {})),
     )
 
 
-# the walk's spotter (round 26 of results/README.md): the learned force corrects a PD hold (zero outputs hold the
-# robot, letting go is what it learns), the hold's tilt push rights the sideways lean only (a pitch push let every
-# held gait lunge forward on it), and it leads the robot at the commanded velocity (m x 8/s x the velocity error)
+# the walk's spotter where it was measured to beat plain PPO (kxr, round 26 of results/README.md, three seeds):
+# - a cost of living, alive -2 (the seed's regime: standing still pays about nothing, so plain PPO "is discouraged
+#   by the early termination"; with +0.5 plain PPO walked first, round 7);
+# - the learned force corrects a PD hold (zero outputs hold the robot, letting go is what it learns), whose tilt
+#   push rights the sideways lean only (a pitch push let every held gait lunge forward on it) and which leads the
+#   robot at the commanded velocity (m x 8/s x the velocity error);
+# - every robot held until Stage 3 (no unassisted share): 30 iterations of Stage 1, the cap ramped 1 -> 0 over 400,
+#   Stage 3 at the latest 400 iterations into Stage 2.
+# The other robots keep the settings they were measured with (jaxon, round 24): the learned force alone, an alive
+# bonus, the curriculum's defaults. `spotter train --reward alive=-2 --assist-prior pd ...` gives them this one.
 WALK_ASSIST = {"prior": "pd", "pd_tilt_roll_only": True, "pd_lead_gain": 8.0}
-# every robot held until Stage 3 (no unassisted share): 30 iterations of Stage 1, the cap ramped 1 -> 0 over 400,
-# Stage 3 at the latest 400 iterations into Stage 2
 WALK_CURRICULUM = {
     "stage1_max_iterations": 30,
     "level_floor": 0.0,
@@ -81,6 +85,7 @@ WALK_CURRICULUM = {
     "stage2_max_iterations": 400,
     "handover_max": 0.0,
 }
+SPOTTER_DESIGN = {"kxr": {"alive": -2.0, "assist": WALK_ASSIST, "curriculum": WALK_CURRICULUM}}
 
 
 GAIT_PERIOD_S = {"kxr": 0.5}  # a full left-right cycle; larger robots step slower (pendulum time scale)
