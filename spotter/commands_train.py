@@ -119,6 +119,19 @@ def _assist_config(args: argparse.Namespace, skill_assist: dict):
     return cfg
 
 
+def _with_settings(config, settings: list[tuple[str, float]], what: str, fixed: tuple[str, ...]):
+    """`config` with NAME=VALUE settings replaced (numeric fields only, >= 0; whole numbers for int fields)."""
+    fields = {f.name: f for f in dataclasses.fields(config) if f.name not in fixed}
+    for name, value in settings:
+        if name not in fields:
+            raise SpotterError(f"no {what} setting {name!r}; settings: {', '.join(fields)}")
+        kind = int if fields[name].type in (int, "int") else float
+        if value < 0 or (kind is int and value != int(value)):
+            raise SpotterError(f"{what} setting {name} needs a {'whole ' if kind is int else ''}number >= 0")
+        config = replace(config, **{name: kind(value)})
+    return config
+
+
 def _train_config(args: argparse.Namespace):
     from spotter.robots import load_robot
     from spotter.skills import make_task
@@ -140,14 +153,7 @@ def _train_config(args: argparse.Namespace):
         observe_heading=task.observe_heading,
     )
     cfg.curriculum = replace(cfg.curriculum, mode=args.assist, threshold=args.threshold, **task.curriculum)
-    fields = {f.name: f for f in dataclasses.fields(cfg.curriculum) if f.name not in ("mode", "statistic")}
-    for name, value in args.curriculum:
-        if name not in fields:
-            raise SpotterError(f"no curriculum setting {name!r}; settings: {', '.join(fields)}")
-        kind = int if fields[name].type in (int, "int") else float
-        if value < 0 or (kind is int and value != int(value)):
-            raise SpotterError(f"curriculum setting {name} needs a {'whole ' if kind is int else ''}number >= 0")
-        cfg.curriculum = replace(cfg.curriculum, **{name: kind(value)})
+    cfg.curriculum = _with_settings(cfg.curriculum, args.curriculum, "curriculum", ("mode", "statistic"))
     cfg.assist = _assist_config(args, task.assist)
     if args.iterations is None and args.steps is None and args.minutes is None:
         args.minutes = 30.0
@@ -159,6 +165,9 @@ def _train_config(args: argparse.Namespace):
     if args.assist_init_support is not None and not 0.0 <= args.assist_init_support < beta:
         raise SpotterError(f"--assist-init-support must be in [0, beta={beta:g}), got {args.assist_init_support:g}")
     cfg.ppo = replace(cfg.ppo, init_std=args.init_std, assist_init_support=args.assist_init_support)
+    cfg.ppo = _with_settings(
+        cfg.ppo, args.ppo, "PPO", ("actor_hidden", "critic_hidden", "init_std", "assist_init_support")
+    )
     cfg.eval_every = args.eval_every
     cfg.eval_episodes = args.eval_episodes
     cfg.eval_command = args.eval_command
@@ -541,6 +550,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=[],
         metavar="SETTING=VALUE",
         help="replace a curriculum setting (repeatable), e.g. stage1_penalty=2 stage1_max_iterations=100",
+    )
+    p.add_argument(
+        "--ppo",
+        type=_name_number,
+        action="append",
+        default=[],
+        metavar="SETTING=VALUE",
+        help="replace a PPO setting (repeatable), e.g. entropy_coef=0 learning_rate=3e-4 (PPOConfig's fields)",
     )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--runs", default="runs", help="parent folder of run folders (default runs/)")

@@ -410,6 +410,8 @@ def test_eval_best_takes_the_run_s_best_evaluated_checkpoint(tmp_path, capsys):
         ["train", "--assist-catch", "fast"],
         ["train", "--robot", "nobody", "--iterations", "1"],
         ["train", "--skill", "fly", "--iterations", "1"],
+        ["train", "--ppo", "entropy=0", "--iterations", "1"],
+        ["train", "--ppo", "num_mini_batches=2.5", "--iterations", "1"],
         ["eval", "/no/such/run"],
         ["eval", "/no/such/run", "--command", "fast"],
         ["eval", "/no/such/run", "--best"],

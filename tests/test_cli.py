@@ -71,6 +71,8 @@ def test_curriculum_settings_reach_the_run_config():
     assert isinstance(args, argparse.Namespace)
     cfg = _train_config(args)
     assert cfg.curriculum.stage1_penalty == 2.0 and cfg.curriculum.stage1_max_iterations == 100
+    cfg = _train_config(build_parser().parse_args(["train", "--ppo", "entropy_coef=0", "--ppo", "num_mini_batches=2"]))
+    assert cfg.ppo.entropy_coef == 0.0 and cfg.ppo.num_mini_batches == 2 and isinstance(cfg.ppo.num_mini_batches, int)
     assert isinstance(cfg.curriculum.stage1_max_iterations, int)
     args = build_parser().parse_args(["train", "--assist-init-support", "0", "--init-std", "0.2", "--iterations", "1"])
     cfg = _train_config(args)
