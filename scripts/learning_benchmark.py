@@ -152,7 +152,7 @@ def table(rows: list[dict]) -> str:
             else "not reached"
         )
         lines.append(
-            f"| {r['assist']} | {r['wall_min']} | {r['env_steps']:,} | {r['stage2_it']} / {r['stage3_it']} | {first} | "
+            f"| {r['assist']} | {r['wall_min']} | {r['env_steps']:,} | {r['stage2_it'] or '-'} / {r['stage3_it'] or '-'} | {first} | "
             f"{_eval_cell(r['final'], walk)} | {r['best_it']}: {_eval_cell(r['best'], walk)} |"
         )
     if len(rows) == 2:
