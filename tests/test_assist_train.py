@@ -364,6 +364,23 @@ def test_held_gait_rolls_a_checkpoint_out_held_and_alone(tmp_path):
     assert alone["lift"] == 0.0 and alone["push"] == 0.0 and alone["episodes"] == 2
 
 
+def test_noisy_eval_adds_the_policy_s_own_exploration_noise(tmp_path):
+    import importlib.util
+
+    from spotter.train.checkpoint import load_policy
+
+    spec = importlib.util.spec_from_file_location("noisy_eval", Path(__file__).parents[1] / "scripts" / "noisy_eval.py")
+    noisy_eval = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(noisy_eval)
+    loaded = load_policy(str(_train(tmp_path, "noisy", 1, assist="none")))
+    obs = loaded.env.get_observations()
+    mean = loaded(obs)
+    torch.testing.assert_close(noisy_eval.NoisyPolicy(loaded, 0.0, seed=1)(obs), mean)
+    spread = torch.stack([noisy_eval.NoisyPolicy(loaded, 1.0, seed=k)(obs) - mean for k in range(200)])
+    std = loaded.model.distribution.std_param.detach()
+    torch.testing.assert_close(spread.std(dim=0)[0], std, rtol=0.15, atol=0.0)
+
+
 def test_plain_ppo_eval_and_plot(tmp_path, capsys):
     run = _train(tmp_path, "plain", 2, assist="none")
     capsys.readouterr()
