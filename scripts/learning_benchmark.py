@@ -72,11 +72,11 @@ def evaluate_all(targets: list[Path], episodes: int) -> list[dict]:
 def rows(dirs: list[Path], episodes: int) -> list[dict]:
     """Each run's row: its summary, its final evaluation and that of its best evaluated checkpoint (if another)."""
     summaries = {run: json.loads((run / "summary.json").read_text()) for run in dirs}
-    best = {run: best_checkpoint(run) for run in dirs}
-    best = {
-        run: (c, p) if p and p["iteration"] != summaries[run]["iterations"] else (run, None)
-        for run, (c, p) in best.items()
-    }
+    best = {}  # run -> (its best evaluated checkpoint, that evaluation), or (run, None) where that is its end
+    for run in dirs:
+        ckpt, periodic = best_checkpoint(run)
+        ended_there = periodic is None or periodic["iteration"] == summaries[run]["iterations"]
+        best[run] = (run, None) if ended_there else (ckpt, periodic)
     targets = list(dirs) + [ckpt for ckpt, periodic in best.values() if periodic is not None]
     results = dict(zip(targets, evaluate_all(targets, episodes)))
     out = []
@@ -151,8 +151,9 @@ def table(rows: list[dict]) -> str:
             if r["first_target_env_steps"]
             else "not reached"
         )
+        stages = f"{r['stage2_it'] or '-'} / {r['stage3_it'] or '-'}"
         lines.append(
-            f"| {r['assist']} | {r['wall_min']} | {r['env_steps']:,} | {r['stage2_it'] or '-'} / {r['stage3_it'] or '-'} | {first} | "
+            f"| {r['assist']} | {r['wall_min']} | {r['env_steps']:,} | {stages} | {first} | "
             f"{_eval_cell(r['final'], walk)} | {r['best_it']}: {_eval_cell(r['best'], walk)} |"
         )
     if len(rows) == 2:

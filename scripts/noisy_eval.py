@@ -17,6 +17,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from spotter.commands_train import _command  # noqa: E402  (the CLI's own VX,VY,WZ parser)
+
 
 class NoisyPolicy:
     """The loaded policy's mean action plus `scale` x its std x N(0, 1) (a seeded generator)."""
@@ -41,7 +43,7 @@ def main() -> int:
     ap.add_argument("checkpoint")
     ap.add_argument("--scale", type=float, nargs="+", default=[0.0, 1.0], help="noise scales (default 0 1)")
     ap.add_argument("--episodes", type=int, default=8)
-    ap.add_argument("--command", default=None, help="VX,VY,WZ (default: the run's evaluation command)")
+    ap.add_argument("--command", type=_command, help="VX,VY,WZ (default: the run's evaluation command)")
     ap.add_argument("--seed", type=int, default=12345)
     args = ap.parse_args()
 
@@ -49,7 +51,7 @@ def main() -> int:
     from spotter.train.checkpoint import load_policy
 
     loaded = load_policy(args.checkpoint)
-    command = tuple(float(x) for x in args.command.split(",")) if args.command else loaded.eval_command()
+    command = args.command or loaded.eval_command()
     for scale in args.scale:
         result = evaluate(
             NoisyPolicy(loaded, scale, args.seed), loaded.robot, loaded.task, command, args.episodes, seed=args.seed
