@@ -39,6 +39,22 @@ def _direction(text: str) -> tuple[float, float] | str:
     return x, y
 
 
+def gait_line(g: dict) -> str:
+    """The gait figures and the unmet criteria in one line (`spotter eval`, `spotter play`, the baseline)."""
+
+    def f(key: str, fmt: str) -> str:
+        return "-" if g.get(key) is None else format(g[key], fmt)
+
+    failed = ", ".join(g["failed"]) if g.get("failed") else "none"
+    return (
+        f"gait: {f('steps_per_s', '.2f')} steps/s (band {g['step_frequency_band'][0]:.2f}-"
+        f"{g['step_frequency_band'][1]:.2f}), single support {f('single_support_s', '.3f')} s, slip "
+        f"{f('foot_slip_m_per_s', '.3f')} m/s, clearance {f('swing_clearance_m', '.3f')} m, CoT "
+        f"{f('cost_of_transport', '.2f')}, >5 Hz {f('high_freq_share', '.1%')}, leg torque "
+        f"{f('leg_torque_norm_nm', '.2f')} N m; criteria failed: {failed}"
+    )
+
+
 def cmd_baseline_walk(args: argparse.Namespace) -> int:
     from spotter.baseline.simulate import Push, walk
     from spotter.robots import load_robot
@@ -85,6 +101,7 @@ def cmd_baseline_walk(args: argparse.Namespace) -> int:
         f"mean speed {d['speed_mean']:.3f} m/s, {d['steps']} steps, {d['footstep_adjustments']} footstep "
         f"adjustments, {d['shortened_steps']} shortened steps; real-time factor {d['real_time_factor']:.0f}"
     )
+    print(gait_line(d["gait"]))
     for event in d["falling_detected"]:
         print(f"  falling detected at {event['time_s']:.2f} s towards {event['direction']}")
     if args.log:

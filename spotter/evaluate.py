@@ -1,9 +1,10 @@
 """Unassisted evaluation of a policy with each skill's success criteria (always without the assistive force).
 
 Walk: fall rate, mean forward speed (net displacement, not stepping in place) against the command, lateral and
-yaw drift, foot slip, net distance over path length, and the contact pattern (steps per second, single and
-double support). An episode succeeds when the robot does not fall, its forward speed is within
-`speed_tolerance` of the command and it takes steps.
+yaw drift, net distance over path length, the contact pattern and the gait figures of `spotter.gait` (step
+frequency, single support, foot slip, swing clearance, cost of transport, high-frequency share, leg torque).
+An episode succeeds when it is a gait (`spotter.gait.walk_criteria`): no fall, speed within 25 % of the
+command, a natural step frequency, feet that do not slide, swings that clear the floor.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import torch
 from tensordict import TensorDict
 
 from spotter.assist import AssistConfig
+from spotter.gait import GaitRecorder, cadence_band, walk_criteria
 from spotter.robots import Robot
 from spotter.robustness import NoiseConfig, RobustnessConfig
 from spotter.sim.env import EnvConfig, SpotterEnv
@@ -61,7 +63,6 @@ def evaluate(
     episodes: int = 32,
     duration_s: float | None = None,
     seed: int = 12345,
-    speed_tolerance: float = 0.25,
     env_overrides: dict | None = None,
     initial_noise_deg: float = 1.0,
 ) -> dict:
@@ -79,7 +80,7 @@ def evaluate(
         done_episodes += n
     ep = {k: np.concatenate([b[k] for b in per_episode]) for k in per_episode[0]}
     metrics = (
-        _walk_metrics(ep, command, duration_s, speed_tolerance)
+        walk_metrics(ep, command, robot.base_height)
         if task.name.startswith("walk")
         else _jump_metrics(ep, task.name, command)
     )
@@ -115,7 +116,8 @@ def summary_line(result: dict) -> str:
     if str(result.get("skill", "")).startswith("walk"):
         return (
             f"{head}, speed {result['speed_mean']:.3f} / {result['speed_cmd']:.3f} m/s, "
-            f"{result['steps_per_s']:.2f} steps/s"
+            f"{result['steps_per_s']:.2f} steps/s, slip {result['foot_slip_m_per_s']:.3f} m/s"
+            + (f"; not a gait: {', '.join(result['failed'])}" if result.get("failed") else "")
         )
     line = f"{head}, flights {result['flight_rate']:.0%}, apex {result['apex_rise_mean_m']:.3f} / {result['apex_rise_cmd_m']:.3f} m"
     if result.get("landed_yaw_error_deg") is not None:
@@ -131,9 +133,7 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
     last_xy = start_xy.copy()
     end_xy = start_xy.copy()
     path = np.zeros(n)
-    slip_sum, contact_steps = np.zeros(n), np.zeros(n)
-    switches = np.zeros(n)
-    single, double, flight = np.zeros(n), np.zeros(n), np.zeros(n)
+    gait = GaitRecorder(n, dt, env.robot.leg_mask, env.state.foot_pos[0, :, 2])
     yaw = np.zeros(n)
     flights, apex, yaw_air = np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n)
     since_landing = np.full(n, np.inf)
@@ -141,7 +141,6 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
     with torch.inference_mode():
         for k in range(steps):
             actions = policy(obs)[:, : env.num_actions]
-            prev_contact = env.state.foot_contact
             obs, _, done, extras = env.step(actions)
             s = env.state  # note: for an env that just ended, this is already its reset state
             ended = done.numpy().astype(bool) & alive
@@ -152,15 +151,7 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
             path[live] += np.linalg.norm(xy[live] - last_xy[live], axis=1)
             last_xy[live] = xy[live]
             end_xy[live] = xy[live]
-            contact = s.foot_contact
-            nc = contact.sum(axis=1)
-            single[live] += nc[live] == 1
-            double[live] += nc[live] == 2
-            flight[live] += nc[live] == 0
-            switches[live] += (contact[live] != prev_contact[live]).sum(axis=1)
-            v_tan = np.linalg.norm(s.foot_linvel[:, :, :2], axis=2) * contact
-            slip_sum[live] += v_tan[live].sum(axis=1)
-            contact_steps[live] += nc[live]
+            gait.record(live, s.foot_contact, s.foot_pos, s.foot_linvel, s.torque, s.joint_vel, env.target)
             yaw[live] = s.euler[live, 2]
             f = env.flight
             flights[live] = f.flights[live]
@@ -171,18 +162,14 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
             alive &= ~ended
     survived = fall_time >= duration_s
     time_up = np.where(survived, duration_s, fall_time)
-    return {
+    dx = end_xy[:, 0] - start_xy[:, 0]
+    return gait.metrics(dx / np.maximum(time_up, 1e-6), env.robot.weight) | {
         "survived": survived,
         "time": time_up,
-        "dx": end_xy[:, 0] - start_xy[:, 0],
+        "dx": dx,
         "dy": end_xy[:, 1] - start_xy[:, 1],
         "path": path,
         "yaw": yaw,
-        "slip": slip_sum / np.maximum(contact_steps, 1),
-        "switches": switches,
-        "single": single / np.maximum(1, time_up / dt),
-        "double": double / np.maximum(1, time_up / dt),
-        "flight": flight / np.maximum(1, time_up / dt),
         "flights": flights,
         "apex": apex,
         "yaw_in_air": yaw_air,
@@ -190,34 +177,80 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
     }
 
 
-def _walk_metrics(ep: dict[str, np.ndarray], command: tuple[float, ...], duration_s: float, tol: float) -> dict:
-    vx_cmd, vy_cmd, wz_cmd = (list(command) + [0.0, 0.0, 0.0])[:3]
+def walk_metrics(ep: dict[str, np.ndarray], command: tuple[float, ...], leg_length: float) -> dict:
+    """An evaluation's walk figures from per-episode arrays (`_rollout`, `spotter play`, the baseline harness):
+    means over the episodes, the success criteria by name (`criteria`, on the means; `failed` names the unmet
+    ones) and the share of episodes meeting every criterion (`success_rate`)."""
+    vx_cmd, _, wz_cmd = (list(command) + [0.0, 0.0, 0.0])[:3]
     t = np.maximum(ep["time"], 1e-6)
     speed = ep["dx"] / t  # net forward speed [m/s]
-    steps_per_s = ep["switches"] / 2.0 / t  # one step = lift-off + touch-down of a foot
     net = np.hypot(ep["dx"], ep["dy"])
-    ok_speed = np.abs(speed - vx_cmd) <= tol * max(abs(vx_cmd), 1e-3) if vx_cmd != 0 else np.abs(speed) < 0.05
-    stepping = steps_per_s >= 0.5 if vx_cmd != 0 else np.ones_like(speed, dtype=bool)
-    success = ep["survived"] & ok_speed & stepping
     surv = ep["survived"]
+    per_episode = [
+        walk_criteria(
+            {
+                "survived": surv[i],
+                "speed": speed[i],
+                "steps_per_s": ep["steps_per_s"][i],
+                "slip": ep["slip"][i],
+                "clearance": ep["clearance"][i],
+            },
+            vx_cmd,
+            leg_length,
+        )
+        for i in range(len(surv))
+    ]
+    success = np.array([all(c.values()) for c in per_episode])
 
-    def mean(x: np.ndarray, mask: np.ndarray | None = None) -> float:
-        x = x if mask is None else x[mask]
-        return float(np.mean(x)) if len(x) else float("nan")
+    def mean(x: np.ndarray, mask: np.ndarray | None = None) -> float | None:
+        x = np.asarray(x, dtype=float) if mask is None else np.asarray(x, dtype=float)[mask]
+        x = x[np.isfinite(x)]
+        return float(np.mean(x)) if len(x) else None
 
+    # a gait is judged on the episodes that walked to the end (a fall's last second is not a gait)
+    on = surv if surv.any() else np.ones_like(surv)
+    speed_mean = mean(speed, on)
+    figures = {
+        "steps_per_s": mean(ep["steps_per_s"], on),
+        "single_support_s": mean(ep["single_support_s"], on),
+        "foot_slip_m_per_s": mean(ep["slip"], on),
+        "swing_clearance_m": mean(ep["clearance"], on),
+        "cost_of_transport": mean(ep["cost_of_transport"], on),
+        "high_freq_share": mean(ep["high_freq_share"], on),
+        "leg_torque_norm_nm": mean(ep["leg_torque_norm"], on),
+    }
+    fall_rate = float(1.0 - surv.mean())
+    criteria = walk_criteria(
+        {
+            "survived": None,
+            "speed": speed_mean,
+            "steps_per_s": figures["steps_per_s"],
+            "slip": figures["foot_slip_m_per_s"],
+            "clearance": figures["swing_clearance_m"],
+        },
+        vx_cmd,
+        leg_length,
+        fall_rate=fall_rate,
+    )
+    slip, clearance = figures["foot_slip_m_per_s"], figures["swing_clearance_m"]
     return {
         "command": [float(c) for c in command],
-        "fall_rate": float(1.0 - surv.mean()),
+        "fall_rate": fall_rate,
         "success_rate": float(success.mean()),
+        "criteria": criteria,
+        "failed": [name for name, ok in criteria.items() if not ok],
+        "criteria_share": {k: float(np.mean([c[k] for c in per_episode])) for k in criteria},
         "speed_cmd": float(vx_cmd),
-        "speed_mean": mean(speed, surv) if surv.any() else mean(speed),
+        "speed_mean": speed_mean,
         "speed_mean_all": mean(speed),
-        "speed_error_rel": abs(mean(speed, surv) - vx_cmd) / abs(vx_cmd) if (vx_cmd and surv.any()) else None,
+        "speed_error_rel": abs(speed_mean - vx_cmd) / abs(vx_cmd) if (vx_cmd and surv.any()) else None,
         "lateral_drift_m_per_s": mean(np.abs(ep["dy"]) / t),
         "yaw_drift_rad": mean(np.abs(ep["yaw"] - wz_cmd * t)),
-        "foot_slip_m_per_s": mean(ep["slip"]),
+        **figures,
+        "foot_slip_share": slip / abs(speed_mean) if slip is not None and speed_mean else None,
+        "swing_clearance_share": clearance / leg_length if clearance is not None else None,
+        "step_frequency_band": list(cadence_band(leg_length)),
         "net_over_path": mean(net / np.maximum(ep["path"], 1e-6)),
-        "steps_per_s": mean(steps_per_s),
         "single_support": mean(ep["single"]),
         "double_support": mean(ep["double"]),
         "flight": mean(ep["flight"]),
@@ -247,6 +280,11 @@ def _jump_metrics(
         "apex_rise_cmd_m": rise_cmd,
         "flights_mean": float(ep["flights"].mean()),
         "mean_survival_s": float(ep["time"].mean()),
+        # the chatter of the joint targets and the torque it costs (the walk's figures, on every skill)
+        "high_freq_share": float(np.nanmean(ep["high_freq_share"]))
+        if np.isfinite(ep["high_freq_share"]).any()
+        else None,
+        "leg_torque_norm_nm": float(ep["leg_torque_norm"].mean()),
     }
     if skill == "jump":
         success = flew & apex_ok & stood

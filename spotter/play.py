@@ -19,7 +19,8 @@ import numpy as np
 
 from spotter.deploy import PolicyRunner
 from spotter.errors import SpotterError
-from spotter.evaluate import _walk_metrics
+from spotter.evaluate import walk_metrics
+from spotter.gait import GaitRecorder
 from spotter.robots import Robot, load_robot
 from spotter.sim.policy_io import servo_slew
 
@@ -96,7 +97,7 @@ def play(
     ]
     ep = {key: np.array([r[key] for r in rows]) for key in rows[0]}
     if meta["skill"].startswith("walk"):
-        metrics = _walk_metrics(ep, command, duration_s, 0.25)
+        metrics = walk_metrics(ep, command, robot.base_height)
     else:  # flights are not tracked in the replay loop: jump success comes from `spotter eval`
         metrics = {
             "command": list(command),
@@ -139,19 +140,15 @@ def _episode(
             "foot_left_contacts",
             "foot_right_contacts",
             "robot_contacts",
-            "foot_left_linvel",
-            "foot_right_linvel",
         )
     }
-    slip, contact_steps = 0.0, 0
     control_dt = substeps * m.opt.timestep
+    gait = GaitRecorder.for_mjdata(robot, d, control_dt)
     max_step = robot.velocity_limit * control_dt
     target = robot.home_joint_pos.copy()
     pending = [target.copy() for _ in range(latency)]
     start = d.qpos[:2].copy()
     last_xy, path = start.copy(), 0.0
-    prev_contact = np.zeros(2, dtype=bool)
-    switches, single, double, flight = 0, 0, 0, 0
     home_torso_z = float(d.xpos[robot.torso_body][2])
     frames, renderer, handle = [], None, None
     if video:
@@ -182,20 +179,10 @@ def _episode(
             for _ in range(substeps):
                 mujoco.mj_step(m, d)
             mujoco.mj_forward(m, d)
-            contact = np.array(
-                [d.sensordata[sens["foot_left_contacts"]][0] > 0, d.sensordata[sens["foot_right_contacts"]][0] > 0]
-            )
-            for side, on in zip(("left", "right"), contact):
-                if on:
-                    slip += float(np.linalg.norm(d.sensordata[sens[f"foot_{side}_linvel"]][:2]))
-                    contact_steps += 1
+            gait.record_mjdata(robot, d, target)
             xy = d.qpos[:2]
             path += float(np.linalg.norm(xy - last_xy))
             last_xy = xy.copy()
-            switches += int((contact != prev_contact).sum())
-            prev_contact = contact
-            n = int(contact.sum())
-            single, double, flight = single + (n == 1), double + (n == 2), flight + (n == 0)
             if robot_fallen(robot, d, home_torso_z, sens):
                 fell_at = (k + 1) * control_dt
                 break
@@ -216,19 +203,14 @@ def _episode(
         write_video(frames, video, fps=int(round(0.5 / control_dt)))
     t = fell_at if fell_at is not None else duration_s
     w, x, y, z = d.qpos[3:7]
-    steps_done = max(1.0, t / control_dt)
-    return {
+    dx = float(d.qpos[0] - start[0])
+    return {k: float(v[0]) for k, v in gait.metrics(np.array([dx / t]), robot.weight).items()} | {
         "survived": fell_at is None,
         "time": t,
-        "dx": float(d.qpos[0] - start[0]),
+        "dx": dx,
         "dy": float(d.qpos[1] - start[1]),
         "path": path,
         "yaw": float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))),
-        "slip": slip / max(contact_steps, 1),
-        "switches": switches,
-        "single": single / steps_done,
-        "double": double / steps_done,
-        "flight": flight / steps_done,
     }
 
 

@@ -78,6 +78,7 @@ def test_walks_ten_seconds_without_falling(name, speed):
     assert result.falls == 0
     assert result.steps >= 10
     assert result.distance_m > 0.6 * speed * 10.0  # it walks, not steps in place
+    assert result.gait["failed"] == []  # a gait by the learned policies' criteria: the band's check
 
 
 def test_a_push_moves_the_next_footstep():
@@ -114,6 +115,8 @@ def test_cli_walk_json_log_and_errors(tmp_path, capsys):
 
     out = json.loads(capsys.readouterr().out)
     assert {"falls", "distance_m", "speed_mean", "duration_s", "real_time_factor"} <= set(out)
+    gait = {"steps_per_s", "foot_slip_m_per_s", "single_support_s", "swing_clearance_m", "cost_of_transport"}
+    assert gait | {"high_freq_share", "leg_torque_norm_nm", "criteria"} <= set(out["gait"])
     lines = log.read_text().splitlines()
     assert lines[0] == "# spotter log, robot=kxr"
     assert lines[1].split(",") == log_columns(load_builtin("kxr"))

@@ -20,6 +20,7 @@ import numpy as np
 
 from spotter.baseline.footsteps import LEFT
 from spotter.baseline.walker import CapturePointWalker, WalkerConfig
+from spotter.gait import GaitRecorder
 from spotter.play import robot_fallen, write_video
 from spotter.robots import Robot
 
@@ -52,6 +53,8 @@ class WalkResult:
     real_time_factor: float
     pushes: list[dict] = field(default_factory=list)
     physics_s: float = 0.0  # wall seconds inside mj_step (the rest is the controller, pushes, logging)
+    # the gait figures and criteria of `spotter eval` (`spotter.evaluate.walk_metrics`), on the same scale
+    gait: dict = field(default_factory=dict)
     table: np.ndarray | None = field(default=None, repr=False)  # the log rows, with `walk(record=True)`
 
     def to_dict(self) -> dict:
@@ -100,6 +103,8 @@ def walk(
     command = (speed, lateral, turn)
     sensors = {k: robot.sensor(k) for k in ("foot_left_contacts", "foot_right_contacts", "robot_contacts")}
     start_com = d.subtree_com[1].copy()
+    start_xy, last_xy, path = d.qpos[:2].copy(), d.qpos[:2].copy(), 0.0
+    gait = GaitRecorder.for_mjdata(robot, d, robot.control_dt)
     home_z = float(d.xpos[robot.torso_body, 2])
     push_bodies = {"torso": robot.torso_body, "pelvis": robot.pelvis_body}
     rows: list[np.ndarray] = []
@@ -132,6 +137,9 @@ def walk(
             p0 = time.perf_counter()
             mujoco.mj_step(m, d, nstep=substeps)
             physics += time.perf_counter() - p0
+            gait.record_mjdata(robot, d, target)
+            path += float(np.linalg.norm(d.qpos[:2] - last_xy))
+            last_xy = d.qpos[:2].copy()
             if log or record:
                 rows.append(_log_row(robot, d, t + dt, target, sensors, command))
             if renderer is not None and k % max(1, int(round(1 / (30 * dt)))) == 0:
@@ -176,6 +184,7 @@ def walk(
             for i, p in enumerate(pushes)
         ],
         physics_s=physics,
+        gait=_gait_figures(gait, robot, d, start_xy, path, simulated, fall_time, command),
     )
     table = np.asarray(rows)
     if log_noise_deg > 0 and len(rows):
@@ -188,6 +197,30 @@ def walk(
     if video and frames:
         write_video(frames, video, fps=30)
     return result
+
+
+def _gait_figures(
+    gait: GaitRecorder,
+    robot: Robot,
+    d: mujoco.MjData,
+    start_xy: np.ndarray,
+    path: float,
+    simulated: float,
+    fall_time: float | None,
+    command: tuple[float, ...],
+) -> dict:
+    """The walk as `spotter eval` scores an episode of a learned policy (root displacement, gait figures)."""
+    from spotter.evaluate import walk_metrics
+    from spotter.sim.policy_io import quat_to_euler
+
+    t = fall_time if fall_time is not None else simulated
+    dx, dy = d.qpos[:2] - start_xy
+    ep = {k: v for k, v in gait.metrics(np.array([dx / t]), robot.weight).items()}
+    yaw = quat_to_euler(d.qpos[None, 3:7])[0, 2]
+    ep |= {
+        k: np.array([v]) for k, v in dict(survived=fall_time is None, time=t, dx=dx, dy=dy, path=path, yaw=yaw).items()
+    }
+    return walk_metrics(ep, command, robot.base_height)
 
 
 def _push_direction(push: Push, walker: CapturePointWalker) -> np.ndarray:

@@ -37,8 +37,8 @@ def checkpoint_path(path_text: str) -> Path:
 
 
 def best_checkpoint(run: Path) -> tuple[Path, dict | None]:
-    """The run's checkpoint whose periodic unassisted evaluation scored best (success rate, then fewer falls, then
-    the later iteration), with that evaluation; the latest checkpoint and None when no evaluated one is kept. A
+    """The run's checkpoint whose periodic unassisted evaluation scored best (the skill's target met, then the success
+    rate, then fewer falls, then the later iteration), with that evaluation; the latest checkpoint and None when no evaluated one is kept. A
     policy can lose a skill late in training (the robust kxr walk of results/README.md stood at its end)."""
     import json
 
@@ -47,7 +47,8 @@ def best_checkpoint(run: Path) -> tuple[Path, dict | None]:
     for line in evals.read_text().splitlines() if evals.is_file() else []:
         result = json.loads(line)
         ckpt = run / "checkpoints" / f"model_{result.get('iteration')}.pt"
-        key = (result.get("success_rate", 0.0), -result.get("fall_rate", 1.0), result.get("iteration", 0))
+        met = bool(result.get("meets_target", result.get("meets_walk_target", False)))
+        key = (met, result.get("success_rate", 0.0), -result.get("fall_rate", 1.0), result.get("iteration", 0))
         if ckpt.is_file() and (best_key is None or key > best_key):
             best, best_key = (ckpt, result), key
     return best if best is not None else (checkpoint_path(str(run)), None)

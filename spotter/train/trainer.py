@@ -532,17 +532,11 @@ class Trainer:
             print(text, flush=True)
 
 
-def meets_target(result: dict, max_fall_rate: float = 0.10, tolerance: float = 0.25) -> bool:
-    """The walk target: falls in at most 10 % of episodes, mean forward speed within 25 % of the command (net
-    displacement), and real stepping. Other skills: a success rate of at least 70 %."""
+def meets_target(result: dict, max_fall_rate: float = 0.10) -> bool:
+    """The walk target: every walk criterion of the evaluation's means (`spotter.gait.walk_criteria`: falls in at
+    most 10 % of episodes, speed within 25 % of the command, a natural step frequency, feet that do not slide,
+    swings that clear the floor), for a forward command. Other skills: a success rate of at least 70 %."""
     if not str(result.get("skill", "")).startswith("walk"):
         return bool(result.get("success_rate", 0.0) >= 0.7)
-    cmd = result["speed_cmd"]
-    err = result.get("speed_error_rel")
-    return (
-        result["fall_rate"] <= max_fall_rate
-        and err is not None
-        and err <= tolerance
-        and result["steps_per_s"] >= 0.5
-        and cmd != 0
-    )
+    criteria = result.get("criteria") or {}
+    return bool(criteria) and all(criteria.values()) and result["fall_rate"] <= max_fall_rate and result["speed_cmd"] != 0

@@ -1,0 +1,130 @@
+"""Gait metrics against scripted trajectories whose answers are known by hand."""
+
+import math
+
+import numpy as np
+import pytest
+
+from spotter.evaluate import walk_metrics
+from spotter.gait import GaitRecorder, cadence_band, spectral_share_above, walk_criteria
+
+DT = 0.02
+GROUND = 0.05  # standing height of both sole sites [m]
+
+
+def scripted(steps: int, left_contact, left_z=None, foot_vel=(0.0, 0.0), torque=None, qvel=None, target=None):
+    """Record `steps` control steps of one robot with 4 joints (0, 1 legs); the right foot always stands."""
+    legs = np.array([True, True, False, False])
+    rec = GaitRecorder(1, DT, legs, np.array([GROUND, GROUND]))
+    for k in range(steps):
+        contact = np.array([[left_contact(k), True]])
+        pos = np.zeros((1, 2, 3))
+        pos[0, :, 2] = GROUND
+        if left_z is not None:
+            pos[0, 0, 2] = left_z(k)
+        vel = np.zeros((1, 2, 3))
+        vel[0, :, 0] = foot_vel
+        tau = np.zeros((1, 4)) if torque is None else np.asarray(torque(k), float)[None]
+        qd = np.zeros((1, 4)) if qvel is None else np.asarray(qvel(k), float)[None]
+        tgt = np.zeros((1, 4)) if target is None else np.asarray(target(k), float)[None]
+        rec.record(np.ones(1, bool), contact, pos, vel, tau, qd, tgt)
+    return rec
+
+
+def test_a_tapping_foot_gives_its_touchdowns_single_support_and_apex():
+    # the left foot stands 5 steps, swings 5 steps (0.1 s) at 3 cm above its standing height, over 2 s
+    rec = scripted(100, lambda k: (k // 5) % 2 == 0, left_z=lambda k: GROUND + (0.0 if (k // 5) % 2 == 0 else 0.03))
+    m = rec.metrics(np.array([0.1]), weight=10.0)
+    assert m["steps_per_s"][0] == pytest.approx(9 / 2.0)  # touchdowns at steps 10, 20, ..., 90
+    assert m["single_support_s"][0] == pytest.approx(0.1)
+    assert m["clearance"][0] == pytest.approx(0.03)
+    assert m["single"][0] == pytest.approx(0.5) and m["double"][0] == pytest.approx(0.5)
+
+
+def test_feet_dragged_at_a_known_speed_slip_at_that_speed():
+    rec = scripted(50, lambda k: True, foot_vel=(0.12, 0.04))
+    m = rec.metrics(np.array([0.1]), weight=10.0)
+    assert m["slip"][0] == pytest.approx(0.08)  # the mean over the feet in contact
+    assert m["steps_per_s"][0] == 0.0 and m["clearance"][0] == 0.0
+
+
+def test_cost_of_transport_and_leg_torque_from_constant_power():
+    # legs: 3 N m and 4 N m (norm 5); joint 2 (not a leg) does 1 N m x 2 rad/s, joint 0 3 N m x 1 rad/s
+    rec = scripted(
+        20,
+        lambda k: True,
+        torque=lambda k: [3.0, 4.0, 1.0, 0.0],
+        qvel=lambda k: [1.0, 0.0, -2.0, 0.0],
+    )
+    m = rec.metrics(np.array([0.1]), weight=10.0)
+    assert m["cost_of_transport"][0] == pytest.approx((3.0 + 2.0) / (10.0 * 0.1))
+    assert m["leg_torque_norm"][0] == pytest.approx(5.0)
+    assert np.isnan(rec.metrics(np.array([0.0]), weight=10.0)["cost_of_transport"][0])  # standing: undefined
+
+
+def test_high_frequency_share_of_two_tones():
+    # 2 Hz at amplitude 1 and 10 Hz at amplitude 0.5 on the leg joints (both on FFT bins over 2 s): 0.25 / 1.25
+    def tones(k):
+        t = k * DT
+        x = math.sin(2 * math.pi * 2 * t) + 0.5 * math.sin(2 * math.pi * 10 * t)
+        return [x, x, 5.0 * math.sin(2 * math.pi * 11 * t), 0.0]  # joint 2 is not a leg: ignored
+
+    rec = scripted(100, lambda k: True, target=tones)
+    assert rec.high_freq_share()[0] == pytest.approx(0.2, abs=1e-6)  # targets kept as float32
+    assert spectral_share_above(np.ones((50, 2)), DT, 5.0) == 0.0
+
+
+def test_steps_after_an_episode_ended_are_not_recorded():
+    rec = GaitRecorder(2, DT, np.array([True]), np.array([0.0, 0.0]))
+    for k in range(10):
+        live = np.array([True, k < 5])
+        contact = np.array([[True, True], [k % 2 == 0, True]])
+        vel = np.zeros((2, 2, 3))
+        vel[1, :, 0] = 1.0
+        rec.record(live, contact, np.zeros((2, 2, 3)), vel, np.zeros((2, 1)), np.zeros((2, 1)), np.zeros((2, 1)))
+    assert list(rec.steps) == [10, 5]
+    assert rec.metrics(np.zeros(2), 1.0)["steps_per_s"][1] == pytest.approx(2 / (5 * DT))  # steps 2 and 4
+
+
+def test_the_cadence_band_is_pendulum_scaled_and_holds_the_capture_point_walk():
+    lo, hi = cadence_band(0.18)
+    assert (lo, hi) == pytest.approx((0.27 * math.sqrt(9.81 / 0.18), 0.68 * math.sqrt(9.81 / 0.18)))
+    assert lo == pytest.approx(2.0, abs=0.15) and hi == pytest.approx(5.0, abs=0.35)  # kxr: about 2-5 steps/s
+    jaxon = cadence_band(0.98)
+    assert jaxon[0] < 26 / 20.0 < jaxon[1]  # the capture-point controller's 26 steps in 20 s on jaxon
+
+
+def test_walk_criteria_name_each_failure():
+    good = {"survived": True, "speed": 0.14, "steps_per_s": 3.0, "slip": 0.02, "clearance": 0.01}
+    assert all(walk_criteria(good, 0.15, 0.18).values())
+    tapping = good | {"steps_per_s": 13.0, "slip": 0.1, "clearance": 0.002}
+    failed = [k for k, ok in walk_criteria(tapping, 0.15, 0.18).items() if not ok]
+    assert failed == ["step_frequency", "foot_slip", "swing_clearance"]
+    assert walk_criteria({"survived": False, "speed": 0.0}, 0.0, 0.18) == {"no_fall": False, "speed": True}
+
+
+def test_walk_metrics_judge_the_means_and_each_episode():
+    ep = {
+        "survived": np.array([True, True]),
+        "time": np.array([20.0, 20.0]),
+        "dx": np.array([3.0, 3.0]),
+        "dy": np.zeros(2),
+        "path": np.array([3.0, 3.0]),
+        "yaw": np.zeros(2),
+        "steps_per_s": np.array([3.0, 12.0]),
+        "single_support_s": np.array([0.2, 0.04]),
+        "slip": np.array([0.01, 0.02]),
+        "clearance": np.array([0.01, 0.01]),
+        "cost_of_transport": np.array([1.0, np.nan]),
+        "high_freq_share": np.array([0.1, 0.3]),
+        "leg_torque_norm": np.array([1.0, 2.0]),
+        "single": np.array([0.5, 0.5]),
+        "double": np.array([0.5, 0.5]),
+        "flight": np.zeros(2),
+    }
+    m = walk_metrics(ep, (0.15, 0.0, 0.0), 0.18)
+    assert m["success_rate"] == 0.5  # the second episode taps at 12 steps/s
+    assert m["criteria_share"]["step_frequency"] == 0.5
+    assert m["steps_per_s"] == pytest.approx(7.5) and m["failed"] == ["step_frequency"]
+    assert m["cost_of_transport"] == pytest.approx(1.0)  # undefined episodes left out
+    assert m["foot_slip_share"] == pytest.approx(0.015 / 0.15)
