@@ -340,12 +340,19 @@ def cmd_eval(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(result, indent=2))
     else:
-        rows = [(k, v) for k, v in result.items() if not isinstance(v, (list, dict))]
-        for k, v in rows:
-            print(f"{k:<24} {v:.4f}" if isinstance(v, float) else f"{k:<24} {v}")
+        print_result(result)
         if out is not None:
             print(f"wrote {out}")
     return 0
+
+
+def print_result(result: dict) -> None:
+    """An evaluation's figures, one per line, and the walk criteria it did not meet."""
+    for k, v in result.items():
+        if not isinstance(v, (list, dict)):
+            print(f"{k:<24} {v:.4f}" if isinstance(v, float) else f"{k:<24} {v}")
+    if "criteria" in result:
+        print(f"{'criteria failed':<24} {', '.join(result['failed']) or 'none'}")
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
@@ -386,9 +393,7 @@ def cmd_play(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(result, indent=2, default=float))
     else:
-        for k, v in result.items():
-            if not isinstance(v, (list, dict)):
-                print(f"{k:<24} {v:.4f}" if isinstance(v, float) else f"{k:<24} {v}")
+        print_result(result)
         if args.video:
             print(f"wrote {args.video}")
     return 0
