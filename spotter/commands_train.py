@@ -151,6 +151,7 @@ def _train_config(args: argparse.Namespace):
         nthread=args.threads,
         robustness=robustness_from_args(args),
         observe_heading=task.observe_heading,
+        target_filter_s=task.target_filter_s,
     )
     cfg.curriculum = replace(cfg.curriculum, mode=args.assist, threshold=args.threshold, **task.curriculum)
     cfg.curriculum = _with_settings(cfg.curriculum, args.curriculum, "curriculum", ("mode", "statistic"))

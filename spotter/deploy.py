@@ -16,7 +16,14 @@ from pathlib import Path
 import numpy as np
 
 from spotter.errors import SpotterError
-from spotter.sim.policy_io import HeadingTracker, gait_clock, joint_targets, policy_observation, quat_to_euler
+from spotter.sim.policy_io import (
+    HeadingTracker,
+    TargetFilter,
+    gait_clock,
+    joint_targets,
+    policy_observation,
+    quat_to_euler,
+)
 
 METADATA_KEY = "spotter"
 
@@ -57,6 +64,10 @@ class PolicyRunner:
         self.last_action = np.zeros((1, len(self.action_index)))
         self.steps = 0  # control steps since reset (the gait clock's time, where the policy has one)
         self.heading = HeadingTracker(1)  # the heading turned since reset, where the policy sees it
+        # the joint-target filter the policy was trained with (policies exported before it had none)
+        self.target_filter = TargetFilter(
+            1, self.home, float(self.meta.get("target_filter_s") or 0.0), self.meta["control_dt"]
+        )
 
     def observation(self, gyro, imu_quat, joint_pos, joint_vel, command) -> np.ndarray:
         """(1, obs) float32 from one robot's signals: gyro (3) [rad/s], IMU w-x-y-z quaternion (4), joint
@@ -100,4 +111,5 @@ class PolicyRunner:
         a = np.clip(np.nan_to_num(a), -clip, clip)
         self.last_action = a
         self.steps += 1
-        return joint_targets(a, self.home, self.action_index, self.meta["action_scale"], self.low, self.high)[0]
+        desired = joint_targets(a, self.home, self.action_index, self.meta["action_scale"], self.low, self.high)
+        return self.target_filter(desired)[0]

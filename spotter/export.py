@@ -45,6 +45,7 @@ def policy_metadata(p: LoadedPolicy) -> dict:
         "control_dt": env.dt,
         "gait_period_s": task.gait_period_s,
         "observe_heading": env.task.observe_heading,
+        "target_filter_s": env.task.target_filter_s,
         "episode_length_s": task.episode_length_s,
         "physics_dt": float(robot.model.opt.timestep),
         "substeps": robot.config.substeps,

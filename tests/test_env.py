@@ -87,6 +87,22 @@ def test_servo_speed_limit_and_joint_range(robots):
     assert np.all(env.target <= env.hi + 1e-12) and np.all(env.target >= env.lo - 1e-12)
 
 
+def test_joint_target_filter_low_passes_the_policy_targets(robots):
+    # a small constant action (the servo's speed limit does not bind): the target approaches home + scale * a as
+    # 1 - (1 - alpha)^k, alpha = dt / (tau + dt); the deployment runner uses the same filter
+    robot = robots["kxr"]
+    env = SpotterEnv(robot, make_task("walk", robot), EnvConfig(num_envs=2, target_filter_s=0.06))
+    a = torch.zeros(2, env.num_actions)
+    a[:, : env.num_joint_actions] = 0.1
+    alpha = env.dt / (0.06 + env.dt)
+    j = env.action_index[0]
+    want = np.clip(env.home[j] + env.task.action_scale * 0.1, env.lo[j], env.hi[j]) - env.home[j]
+    for k in range(1, 4):
+        env.step(a)
+        np.testing.assert_allclose(env.target[:, j] - env.home[j], want * (1 - (1 - alpha) ** k), rtol=1e-6)
+    assert make_env(robot).task.target_filter_s == make_task("walk", robot).target_filter_s  # None: the skill's
+
+
 def test_gymnasium_registration():
     import gymnasium as gym
 

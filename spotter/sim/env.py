@@ -26,6 +26,7 @@ from spotter.sim.physics import BatchSim
 from spotter.sim.policy_io import (
     OBS_SCALES,
     HeadingTracker,
+    TargetFilter,
     gait_clock,
     joint_targets,
     policy_layout,
@@ -51,6 +52,8 @@ class EnvConfig:
     # the policy also sees the heading turned since the episode start. None: the skill's choice
     # (TaskConfig.observe_heading); a run records the value it trained with, so its checkpoints rebuild that
     observe_heading: bool | None = None
+    # the joint-target filter's time constant [s]. None: the skill's (TaskConfig.target_filter_s); runs record it
+    target_filter_s: float | None = None
 
 
 class SpotterEnv(VecEnv):
@@ -67,6 +70,8 @@ class SpotterEnv(VecEnv):
         cfg = cfg or EnvConfig()
         if cfg.observe_heading is not None:
             task = replace(task, observe_heading=cfg.observe_heading)
+        if cfg.target_filter_s is not None:
+            task = replace(task, target_filter_s=cfg.target_filter_s)
         self.robot, self.task, self.env_cfg = robot, task, cfg
         self.cfg = {"robot": robot.name, "task": task.name, "env": asdict(self.env_cfg)}
         self.device = device
@@ -96,6 +101,7 @@ class SpotterEnv(VecEnv):
         self.lo, self.hi = robot.joint_range[:, 0], robot.joint_range[:, 1]
         self.max_target_step = robot.velocity_limit * self.dt  # servo speed limit per control step [rad]
         self.target = np.tile(self.home, (n, 1))
+        self.target_filter = TargetFilter(n, self.home, task.target_filter_s, self.dt)
         self.prev_target = self.target.copy()
         self.last_action = np.zeros((n, self.num_joint_actions))  # joint part only: what a deployed policy sees
         self.command = np.zeros((n, len(task.command_names)))
@@ -182,7 +188,7 @@ class SpotterEnv(VecEnv):
     # ----- pieces -----
     def _joint_targets(self, a: np.ndarray) -> np.ndarray:
         desired = joint_targets(a, self.home, self.action_index, self.task.action_scale, self.lo, self.hi)
-        return servo_slew(self.prev_target, desired, self.max_target_step)
+        return servo_slew(self.prev_target, self.target_filter(desired), self.max_target_step)
 
     def _read(self) -> SimState:
         return self.reader.read(self.sim.sensordata, self.sim.qpos, self.sim.qvel, self.sim.actuator_force)
@@ -243,6 +249,7 @@ class SpotterEnv(VecEnv):
         self.robust.reset(self, ids)
         self.sim.forward(ids)
         self.target[ids] = self.home
+        self.target_filter.reset(ids)
         self.prev_target[ids] = self.home
         self.last_action[ids] = 0.0
         self.assist_force[ids] = 0.0

@@ -116,6 +116,25 @@ def joint_targets(
     return np.clip(desired, low, high)
 
 
+class TargetFilter:
+    """First-order low-pass filter of (N, nu) joint targets, y += dt / (tau + dt) (x - y); tau 0 passes them on.
+    The same code filters in training and in deployment (`spotter.deploy.PolicyRunner`)."""
+
+    def __init__(self, num_envs: int, home: np.ndarray, time_constant_s: float, dt: float):
+        self.home = np.asarray(home, dtype=float)
+        self.alpha = dt / (time_constant_s + dt) if time_constant_s > 0 else 1.0
+        self.value = np.tile(self.home, (num_envs, 1))
+
+    def __call__(self, desired: np.ndarray) -> np.ndarray:
+        if self.alpha >= 1.0:
+            return desired
+        self.value = self.value + self.alpha * (desired - self.value)
+        return self.value.copy()
+
+    def reset(self, ids: np.ndarray) -> None:
+        self.value[ids] = self.home
+
+
 def servo_slew(previous: np.ndarray, desired: np.ndarray, max_step: np.ndarray) -> np.ndarray:
     """The servo's speed limit: its set-point moves at most v_max * dt per control step."""
     return previous + np.clip(desired - previous, -max_step, max_step)

@@ -63,6 +63,10 @@ class TaskConfig:
     # and could not correct a short turn (rounds 20 and 21 of results/README.md). `EnvConfig.observe_heading`
     # overrides it; runs record it there, so their checkpoints rebuild the observation they were trained with
     observe_heading: bool = False
+    # time constant of a first-order low-pass filter on the policy's joint targets [s] (0: none): the servos' set
+    # point cannot follow exploration noise or tapping at the control rate. `EnvConfig.target_filter_s` overrides
+    # it; runs record the value they trained with, and exported policies carry it (`spotter.deploy`)
+    target_filter_s: float = 0.0
 
     def with_weights(self, weights: dict[str, float]) -> "TaskConfig":
         """A copy with some reward weights replaced (ablations: `spotter train --reward step_air_time=0`)."""

@@ -81,6 +81,7 @@ class TrainConfig:
         env = dict(d["env"])
         env["robustness"] = RobustnessConfig.from_dict(env.get("robustness"))
         env.setdefault("observe_heading", False)  # runs from before the heading observation did not see it
+        env.setdefault("target_filter_s", 0.0)  # nor the joint-target filter
         d["env"] = EnvConfig(**env)
         d["assist"] = AssistConfig(**d["assist"])
         d["curriculum"] = CurriculumConfig(**d["curriculum"])
@@ -539,4 +540,6 @@ def meets_target(result: dict, max_fall_rate: float = 0.10) -> bool:
     if not str(result.get("skill", "")).startswith("walk"):
         return bool(result.get("success_rate", 0.0) >= 0.7)
     criteria = result.get("criteria") or {}
-    return bool(criteria) and all(criteria.values()) and result["fall_rate"] <= max_fall_rate and result["speed_cmd"] != 0
+    return (
+        bool(criteria) and all(criteria.values()) and result["fall_rate"] <= max_fall_rate and result["speed_cmd"] != 0
+    )
