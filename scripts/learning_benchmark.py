@@ -107,8 +107,9 @@ def rows(dirs: list[Path], episodes: int) -> list[dict]:
 
 
 def _metrics(result: dict) -> dict:
-    keys = ("fall_rate", "success_rate", "speed_mean", "speed_cmd", "steps_per_s", "apex_rise_mean_m")
-    keys += ("apex_rise_cmd_m", "landed_yaw_error_deg")
+    keys = ("fall_rate", "success_rate", "speed_mean", "speed_cmd", "steps_per_s", "foot_slip_m_per_s")
+    keys += ("swing_clearance_m", "failed", "high_freq_share", "apex_rise_mean_m", "apex_rise_cmd_m")
+    keys += ("landed_yaw_error_deg",)
     out = {k: result[k] for k in keys if k in result}
     return out | {"meets_target": result.get("meets_target", result.get("meets_walk_target"))}
 
@@ -125,8 +126,12 @@ def ratio(rows: list[dict]) -> str:
 
 def _skill_cell(m: dict, walk: bool) -> str:
     """The skill's own column: walk speed / command; jump apex rise / command (and the landed yaw error)."""
-    if walk:
-        return f"{m['speed_mean']:.3f} / {m['speed_cmd']:.2f}"
+    if walk:  # a walk counts only with its gait beside it
+        failed = ", ".join(m.get("failed") or []) or "none"
+        return (
+            f"{m['speed_mean']:.3f} / {m['speed_cmd']:.2f}, {m['steps_per_s']:.1f} steps/s, slip "
+            f"{m['foot_slip_m_per_s']:.3f} m/s, unmet: {failed}"
+        )
     yaw = m.get("landed_yaw_error_deg")
     return f"{m['apex_rise_mean_m']:.3f} / {m['apex_rise_cmd_m']:.3f}" + ("" if yaw is None else f", {yaw:.0f} deg")
 

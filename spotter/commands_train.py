@@ -404,8 +404,8 @@ def _add_best_arg(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--best",
         action="store_true",
-        help="a run folder's best evaluated checkpoint (its periodic unassisted evaluations: success, then fewer "
-        "falls, then the later iteration) instead of its latest",
+        help="a run folder's best evaluated checkpoint (its periodic unassisted evaluations: target met, then "
+        "success, then fewer falls, then the later iteration) instead of its latest",
     )
 
 
