@@ -46,6 +46,7 @@ class FlightTracker:
         self.airborne[ids] = False
         self.flights[ids] = 0
         self.air_time[ids] = 0.0
+        self.contact_time[ids] = 0.0
         self.apex[ids] = 0.0
         self.jump_apex[ids] = 0.0
         self.rise[ids] = 0.0
@@ -60,6 +61,7 @@ class FootTimer:
     def __init__(self, num_envs: int, dt: float):
         self.dt = dt
         self.air_time = np.zeros((num_envs, 2))  # [s] the foot has been off the floor (0 while in contact)
+        self.contact_time = np.zeros((num_envs, 2))  # [s] the foot has been on the floor (0 while in the air)
         self.touchdown = np.zeros((num_envs, 2), dtype=bool)  # landed this step
         self.last_swing = np.zeros((num_envs, 2))  # [s] duration of the swing that ended at the touchdown
         self.contact = np.zeros((num_envs, 2), dtype=bool)
@@ -69,6 +71,7 @@ class FootTimer:
         self.touchdown = contact & ~self.contact
         self.last_swing = np.where(self.touchdown, self.air_time, self.last_swing)
         self.air_time = np.where(contact, 0.0, self.air_time + self.dt)
+        self.contact_time = np.where(contact, self.contact_time + self.dt, 0.0)
         self.contact = contact.copy()
 
     def reset(self, ids: np.ndarray) -> None:

@@ -139,6 +139,22 @@ def step_air_time(
     return np.sum(swing * (f.touchdown & other_standing), axis=1) * moving / ctx.dt
 
 
+# not in the seed: single stance held, paid every step while exactly one foot stands, as the shorter of the stance
+# foot's time on the floor and the swing foot's time in the air, capped at `max_s`, when a motion is commanded
+# (Isaac Lab's and mjlab's biped air-time term). Reason: a step reward pays short swings as long as they pass
+# its minimum; this one pays a gait by how long each single stance lasts, so tapping (stances and swings of a
+# few control steps) earns almost nothing and a pendulum-length stance the most.
+def single_stance(ctx: RewardContext, max_s: float = 0.2) -> np.ndarray:
+    f = ctx.feet
+    if f is None:
+        return np.zeros(ctx.state.joint_pos.shape[0])
+    contact = ctx.state.foot_contact
+    in_mode = np.where(contact, f.contact_time, f.air_time)
+    single = contact.sum(axis=1) == 1
+    moving = np.linalg.norm(ctx.command[:, :2], axis=1) > 1e-3
+    return np.minimum(in_mode.min(axis=1), max_s) * single * moving / max_s
+
+
 # not in the seed, and not reference-free: the labelled gait-clock variant (`walk_clock`) only. The share of
 # feet whose contact matches a fixed alternating schedule (left stands in the first half of each period, right
 # in the second), paid when a motion is commanded. METHOD.md section 8: with it plain PPO walked in 15 minutes.
@@ -242,6 +258,7 @@ TERMS = {
         torso_angular_velocity,
         foot_clearance,
         step_air_time,
+        single_stance,
         gait_schedule,
         assistance,
         assist_allowance,
