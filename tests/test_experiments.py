@@ -207,3 +207,7 @@ def test_a_run_folder_gives_its_best_evaluated_checkpoint(tmp_path):
     (tmp_path / "evals.jsonl").write_text("\n".join(lines) + "\n")
     ckpt, result = best_checkpoint(tmp_path)
     assert ckpt == ckpts / "model_250.pt" and result["iteration"] == 250  # ties go to the later iteration
+    # a checkpoint that met the target (a gait) comes before any that did not, whatever their success rates
+    lines[3] = json.dumps({"iteration": 200, "success_rate": 0.2, "fall_rate": 0.0, "meets_target": True})
+    (tmp_path / "evals.jsonl").write_text("\n".join(lines) + "\n")
+    assert best_checkpoint(tmp_path)[0] == ckpts / "model_200.pt"

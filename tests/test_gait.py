@@ -128,3 +128,13 @@ def test_walk_metrics_judge_the_means_and_each_episode():
     assert m["steps_per_s"] == pytest.approx(7.5) and m["failed"] == ["step_frequency"]
     assert m["cost_of_transport"] == pytest.approx(1.0)  # undefined episodes left out
     assert m["foot_slip_share"] == pytest.approx(0.015 / 0.15)
+
+
+def test_the_walk_target_needs_every_criterion():
+    from spotter.train.trainer import meets_target
+
+    result = {"skill": "walk", "fall_rate": 0.0, "speed_cmd": 0.15, "criteria": {"no_fall": True, "speed": True}}
+    assert meets_target(result)
+    assert not meets_target(result | {"criteria": {"no_fall": True, "step_frequency": False}})
+    assert not meets_target(result | {"fall_rate": 0.2})
+    assert not meets_target({"skill": "walk", "fall_rate": 0.0, "speed_cmd": 0.15})  # evaluated before criteria
