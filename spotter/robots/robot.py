@@ -257,7 +257,20 @@ def _set_collision(spec: mujoco.MjSpec, config: RobotConfig) -> tuple[str, str]:
     return foot_geoms[0], foot_geoms[1]
 
 
-def _add_sites_and_sensors(spec: mujoco.MjSpec, config: RobotConfig) -> None:
+def _sole_point(spec: mujoco.MjSpec, geom_name: str) -> list[float]:
+    """The sole's contact point in its foot's frame: the bottom face's centre of an upright box sole, else the
+    geom's centre. Foot position and slip are measured there: measured at the foot body's origin (the ankle, 3 cm
+    above kxr's sole and 10 cm above jaxon's), a foot rocking on the floor read as slip, and a foot lifted a
+    millimetre read as the clearance of a swing."""
+    geom = spec.geom(geom_name)
+    pos = np.asarray(geom.pos, dtype=float)
+    upright = np.allclose(np.asarray(geom.quat), [1.0, 0.0, 0.0, 0.0])
+    if geom.type == mujoco.mjtGeom.mjGEOM_BOX and upright:
+        pos = pos - np.array([0.0, 0.0, float(geom.size[2])])
+    return pos.tolist()
+
+
+def _add_sites_and_sensors(spec: mujoco.MjSpec, config: RobotConfig, soles: tuple[str, str]) -> None:
     S, O = mujoco.mjtSensor, mujoco.mjtObj
     torso = _body(spec, config.torso, "torso")
     _body(spec, config.pelvis, "pelvis")
@@ -266,8 +279,8 @@ def _add_sites_and_sensors(spec: mujoco.MjSpec, config: RobotConfig) -> None:
         _body(spec, bname, "assist point").add_site(name=f"assist_{side}", pos=list(offset), size=[0.01, 0, 0])
     for hand, side in zip(config.hands, ("left", "right")):
         _body(spec, hand, "hand").add_site(name=f"hand_{side}", pos=[0, 0, 0])
-    for foot, side in zip(config.feet, ("left", "right")):
-        _body(spec, foot, "foot").add_site(name=f"foot_{side}", pos=[0, 0, 0])
+    for foot, side, sole in zip(config.feet, ("left", "right"), soles):
+        _body(spec, foot, "foot").add_site(name=f"foot_{side}", pos=_sole_point(spec, sole))
 
     def sensor(name: str, kind, objtype, objname: str, **extra) -> None:
         spec.add_sensor(name=name, type=kind, objtype=objtype, objname=objname, **extra)
@@ -348,7 +361,7 @@ def assemble(
     _add_actuators(spec, config)
     spec.compile()
     foot_geoms = _set_collision(spec, config)
-    _add_sites_and_sensors(spec, config)
+    _add_sites_and_sensors(spec, config, foot_geoms)
     model = spec.compile()
 
     joint_names = list(config.actuators)

@@ -46,7 +46,6 @@ class FlightTracker:
         self.airborne[ids] = False
         self.flights[ids] = 0
         self.air_time[ids] = 0.0
-        self.contact_time[ids] = 0.0
         self.apex[ids] = 0.0
         self.jump_apex[ids] = 0.0
         self.rise[ids] = 0.0
@@ -76,6 +75,7 @@ class FootTimer:
 
     def reset(self, ids: np.ndarray) -> None:
         self.air_time[ids] = 0.0
+        self.contact_time[ids] = 0.0
         self.touchdown[ids] = False
         self.last_swing[ids] = 0.0
         self.contact[ids] = True  # episodes start standing on both feet
