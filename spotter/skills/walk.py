@@ -40,14 +40,18 @@ def walk_task(robot: Robot) -> TaskConfig:
             "energy": RewardTerm("energy", -0.02),
             "foot_parallel": RewardTerm("foot_parallel", 0.1),
             "contact_switch": RewardTerm("contact_switch", -0.05),
-            "foot_slip": RewardTerm("foot_slip", -0.1),
+            # eq. 6 weighted so that it matters: at -0.1 the walks slid their feet as fast as they moved
+            "foot_slip": RewardTerm("foot_slip", -0.5),
             "torso_angular_velocity": RewardTerm("torso_angular_velocity", -0.05),
             # eq. 8 weighted up: swing phases at the desired height are worth exploring
             "foot_clearance": RewardTerm(
                 "foot_clearance", 1.0, {"height": 0.1, "kernel": 400.0, "max_swing_s": swing["max_s"]}
             ),
-            # not in the seed (reason at the function): a reward per step taken, for swings of a natural length
-            "step_air_time": RewardTerm("step_air_time", 1.0, swing),
+            # not in the seed (reasons at the functions): single stances of a pendulum's length, paid while they
+            # last. The step reward per touchdown of rounds 5-27 (weight 0; older runs set their own weight) paid
+            # any swing past its minimum, and the walks tapped at 12-19 steps/s (results/gait/README.md)
+            "step_air_time": RewardTerm("step_air_time", 0.0, swing),
+            "single_stance": RewardTerm("single_stance", 2.0, {"max_s": 1.3 * pendulum_s}),
             "assistance": RewardTerm("assistance", 0.0),  # k_T: set by the assist curriculum
             "assist_allowance": RewardTerm("assist_allowance", 0.0),  # k_T x allowance: set by the curriculum
             # so that falling is never the cheapest policy; kxr: a cost of living instead (SPOTTER_DESIGN)
@@ -62,6 +66,9 @@ def walk_task(robot: Robot) -> TaskConfig:
         # legs and arm swing; neck, wrists and grippers hold still (fewer outputs, faster learning)
         action_joints=LOCOMOTION_JOINTS,
         held_joints=HELD_JOINTS,
+        # the servos' set point low-passed with 0.3 sqrt(L/g) (kxr 0.04 s, a 4 Hz corner): tapping at the control
+        # rate and exploration noise do not reach the joints
+        target_filter_s=0.3 * pendulum_s,
         assist=dict(design.get("assist", {})),
         curriculum=dict(design.get("curriculum", {})),
     )
