@@ -145,9 +145,6 @@ def test_step_air_time_pays_per_touchdown_from_single_support():
     feet.touchdown[:] = [True, False]
     s.foot_contact[:] = True
     np.testing.assert_allclose(R.step_air_time(ctx(s, n=3, command=command, feet=feet), min_s=0.1), 0.0)
-    # penalise_short: a tap costs what it falls short of min_s (0.05 s), where a motion is commanded (not env 2)
-    tap = R.step_air_time(ctx(s, n=3, command=command, feet=feet), min_s=0.1, penalise_short=True)
-    np.testing.assert_allclose(tap, [-0.05 / 0.02, -0.05 / 0.02, 0.0])
 
 
 def test_single_stance_pays_the_shorter_of_stance_and_swing_time():

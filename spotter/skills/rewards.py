@@ -119,22 +119,16 @@ def foot_clearance(
 
 
 # not in the seed: a step reward paid once per touchdown, min(swing, max_s) - min_s, for a foot landing while
-# the other stands (a step, not a hop), when a motion is commanded. Reason: nothing else in eq. 1-9 pays for
-# taking steps; without it every run so far settled on standing or on one leg (rounds 1-4). `penalise_short`:
-# a swing shorter than min_s costs what it falls short (the widely used air-time form, down to -min_s per tap),
-# so tapping is paid for; off, such swings pay nothing (round 5: without a spotter holding the robot, the penalty
-# on early exploration's chatter made falling the cheapest policy). Value per touchdown (divided by dt, since the
-# env multiplies every term by dt).
-def step_air_time(
-    ctx: RewardContext, min_s: float = 0.15, max_s: float = 0.4, penalise_short: bool = False
-) -> np.ndarray:
+# the other stands (a step, not a hop), when a motion is commanded: rounds 5-27's walk (weight 0 now:
+# `single_stance` replaced it). Swings shorter than min_s pay nothing; a penalty on them (the widely used
+# air-time form) was measured in round 28 and lost (results/gait/README.md). Value per touchdown (divided by dt,
+# since the env multiplies every term by dt).
+def step_air_time(ctx: RewardContext, min_s: float = 0.15, max_s: float = 0.4) -> np.ndarray:
     f = ctx.feet
     if f is None:
         return np.zeros(ctx.state.joint_pos.shape[0])
     other_standing = ctx.state.foot_contact[:, ::-1] & ~f.touchdown[:, ::-1]  # stood before: not a hop landing
-    swing = np.minimum(f.last_swing, max_s) - min_s
-    if not penalise_short:
-        swing = np.maximum(swing, 0.0)
+    swing = np.maximum(np.minimum(f.last_swing, max_s) - min_s, 0.0)
     moving = np.linalg.norm(ctx.command[:, :2], axis=1) > 1e-3
     return np.sum(swing * (f.touchdown & other_standing), axis=1) * moving / ctx.dt
 
