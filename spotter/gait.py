@@ -100,7 +100,8 @@ class GaitRecorder:
         self.single_steps += single
         self.double_steps += (feet_down == 2) & live
         self.flight_steps += (feet_down == 0) & live
-        self.single_phases += single & ~self._prev_single
+        # a phase begins on entering single support, or where the feet swap within one control step
+        self.single_phases += single & (~self._prev_single | (contact != prev).any(axis=1))
         self._prev_single = single
         slip = np.linalg.norm(foot_vel[:, :, :2], axis=2) * contact
         self.slip_sum += np.where(live, slip.sum(axis=1), 0.0)

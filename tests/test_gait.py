@@ -41,6 +41,19 @@ def test_a_tapping_foot_gives_its_touchdowns_single_support_and_apex():
     assert m["single"][0] == pytest.approx(0.5) and m["double"][0] == pytest.approx(0.5)
 
 
+def test_feet_that_swap_within_a_control_step_end_a_single_support_phase():
+    # left stands 10 steps, right 10 steps, ..., never both: 0.2 s phases over 2 s, 9 touchdowns
+    legs = np.array([True])
+    rec = GaitRecorder(1, DT, legs, np.array([GROUND, GROUND]))
+    for k in range(100):
+        left = (k // 10) % 2 == 0
+        pos = np.full((1, 2, 3), GROUND)
+        z = np.zeros((1, 1))
+        rec.record(np.ones(1, bool), np.array([[left, not left]]), pos, np.zeros((1, 2, 3)), z, z, z)
+    m = rec.metrics(np.array([0.1]), weight=10.0)
+    assert m["single_support_s"][0] == pytest.approx(0.2) and m["steps_per_s"][0] == pytest.approx(9 / 2.0)
+
+
 def test_feet_dragged_at_a_known_speed_slip_at_that_speed():
     rec = scripted(50, lambda k: True, foot_vel=(0.12, 0.04))
     m = rec.metrics(np.array([0.1]), weight=10.0)
