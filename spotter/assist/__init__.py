@@ -104,22 +104,13 @@ def assist_points(env: "SpotterEnv", points: str) -> tuple[np.ndarray, np.ndarra
     if points == "shoulders":
         return np.array(r.assist_bodies), np.array(r.assist_sites)
     if points == "hands":
-        import mujoco
-
-        sites = [mujoco.mj_name2id(r.model, mujoco.mjtObj.mjOBJ_SITE, f"hand_{s}") for s in ("left", "right")]
+        sites = [r.site(f"hand_{s}") for s in ("left", "right")]
         return np.array(r.hand_bodies), np.array(sites)
     if points == "com":
-        import mujoco
-
-        sites = [mujoco.mj_name2id(r.model, mujoco.mjtObj.mjOBJ_SITE, f"assist_com_{s}") for s in ("left", "right")]
+        sites = [r.site(f"assist_com_{s}") for s in ("left", "right")]
         return np.array([r.pelvis_body, r.pelvis_body]), np.array(sites)
     if points == "pelvis_torso":
-        import mujoco
-
-        sites = [
-            mujoco.mj_name2id(r.model, mujoco.mjtObj.mjOBJ_SITE, "imu"),
-            mujoco.mj_name2id(r.model, mujoco.mjtObj.mjOBJ_SITE, "assist_left"),
-        ]
+        sites = [r.site("imu"), r.site("assist_left")]
         return np.array([r.torso_body, r.torso_body]), np.array(sites)
     raise ValueError(f"unknown assist points {points!r}")
 

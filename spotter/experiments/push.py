@@ -141,7 +141,7 @@ def baseline_paths(robot, table: np.ndarray) -> dict[str, np.ndarray]:
     m, d = robot.model, mujoco.MjData(robot.model)
     q_cols = [cols.index(f"q_{n}") for n in robot.joint_names]
     base_cols = [cols.index(c) for c in ("base_x", "base_y", "base_z", "base_qw", "base_qx", "base_qy", "base_qz")]
-    sites = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, n) for n in ("foot_left", "foot_right")]
+    sites = [robot.site(n) for n in ("foot_left", "foot_right")]
     torso, feet = [], []
     for row in table:
         d.qpos[:7] = row[base_cols]

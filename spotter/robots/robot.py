@@ -2,7 +2,8 @@
 
 Built-in robots and imported files end up here through the same `assemble` function, which adds the
 floor, collision filtering, one position actuator per joint, the named sites (torso IMU, feet soles,
-hands, the two assist points) and the sensors the environments read.
+hands, the two assist points) and the sensors the environments read. Everything it adds is named with
+`RESERVED_PREFIX`, so that an imported file's own names (a site `imu`, a geom `floor`) never collide.
 """
 
 from __future__ import annotations
@@ -20,6 +21,13 @@ Vec3 = tuple[float, float, float]
 _ROBOT_CONTYPE, _ROBOT_CONAFFINITY = 2, 1
 _FLOOR_CONTYPE, _FLOOR_CONAFFINITY = 1, 2
 
+RESERVED_PREFIX = "spotter_"  # every site, sensor, actuator, geom, key and light that Spotter adds
+
+
+def ours(name: str) -> str:
+    """The model name of something Spotter adds (`ours("imu")` is the IMU site)."""
+    return RESERVED_PREFIX + name
+
 
 @dataclass(frozen=True)
 class ActuatorParams:
@@ -28,6 +36,8 @@ class ActuatorParams:
     torque: float  # [N m]
     velocity: float  # [rad/s] servo speed limit: targets move at most this fast
     home: float = 0.0  # [rad]
+    # [rad] the targets' range when it is not the joint's (a reused position actuator's ctrlrange)
+    ctrlrange: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -90,12 +100,19 @@ class Robot:
         return self.model.opt.timestep * self.config.substeps
 
     def sensor(self, name: str) -> slice:
-        """The slice of `sensordata` that sensor `name` fills."""
-        sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+        """The slice of `sensordata` that Spotter's sensor `name` (unprefixed, e.g. "torso_quat") fills."""
+        sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, ours(name))
         if sid < 0:
             raise KeyError(name)
         adr = int(self.model.sensor_adr[sid])
         return slice(adr, adr + int(self.model.sensor_dim[sid]))
+
+    def site(self, name: str) -> int:
+        """Id of Spotter's site `name` (unprefixed, e.g. "hand_left")."""
+        sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, ours(name))
+        if sid < 0:
+            raise KeyError(name)
+        return sid
 
     def to_xml(self) -> str:
         return self.spec.to_xml()
@@ -184,7 +201,7 @@ def _add_floor(spec: mujoco.MjSpec) -> None:
         if geom.type == mujoco.mjtGeom.mjGEOM_PLANE:
             spec.delete(geom)
     spec.add_texture(
-        name="spotter_grid",
+        name=ours("grid"),
         type=mujoco.mjtTexture.mjTEXTURE_2D,
         builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
         width=256,
@@ -192,19 +209,28 @@ def _add_floor(spec: mujoco.MjSpec) -> None:
         rgb1=[0.25, 0.3, 0.35],
         rgb2=[0.35, 0.4, 0.45],
     )
-    mat = spec.add_material(name="spotter_floor")
-    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "spotter_grid"
+    mat = spec.add_material(name=ours("floor"))
+    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = ours("grid")
     mat.texrepeat = [8, 8]
+    # every contact setting given: a file's default class must not shape the floor
     spec.worldbody.add_geom(
-        name="floor",
+        name=ours("floor"),
         type=mujoco.mjtGeom.mjGEOM_PLANE,
         size=[0, 0, 0.05],
-        material="spotter_floor",
+        material=ours("floor"),
         contype=_FLOOR_CONTYPE,
         conaffinity=_FLOOR_CONAFFINITY,
+        condim=3,
+        friction=[1.0, 0.005, 0.0001],
+        solref=[0.02, 1.0],
+        solimp=[0.9, 0.95, 0.001, 0.5, 2.0],
+        priority=0,
+        margin=0.0,
+        gap=0.0,
+        group=0,
     )
     spec.worldbody.add_light(
-        name="spotter_sun", pos=[0, 0, 4], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+        name=ours("sun"), pos=[0, 0, 4], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
     )
 
 
@@ -218,51 +244,83 @@ def _set_options(spec: mujoco.MjSpec, config: RobotConfig) -> None:
     opt.ls_iterations = 10
 
 
-def _add_actuators(spec: mujoco.MjSpec, config: RobotConfig) -> None:
+def joint_ranges(model: mujoco.MjModel, names: list[str]) -> dict[str, tuple[float, float] | None]:
+    """Each joint's range in radians (the compiled model's: degrees and autolimits resolved), None if unlimited."""
+    out: dict[str, tuple[float, float] | None] = {}
+    for name in names:
+        j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        out[name] = (float(model.jnt_range[j, 0]), float(model.jnt_range[j, 1])) if model.jnt_limited[j] else None
+    return out
+
+
+def _add_actuators(spec: mujoco.MjSpec, config: RobotConfig, ranges: dict[str, tuple[float, float] | None]) -> None:
     for jname, p in config.actuators.items():
-        joint = spec.joint(jname)
-        if joint is None:
+        if spec.joint(jname) is None:
             raise SpotterError(f"actuator config names joint {jname!r}, which the model does not have")
-        act = spec.add_actuator(name=jname, target=jname, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        act = spec.add_actuator(name=ours(jname), target=jname, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.set_to_position(kp=p.kp, kv=p.kd)
+        # a file's default class may give actuators gears, filters, delays or inheritrange: reset them all
+        act.gear = [1.0, 0, 0, 0, 0, 0]
+        act.armature, act.damping, act.delay = 0.0, [0.0, 0.0, 0.0], 0.0
+        act.actlimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        act.inheritrange = 0.0
         act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         act.forcerange = [-p.torque, p.torque]
-        if joint.limited == mujoco.mjtLimited.mjLIMITED_FALSE:
-            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-            act.ctrlrange = [-np.pi, np.pi]
-        else:
-            act.inheritrange = 1.0  # ctrlrange = joint range, in the file's angle unit
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.ctrlrange = list(p.ctrlrange or ranges[jname] or (-np.pi, np.pi))
 
 
-def _set_collision(spec: mujoco.MjSpec, config: RobotConfig) -> tuple[str, str]:
-    """Robot geoms collide with the floor only; visual-only geoms (no mass, group >= 3) never collide."""
-    foot_geoms: list[str] = []
+def _collides(geom: mujoco.MjsGeom) -> bool:
+    """Whether the file meant the geom to collide (visual geoms have contype = conaffinity = 0)."""
+    return bool(geom.contype or geom.conaffinity)
+
+
+def _set_collision(
+    spec: mujoco.MjSpec, model: mujoco.MjModel, config: RobotConfig
+) -> tuple[tuple[str, str], list[str]]:
+    """Robot geoms that collide in the file collide with the floor only; visual geoms stay visual. The two soles
+    (each foot's largest colliding geom) also collide with each other. Returns the soles and every colliding geom
+    of the feet."""
     for geom in spec.geoms:
-        if geom.parent.name == "world" or geom.parent == spec.worldbody:
+        if geom.parent == spec.worldbody or not _collides(geom):
             continue
         geom.contype, geom.conaffinity = _ROBOT_CONTYPE, _ROBOT_CONAFFINITY
         geom.condim = 3
         geom.friction = [config.foot_friction, 0.005, 0.0001]
-    for side, foot in enumerate(config.feet):
-        body = _body(spec, foot, "foot")
-        geoms = [g for g in body.geoms if g.contype or g.conaffinity]
+    soles: list[str] = []
+    foot_geoms: list[str] = []
+    for side, foot in zip(("left", "right"), config.feet):
+        geoms = [g for g in _body(spec, foot, "foot").geoms if _collides(g)]
         if not geoms:
-            raise SpotterError(f"foot body {foot!r} has no collision geometry")
-        # the largest geom of the foot is its sole
-        sole = max(geoms, key=lambda g: float(np.prod(np.maximum(np.asarray(g.size[:3]), 1e-3))))
-        if not sole.name:
-            sole.name = f"spotter_sole_{'left' if side == 0 else 'right'}"
-        foot_geoms.append(sole.name)
-    spec.add_pair(name="feet", geomname1=foot_geoms[0], geomname2=foot_geoms[1])
-    return foot_geoms[0], foot_geoms[1]
+            raise SpotterError(
+                f"foot body {foot!r} has no collision geometry; give the config a sole box, "
+                '"sole": [length, width] (m), or name another body in "feet"'
+            )
+        for i, g in enumerate(geoms):
+            if not g.name:
+                g.name = ours(f"sole_{side}" if i == 0 else f"sole_{side}_{i}")
+        # the sole is the geom with the largest bounding box (any type, meshes included)
+        sole = max(geoms, key=lambda g: float(np.prod(np.maximum(model.geom_aabb[g.id, 3:], 1e-3))))
+        soles.append(sole.name)
+        foot_geoms.extend(g.name for g in geoms)
+    spec.add_pair(name=ours("feet"), geomname1=soles[0], geomname2=soles[1])
+    return (soles[0], soles[1]), foot_geoms
 
 
-def _sole_point(spec: mujoco.MjSpec, geom_name: str) -> list[float]:
-    """The sole's contact point in its foot's frame: the bottom face's centre of an upright box sole, else the
-    geom's centre. Foot position and slip are measured there: measured at the foot body's origin (the ankle, 3 cm
-    above kxr's sole and 10 cm above jaxon's), a foot rocking on the floor read as slip, and a foot lifted a
-    millimetre read as the clearance of a swing."""
+def _sole_point(spec: mujoco.MjSpec, model: mujoco.MjModel, geom_name: str) -> list[float]:
+    """The sole's contact point in its foot's frame: the bottom face's centre of an upright box sole or of a mesh
+    sole's vertices, else the geom's centre. Foot position and slip are measured there: measured at the foot
+    body's origin (the ankle, 3 cm above kxr's sole and 10 cm above jaxon's), a foot rocking on the floor read as
+    slip, and a foot lifted a millimetre read as the clearance of a swing."""
     geom = spec.geom(geom_name)
+    g = geom.id  # in `model`, the spec compiled before Spotter's sites
+    if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:  # its vertices in the foot's frame
+        mesh, rot = model.geom_dataid[g], np.zeros(9)
+        mujoco.mju_quat2Mat(rot, model.geom_quat[g])
+        verts = model.mesh_vert[model.mesh_vertadr[mesh] : model.mesh_vertadr[mesh] + model.mesh_vertnum[mesh]]
+        pts = model.geom_pos[g] + verts @ rot.reshape(3, 3).T
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        return [float(lo[0] + hi[0]) / 2, float(lo[1] + hi[1]) / 2, float(lo[2])]
     pos = np.asarray(geom.pos, dtype=float)
     upright = np.allclose(np.asarray(geom.quat), [1.0, 0.0, 0.0, 0.0])
     if geom.type == mujoco.mjtGeom.mjGEOM_BOX and upright:
@@ -270,20 +328,29 @@ def _sole_point(spec: mujoco.MjSpec, geom_name: str) -> list[float]:
     return pos.tolist()
 
 
-def _add_sites_and_sensors(spec: mujoco.MjSpec, config: RobotConfig, soles: tuple[str, str]) -> None:
+def _add_sites_and_sensors(
+    spec: mujoco.MjSpec, model: mujoco.MjModel, config: RobotConfig, soles: tuple[str, str]
+) -> None:
     S, O = mujoco.mjtSensor, mujoco.mjtObj
     torso = _body(spec, config.torso, "torso")
     _body(spec, config.pelvis, "pelvis")
-    torso.add_site(name="imu", pos=[0, 0, 0])
+
+    def site(body: mujoco.MjsBody, name: str, pos) -> None:
+        # type, size and group given, so that a body's childclass cannot restyle them
+        body.add_site(name=ours(name), pos=list(pos), size=[0.01, 0, 0], type=mujoco.mjtGeom.mjGEOM_SPHERE, group=0)
+
+    site(torso, "imu", (0, 0, 0))
     for (bname, offset), side in zip(config.assist_points, ("left", "right")):
-        _body(spec, bname, "assist point").add_site(name=f"assist_{side}", pos=list(offset), size=[0.01, 0, 0])
+        site(_body(spec, bname, "assist point"), f"assist_{side}", offset)
     for hand, side in zip(config.hands, ("left", "right")):
-        _body(spec, hand, "hand").add_site(name=f"hand_{side}", pos=[0, 0, 0])
+        site(_body(spec, hand, "hand"), f"hand_{side}", (0, 0, 0))
     for foot, side, sole in zip(config.feet, ("left", "right"), soles):
-        _body(spec, foot, "foot").add_site(name=f"foot_{side}", pos=_sole_point(spec, sole))
+        site(_body(spec, foot, "foot"), f"foot_{side}", _sole_point(spec, model, sole))
 
     def sensor(name: str, kind, objtype, objname: str, **extra) -> None:
-        spec.add_sensor(name=name, type=kind, objtype=objtype, objname=objname, **extra)
+        if objtype == O.mjOBJ_SITE:
+            objname = ours(objname)
+        spec.add_sensor(name=ours(name), type=kind, objtype=objtype, objname=objname, **extra)
 
     sensor("torso_quat", S.mjSENS_FRAMEQUAT, O.mjOBJ_SITE, "imu")
     sensor("torso_gyro", S.mjSENS_GYRO, O.mjOBJ_SITE, "imu")
@@ -301,7 +368,7 @@ def _add_sites_and_sensors(spec: mujoco.MjSpec, config: RobotConfig, soles: tupl
             O.mjOBJ_BODY,
             foot,
             reftype=O.mjOBJ_GEOM,
-            refname="floor",
+            refname=ours("floor"),
             intprm=[1, 0, 1],
             dim=1,
         )
@@ -312,33 +379,41 @@ def _add_sites_and_sensors(spec: mujoco.MjSpec, config: RobotConfig, soles: tupl
         O.mjOBJ_XBODY,
         root.name,
         reftype=O.mjOBJ_GEOM,
-        refname="floor",
+        refname=ours("floor"),
         intprm=[1, 0, 1],
         dim=1,
     )
     sensor("com_pos", S.mjSENS_SUBTREECOM, O.mjOBJ_BODY, root.name)
 
 
-def _z_extent(model: mujoco.MjModel, data: mujoco.MjData, g: int) -> float:
-    """Half height of geom g along world z (exact for boxes, spheres, capsules, cylinders), after mj_kinematics."""
-    size, R = model.geom_size[g], data.geom_xmat[g].reshape(3, 3)
+def _z_span(model: mujoco.MjModel, data: mujoco.MjData, g: int) -> tuple[float, float]:
+    """Lowest and highest world z of geom g (exact for boxes, spheres, capsules, cylinders and meshes), after
+    mj_kinematics."""
+    size, R, z = model.geom_size[g], data.geom_xmat[g].reshape(3, 3), float(data.geom_xpos[g][2])
     t = model.geom_type[g]
+    if t == mujoco.mjtGeom.mjGEOM_MESH:
+        mesh = model.geom_dataid[g]
+        adr, n = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
+        heights = z + model.mesh_vert[adr : adr + n] @ R[2]
+        return float(heights.min()), float(heights.max())
     if t == mujoco.mjtGeom.mjGEOM_BOX:
-        return float(np.abs(R[2]) @ size)
-    if t == mujoco.mjtGeom.mjGEOM_SPHERE:
-        return float(size[0])
-    if t in (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER):
-        return float(abs(R[2, 2]) * size[1] + size[0])
-    return float(model.geom_rbound[g])
+        half = float(np.abs(R[2]) @ size)
+    elif t == mujoco.mjtGeom.mjGEOM_SPHERE:
+        half = float(size[0])
+    elif t in (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER):
+        half = float(abs(R[2, 2]) * size[1] + size[0])
+    else:
+        half = float(model.geom_rbound[g])
+    return z - half, z + half
 
 
 def _lowest_point(model: mujoco.MjModel, data: mujoco.MjData, geoms: list[int]) -> float:
-    return min(float(data.geom_xpos[g][2]) - _z_extent(model, data, g) for g in geoms)
+    return min(_z_span(model, data, g)[0] for g in geoms)
 
 
 def _highest_point(model: mujoco.MjModel, data: mujoco.MjData) -> float:
     geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0]
-    return max(float(data.geom_xpos[g][2]) + _z_extent(model, data, g) for g in geoms)
+    return max(_z_span(model, data, g)[1] for g in geoms)
 
 
 def assemble(
@@ -352,16 +427,18 @@ def assemble(
     if not any(j.type == mujoco.mjtJoint.mjJNT_FREE for j in root.joints):
         for j in list(root.joints):
             spec.delete(j)
-        root.add_freejoint(name="root")
+        root.add_freejoint(name=ours("root"))
     if lock:
         config = lock_joints(spec, config, lock)
     _strip_actuators_and_sensors(spec)
+    for key in list(spec.keys):  # their qpos no longer fits: the home key below replaces them
+        spec.delete(key)
     _set_options(spec, config)
     _add_floor(spec)
-    _add_actuators(spec, config)
-    spec.compile()
-    foot_geoms = _set_collision(spec, config)
-    _add_sites_and_sensors(spec, config, foot_geoms)
+    bare = spec.compile()
+    _add_actuators(spec, config, joint_ranges(bare, list(config.actuators)))
+    soles, foot_geoms = _set_collision(spec, bare, config)
+    _add_sites_and_sensors(spec, bare, config, soles)
     model = spec.compile()
 
     joint_names = list(config.actuators)
@@ -376,14 +453,14 @@ def assemble(
     data.qpos[2] = 0.0
     data.qpos[qpos_adr] = home
     mujoco.mj_kinematics(model, data)
-    sole_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in foot_geoms]
+    sole_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in foot_geoms]  # every foot geom
     base_height = -_lowest_point(model, data, sole_ids) + 1e-4
     data.qpos[2] = base_height
     mujoco.mj_kinematics(model, data)
     height = _highest_point(model, data)
     qpos_home = data.qpos.copy()
     _add_com_assist_sites(spec, model, data, config)
-    spec.add_key(name="home", qpos=qpos_home.tolist(), ctrl=home.tolist())
+    spec.add_key(name=ours("home"), qpos=qpos_home.tolist(), ctrl=home.tolist())
     model = spec.compile()
 
     def bid(name: str) -> int:
@@ -414,7 +491,7 @@ def assemble(
         foot_bodies=(bid(config.feet[0]), bid(config.feet[1])),
         hand_bodies=(bid(config.hands[0]), bid(config.hands[1])),
         assist_bodies=(bid(config.assist_points[0][0]), bid(config.assist_points[1][0])),
-        assist_sites=(sid("assist_left"), sid("assist_right")),
+        assist_sites=(sid(ours("assist_left")), sid(ours("assist_right"))),
         mass=float(model.body_subtreemass[root_id(model)]),
         height=height,
         base_height=base_height,
@@ -434,7 +511,9 @@ def _add_com_assist_sites(spec: mujoco.MjSpec, model: mujoco.MjModel, data: mujo
     half_width = abs(float(config.assist_points[0][1][1]))
     for side, sign in (("left", 1.0), ("right", -1.0)):
         pos = local + np.array([0.0, sign * half_width, 0.0])
-        _body(spec, config.pelvis, "pelvis").add_site(name=f"assist_com_{side}", pos=pos.tolist(), size=[0.01, 0, 0])
+        _body(spec, config.pelvis, "pelvis").add_site(
+            name=ours(f"assist_com_{side}"), pos=pos.tolist(), size=[0.01, 0, 0], type=mujoco.mjtGeom.mjGEOM_SPHERE
+        )
 
 
 def root_id(model: mujoco.MjModel) -> int:

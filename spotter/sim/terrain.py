@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 
 from spotter.robots import Robot
+from spotter.robots.robot import ours
 
 PIPE_CONTYPE = PIPE_CONAFFINITY = 3  # collides with the floor (1/2) and the robot (2/1)
 
@@ -86,7 +87,7 @@ def with_terrain(robot: Robot, field: PipeField | None = None, sole_friction: fl
             rgba=[0.85, 0.55, 0.2, 1.0],
         )
     qpos_home = np.concatenate([robot.qpos_home, poses.ravel()])
-    key = spec.key("home")
+    key = spec.key(ours("home"))
     key.qpos = qpos_home.tolist()
     model = spec.compile()
     return replace(robot, spec=spec, model=model, qpos_home=qpos_home)
