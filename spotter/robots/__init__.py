@@ -53,6 +53,8 @@ def load_builtin(name: str, lock: list[str] | None = None) -> Robot:
 def load_robot(name_or_path: str, lock: list[str] | None = None, config_path: str | None = None) -> Robot:
     """A built-in robot by name, or a user's MJCF/URDF file (with an optional JSON config of names)."""
     if name_or_path in BUILTIN:
+        if config_path is not None:
+            raise SpotterError(f"--robot-config is for robot files; {name_or_path} is a built-in robot")
         return load_builtin(name_or_path, lock)
     if Path(name_or_path).suffix.lower() in (".xml", ".mjcf", ".urdf") or Path(name_or_path).exists():
         from spotter.robots.importer import import_robot
