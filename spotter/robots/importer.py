@@ -495,7 +495,10 @@ def build_robot(fm: FileModel, parts: Parts, user: dict, lock: list[str] | None 
     notes = list(fm.notes)
     config = resolve_config(fm, parts, user, notes)
     add_soles(fm.spec, config.feet, user.get("sole"), notes)
-    robot = assemble(fm.spec, config, lock=lock, notes=notes)
+    try:
+        robot = assemble(fm.spec, config, lock=lock, notes=notes)
+    except ValueError as err:  # MuJoCo's compiler, e.g. a name of the file that starts with the reserved prefix
+        raise SpotterError(f"MuJoCo cannot compile {fm.path} with Spotter's additions: {_first_line(err)}") from None
     if not np.isfinite(robot.mass) or robot.mass <= 0:
         raise SpotterError(f"{fm.path}: the robot has no mass")
     return robot
