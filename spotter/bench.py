@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 import torch
 
-from spotter.robots import load_robot
+from spotter.robots import Robot, load_robot
 from spotter.sim.env import EnvConfig, SpotterEnv
 from spotter.sim.physics import BatchSim
 from spotter.skills import make_task
@@ -59,7 +59,7 @@ def _timed_loop(step, seconds: float, warmup: int = 5) -> float:
 
 
 def bench_robot(
-    name: str,
+    robot: Robot | str,
     num_envs: int = 64,
     seconds: float = 3.0,
     nthread: int = 0,
@@ -69,7 +69,8 @@ def bench_robot(
     replay_steps: int = 200,
     warmup_steps: int = 250,
 ) -> BenchResult:
-    robot = load_robot(name)
+    if isinstance(robot, str):
+        robot = load_robot(robot)
     substeps = robot.config.substeps
     cfg = EnvConfig(num_envs=num_envs, nthread=nthread, seed=seed, **(env_cfg_overrides or {}))
     env = SpotterEnv(robot, make_task(skill, robot), cfg)
@@ -112,7 +113,7 @@ def bench_robot(
     replay.reset_home()
     replay.ctrl[:] = robot.home_joint_pos
     standing = _timed_loop(lambda: replay.batch.step(nstep=substeps), seconds) * num_envs
-    return BenchResult(name, num_envs, ceiling, env_rate, standing)
+    return BenchResult(robot.name, num_envs, ceiling, env_rate, standing)
 
 
 def format_table(results: list[BenchResult]) -> str:

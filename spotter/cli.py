@@ -8,25 +8,8 @@ import sys
 from pathlib import Path
 
 from spotter.errors import SpotterError
-
-
-def _add_robot_args(p: argparse.ArgumentParser, positional: bool = True) -> None:
-    if positional:
-        p.add_argument("robot", help="built-in robot name (kxr, jaxon, atlas) or a path to an MJCF/URDF file")
-    p.add_argument(
-        "--lock-joint",
-        action="append",
-        default=[],
-        metavar="NAME",
-        help="weld this joint at its home angle (repeatable); the seed's asymmetric robot: l_knee",
-    )
-    p.add_argument("--robot-config", metavar="JSON", help="names and gains for an imported robot (see README)")
-
-
-def _load(args: argparse.Namespace, name: str | None = None):
-    from spotter.robots import load_robot
-
-    return load_robot(name or args.robot, lock=args.lock_joint, config_path=args.robot_config)
+from spotter.robot_args import add_robot_args
+from spotter.robot_args import load_from_args as _load
 
 
 # ----- robots -----
@@ -97,19 +80,77 @@ def cmd_robots_xml(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_robots_check(args: argparse.Namespace) -> int:
+    from spotter.files import atomic_write_text
+    from spotter.robots.check import check_robot, config_for
+
+    report, robot = check_robot(args.robot, args.robot_config, args.lock_joint)
+    if args.write_config:
+        if robot is None:
+            raise SpotterError(f"no config written: {report['notes'][-1]}")
+        sole = None
+        if args.robot_config:
+            from spotter.robots.importer import load_user_config
+
+            sole = load_user_config(args.robot_config).get("sole")
+        atomic_write_text(args.write_config, json.dumps(config_for(robot, sole), indent=2) + "\n")
+        report["wrote_config"] = args.write_config
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print_check(report)
+    return 0 if report["stands"] and not report["missing"] else 1
+
+
+def print_check(report: dict) -> None:
+    """The check as a person reads it: what was found and how, what was not, the stand test, the notes."""
+    inferred, how = report["inferred"], report["how"]
+    mass = f"{report['mass_kg']:.3f} kg, {report['dof']} DoF" if report["mass_kg"] is not None else "not built"
+    print(f"{report['robot']}: {mass}")
+    rows = [
+        ("left foot", inferred["feet"][0], how.get("left_foot")),
+        ("right foot", inferred["feet"][1], how.get("right_foot")),
+        ("left hand", inferred["hands"][0], how.get("left_hand")),
+        ("right hand", inferred["hands"][1], how.get("right_hand")),
+        ("torso", inferred["torso"], how.get("torso")),
+        ("pelvis", inferred["pelvis"], how.get("pelvis")),
+        ("leg joints", ", ".join(inferred["leg_joints"]) or None, how.get("leg_joints")),
+    ]
+    for role, value, said in rows:
+        print(f"  {role:<11} {value or '-':<24} {'(' + said + ')' if said and value else ''}")
+    if report["missing"]:
+        print(f"missing: {', '.join(report['missing'])} (name them in --robot-config)")
+    print(report["stand_summary"])
+    for note in report["notes"]:
+        if not note.startswith("inferred "):  # the table above shows those
+            print(f"note: {note}")
+    if "wrote_config" in report:
+        print(f"wrote {report['wrote_config']}: edit it, then --robot-config {report['wrote_config']}")
+
+
 # ----- bench -----
 def cmd_bench(args: argparse.Namespace) -> int:
     from spotter.bench import bench_robot, format_table, machine_summary
+    from spotter.robots import BUILTIN, load_robot
+    from spotter.robots.check import require_standing
 
     robots = [r for r in args.robots.split(",") if r]
     if args.num_envs < 1:
         raise SpotterError(f"--num-envs must be at least 1, got {args.num_envs}")
+    files = [r for r in robots if r not in BUILTIN]
+    if args.robot_config and len(files) != 1:
+        raise SpotterError(f"--robot-config needs exactly one robot file in --robots, got {len(files)}")
     overrides = {}
     if args.robust:
         from spotter.robustness import RobustnessConfig
 
         overrides["robustness"] = RobustnessConfig.seed_defaults()
-    results = [bench_robot(r, args.num_envs, args.seconds, args.threads, env_cfg_overrides=overrides) for r in robots]
+    loaded = []
+    for name in robots:  # every robot built and its stand test passed before any is timed
+        robot = load_robot(name, lock=args.lock_joint, config_path=args.robot_config if name in files else None)
+        require_standing(robot, name)
+        loaded.append(robot)
+    results = [bench_robot(r, args.num_envs, args.seconds, args.threads, env_cfg_overrides=overrides) for r in loaded]
     if args.json:
         print(json.dumps([r.as_dict() for r in results], indent=2))
     else:
@@ -130,22 +171,42 @@ def build_parser() -> argparse.ArgumentParser:
     p = rsub.add_parser("list", help="the built-in robots with mass, height and DoF")
     p.set_defaults(func=cmd_robots_list)
     p = rsub.add_parser("show", help="mass, standing height, DoF, joint table with limits, home pose")
-    _add_robot_args(p)
+    add_robot_args(p, positional=True)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_robots_show)
     p = rsub.add_parser("render", help="write a PNG of the robot standing in its home pose (offscreen)")
-    _add_robot_args(p)
+    add_robot_args(p, positional=True)
     p.add_argument("--out", help="PNG path (default NAME.png)")
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--height", type=int, default=480)
     p.set_defaults(func=cmd_robots_render)
     p = rsub.add_parser("xml", help="print (or --out) the generated MJCF of a robot")
-    _add_robot_args(p)
+    add_robot_args(p, positional=True)
     p.add_argument("--out", help="file to write instead of printing")
     p.set_defaults(func=cmd_robots_xml)
+    p = rsub.add_parser(
+        "check",
+        help="what an import inferred and missed, and whether the robot stands 5 s in its home pose under PD "
+        "(exit 0: it stands and nothing is missing, 1: not)",
+    )
+    add_robot_args(p, positional=True)
+    p.add_argument("--write-config", metavar="JSON", help="write the resolved config (names, per-joint gains, home)")
+    p.add_argument(
+        "--json", action="store_true", help="one object: inferred, missing, stands, mass_kg, dof, notes (and more)"
+    )
+    p.set_defaults(func=cmd_robots_check)
 
     p = sub.add_parser("bench", help="physics ceiling vs full environment throughput, per robot")
-    p.add_argument("--robots", default="kxr,jaxon,atlas", help="comma-separated robot names")
+    p.add_argument(
+        "--robots",
+        "--robot",
+        dest="robots",
+        default="kxr,jaxon,atlas",
+        metavar="NAMES_OR_FILES",
+        help="comma-separated built-in robots or MJCF/URDF files",
+    )
+    p.add_argument("--robot-config", metavar="JSON", help="names, gains and home angles for the robot file")
+    p.add_argument("--lock-joint", action="append", default=[], metavar="NAME", help="weld a joint (repeatable)")
     p.add_argument("--num-envs", type=int, default=64)
     p.add_argument("--seconds", type=float, default=3.0, help="wall time per measurement")
     p.add_argument("--threads", type=int, default=0, help="simulation threads (0: every core this process may use)")

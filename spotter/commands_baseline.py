@@ -57,13 +57,13 @@ def gait_line(g: dict) -> str:
 
 def cmd_baseline_walk(args: argparse.Namespace) -> int:
     from spotter.baseline.simulate import Push, walk
-    from spotter.robots import load_robot
+    from spotter.robot_args import load_from_args
     from spotter.robustness import load_physical_params
 
     for path, suffixes in ((args.log, (".csv", ".npz")), (args.video, (".mp4",))):
         if path and not path.lower().endswith(suffixes):
             raise SpotterError(f"{path}: expected a file ending in {' or '.join(suffixes)}")
-    robot = load_robot(args.robot, lock=[])
+    robot = load_from_args(args)
     sim_params = load_physical_params(args.params) if args.params else {}
     file_latency = sim_params.pop("latency_steps", 0.0)
     latency = args.latency if args.latency is not None else int(round(file_latency))
@@ -114,12 +114,13 @@ def cmd_baseline_walk(args: argparse.Namespace) -> int:
 def cmd_baseline_bench(args: argparse.Namespace) -> int:
     """Real-time factor on one core (simulated seconds per wall second), per robot."""
     from spotter.baseline.simulate import walk
-    from spotter.robots import BUILTIN, load_robot
+    from spotter.robot_args import load_from_args
+    from spotter.robots import BUILTIN
 
     robots = [args.robot] if args.robot else list(BUILTIN)
     rows = []
     for name in robots:
-        robot = load_robot(name, lock=[])
+        robot = load_from_args(args, name)
         speed = 0.1 if robot.name == "kxr" else 0.2
         rows.append(walk(robot, speed, args.duration).to_dict())
     if args.json:
@@ -138,11 +139,12 @@ def cmd_baseline_bench(args: argparse.Namespace) -> int:
 
 def register(sub) -> None:
     from spotter.commands_train import _positive
+    from spotter.robot_args import add_robot_args
 
     base = sub.add_parser("baseline", help="the model-based baseline: capture-point walking with footstep changes")
     bsub = base.add_subparsers(dest="baseline_command", required=True)
     p = bsub.add_parser("walk", help="walk a robot with the capture-point controller; report distance and falls")
-    p.add_argument("--robot", default="jaxon", help="built-in robot or MJCF/URDF path (default jaxon)")
+    add_robot_args(p, default="jaxon")
     p.add_argument("--speed", type=float, default=0.2, help="forward speed command [m/s] (default 0.2)")
     p.add_argument("--lateral", type=float, default=0.0, help="sideways speed command [m/s]")
     p.add_argument("--turn", type=float, default=0.0, help="yaw rate command [rad/s]")
@@ -168,7 +170,7 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=cmd_baseline_walk)
     p = bsub.add_parser("bench", help="real-time factor of the controller and simulation on one core")
-    p.add_argument("--robot", help="one robot (default: every built-in)")
+    add_robot_args(p)  # no --robot: every built-in
     p.add_argument("--duration", type=_positive(float), default=10.0, help="simulated seconds per robot")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_baseline_bench)

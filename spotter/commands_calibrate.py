@@ -29,14 +29,14 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from spotter.calibrate.joint_log import read_log
     from spotter.calibrate.parameters import parse_params, parse_range
     from spotter.calibrate.rollout import Problem
-    from spotter.robots import load_robot
+    from spotter.robot_args import load_from_args
     from spotter.robustness import identity_params
 
     # every input is checked before anything is written
     params = parse_params(args.params)
     for text in args.range:
         params = parse_range(text, params)
-    robot = load_robot(args.robot, lock=[])
+    robot = load_from_args(args)
     log = read_log(args.log, robot)
     if args.mode == "replay" and log.targets is None:
         raise SpotterError(f"{args.log}: replay needs target_<joint> columns (the joint targets sent)")
@@ -134,6 +134,7 @@ def register(sub) -> None:
     from spotter.calibrate.rollout import MODES
     from spotter.calibrate.search import METHODS
     from spotter.commands_train import _positive
+    from spotter.robot_args import add_robot_args
 
     p = sub.add_parser(
         "calibrate",
@@ -142,7 +143,7 @@ def register(sub) -> None:
         "each candidate parameter set and keeps the one with the smallest sum_t |q_sim(t) - q_real(t)|. Log "
         "format: the one `spotter baseline walk --log` writes (README, 'Calibration').",
     )
-    p.add_argument("--robot", default="jaxon", help="built-in robot or MJCF/URDF path (default jaxon)")
+    add_robot_args(p, default="jaxon")
     p.add_argument("--log", required=True, help="joint log, CSV or NPZ")
     p.add_argument(
         "--params",

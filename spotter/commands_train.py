@@ -133,18 +133,28 @@ def _with_settings(config, settings: list[tuple[str, float]], what: str, fixed: 
 
 
 def _train_config(args: argparse.Namespace):
-    from spotter.robots import load_robot
+    from spotter.robots.check import require_standing
+    from spotter.robots.source import RobotSource
     from spotter.skills import make_task
     from spotter.train.trainer import TrainConfig
 
-    robot = load_robot(args.robot, lock=args.lock_joint)  # fail early, one line, on a bad robot or joint
+    source = RobotSource.of(args.robot, args.robot_config)  # paths made absolute, files hashed
+    robot = source.load(lock=args.lock_joint)  # fail early, one line, on a bad robot or joint
     task = make_task(args.skill, robot)
     try:  # every weight recorded, so a run rebuilds its rewards whatever later defaults are
         weights = {name: term.weight for name, term in task.with_weights(dict(args.reward)).rewards.items()}
     except ValueError as e:
         raise SpotterError(str(e)) from None
     held = [] if args.keep_held_joints else task.held_joint_names(robot.joint_names)
-    cfg = TrainConfig(robot=args.robot, skill=args.skill, lock_joints=list(args.lock_joint) + held, seed=args.seed)
+    cfg = TrainConfig(
+        robot=source.robot,
+        robot_config=source.config,
+        robot_sha256=source.robot_sha256,
+        robot_config_sha256=source.config_sha256,
+        skill=args.skill,
+        lock_joints=list(args.lock_joint) + held,
+        seed=args.seed,
+    )
     cfg.env = replace(
         cfg.env,
         num_envs=args.num_envs,
@@ -172,6 +182,8 @@ def _train_config(args: argparse.Namespace):
     cfg.eval_every = args.eval_every
     cfg.eval_episodes = args.eval_episodes
     cfg.eval_command = args.eval_command
+    # a robot that cannot stand in its home pose would train on episodes that end at once: stop with the reason
+    require_standing(cfg.load_robot(), args.robot)
     return cfg
 
 
@@ -250,7 +262,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         print(f"resuming {run_dir} at iteration {trainer.iteration}, stage {trainer.curriculum.stage}")
     else:
         cfg = _train_config(args)
-        name = args.name or f"{cfg.robot}-{cfg.skill}-{cfg.curriculum.mode}-{time.strftime('%Y%m%d-%H%M%S')}"
+        stem = cfg.robot_source().stem  # a robot file's stem, not its path: the folder goes under --runs
+        name = args.name or f"{stem}-{cfg.skill}-{cfg.curriculum.mode}-{time.strftime('%Y%m%d-%H%M%S')}"
         run_dir = Path(args.runs) / name
         if run_dir.exists() and any(run_dir.iterdir()):
             raise SpotterError(f"run folder {run_dir} exists; use --resume {run_dir} or another --name")
@@ -418,10 +431,11 @@ def _add_episode_args(p: argparse.ArgumentParser, episodes: int) -> None:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from spotter.robot_args import add_robot_args
+
     p = sub.add_parser("train", help="train a skill with PPO (rsl-rl) and the assistive force curriculum")
-    p.add_argument("--robot", default="kxr", help="built-in robot or MJCF/URDF path (default kxr)")
+    add_robot_args(p, default="kxr")
     p.add_argument("--skill", default="walk", help="skill to learn (default walk)")
-    p.add_argument("--lock-joint", action="append", default=[], metavar="NAME", help="weld a joint (repeatable)")
     p.add_argument(
         "--keep-held-joints",
         action="store_true",

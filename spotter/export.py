@@ -24,6 +24,7 @@ def policy_metadata(p: LoadedPolicy) -> dict:
     return {
         "format": FORMAT,
         "robot": robot.name,
+        "robot_source": cfg.robot_source().as_dict(),  # the file and config to rebuild it from, with their hashes
         "skill": task.name,
         "lock_joints": list(cfg.lock_joints),
         "joint_names": list(robot.joint_names),

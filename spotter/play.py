@@ -22,6 +22,7 @@ from spotter.errors import SpotterError
 from spotter.evaluate import walk_metrics
 from spotter.gait import GaitRecorder
 from spotter.robots import Robot, load_robot
+from spotter.robots.source import RobotSource
 from spotter.sim.policy_io import servo_slew
 
 
@@ -38,7 +39,10 @@ def resolve_policy(path_text: str) -> Path:
 
 
 def sim_robot(meta: dict, sim_dt: float | None) -> tuple[Robot, int]:
-    robot = load_robot(meta["robot"], lock=meta["lock_joints"])
+    if "robot_source" in meta:  # the robot file and config it was trained on, checked against their hashes
+        robot = RobotSource(**meta["robot_source"]).load(lock=meta["lock_joints"])
+    else:  # exported before robot sources were recorded: a built-in name
+        robot = load_robot(meta["robot"], lock=meta["lock_joints"])
     if robot.joint_names != meta["joint_names"]:
         raise SpotterError("the policy's joint order does not match the robot's; was it exported by this version?")
     substeps = int(meta["substeps"])

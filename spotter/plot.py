@@ -121,7 +121,7 @@ def plot_run_torques(
         raise SpotterError(str(err)) from None
     if len(log.time) == 0:
         raise SpotterError(f"the policy of {run} ended its episode at once: no torques to plot")
-    fig = plot_torques({f"{cfg.robot} {cfg.skill}": log}, run / "plots" / "torques.png", run.name)
+    fig = plot_torques({f"{cfg.robot_source().stem} {cfg.skill}": log}, run / "plots" / "torques.png", run.name)
     table = torque_averages(log) | {
         "command": list(command),
         "fell_at_s": log.fell_at,

@@ -57,7 +57,6 @@ def best_checkpoint(run: Path) -> tuple[Path, dict | None]:
 def load_policy(path_text: str) -> LoadedPolicy:
     import torch
 
-    from spotter.robots import load_robot
     from spotter.train.trainer import TrainConfig, build_env, make_runner
 
     ckpt = checkpoint_path(path_text)
@@ -66,7 +65,7 @@ def load_policy(path_text: str) -> LoadedPolicy:
         cfg = TrainConfig.from_dict(data["infos"]["train_config"])
     except Exception as err:
         raise SpotterError(f"cannot read checkpoint {ckpt}: {str(err).splitlines()[0]}") from None
-    robot = load_robot(cfg.robot, lock=cfg.lock_joints)
+    robot = cfg.load_robot()
     env = build_env(replace(cfg, env=replace(cfg.env, num_envs=1)), robot)
     runner = make_runner(env, cfg)
     runner.alg.load(data, None, True)

@@ -25,7 +25,8 @@ from spotter.assist.curriculum import Curriculum, CurriculumConfig, IterationSta
 from spotter.errors import SpotterError
 from spotter.evaluate import evaluate, summary_line
 from spotter.files import atomic_write_text
-from spotter.robots import Robot, load_robot
+from spotter.robots import Robot
+from spotter.robots.source import RobotSource
 from spotter.robustness import RobustnessConfig
 from spotter.sim.env import EnvConfig, SpotterEnv
 from spotter.skills import make_task
@@ -53,8 +54,12 @@ class PPOConfig:
 
 @dataclass
 class TrainConfig:
-    robot: str = "kxr"
+    robot: str = "kxr"  # a built-in name or the robot file's absolute path
     skill: str = "walk"
+    # the robot file's config and both files' SHA-256 (`RobotSource`): eval, export, play and --resume check them
+    robot_config: str | None = None
+    robot_sha256: str | None = None
+    robot_config_sha256: str | None = None
     lock_joints: list[str] = field(default_factory=list)
     seed: int = 0
     env: EnvConfig = field(default_factory=lambda: EnvConfig(num_envs=128))
@@ -75,6 +80,13 @@ class TrainConfig:
     def to_dict(self) -> dict:
         return asdict(self)
 
+    def robot_source(self) -> RobotSource:
+        return RobotSource(self.robot, self.robot_config, self.robot_sha256, self.robot_config_sha256)
+
+    def load_robot(self) -> Robot:
+        """The run's robot (its file checked against the recorded hash), with the run's welded joints."""
+        return self.robot_source().load(lock=self.lock_joints)
+
     @staticmethod
     def from_dict(d: dict) -> "TrainConfig":
         d = dict(d)
@@ -93,16 +105,16 @@ class TrainConfig:
         return TrainConfig(**d)
 
 
-DEFAULT_EVAL_COMMAND = {
-    skill: (lambda robot: (0.15 if robot.name == "kxr" else 0.2, 0.0, 0.0)) for skill in ("walk", "walk_clock")
-}
+SEED_EVAL_SPEED = 0.2  # [m/s] the seed's walk evaluation command
+EVAL_SHARE_OF_MAX = 0.75  # a robot too small for it walks at this share of its top commanded speed
 
 
 def default_eval_command(skill: str, robot: Robot) -> tuple[float, ...]:
-    """walk: 0.15 m/s forward for kxr, 0.2 m/s (the seed's) otherwise; jumps: the middle of the range."""
-    if skill in DEFAULT_EVAL_COMMAND:
-        return DEFAULT_EVAL_COMMAND[skill](robot)
+    """walk: the seed's 0.2 m/s forward, or 3/4 of the robot's top commanded speed if that is less (kxr: 0.15 m/s);
+    jumps: the middle of the range."""
     task = make_task(skill, robot)
+    if skill in ("walk", "walk_clock"):
+        return (round(min(SEED_EVAL_SPEED, EVAL_SHARE_OF_MAX * task.command_high[0]), 3), 0.0, 0.0)
     return tuple(0.5 * (lo + hi) for lo, hi in zip(task.command_low, task.command_high))
 
 
@@ -157,7 +169,7 @@ def make_runner(env: SpotterEnv, cfg: TrainConfig):
 
 
 def build_env(cfg: TrainConfig, robot: Robot | None = None) -> SpotterEnv:
-    robot = robot or load_robot(cfg.robot, lock=cfg.lock_joints)
+    robot = robot or cfg.load_robot()
     assist = AssistConfig(**{**asdict(cfg.assist), "mode": cfg.curriculum.mode})
     task = make_task(cfg.skill, robot).with_weights(cfg.reward_weights)
     return SpotterEnv(robot, task, replace(cfg.env, seed=cfg.seed), assist=assist)
@@ -281,7 +293,7 @@ class Trainer:
         torch.manual_seed(cfg.seed)
         torch.set_num_threads(1)  # the simulation's threads have the cores; small MLPs gain nothing from more
         np.random.seed(cfg.seed)
-        self.robot = load_robot(cfg.robot, lock=cfg.lock_joints)
+        self.robot = cfg.load_robot()
         self.env = build_env(cfg, self.robot)
         self.curriculum = Curriculum(cfg.curriculum)
         self.eval_command = cfg.eval_command or default_eval_command(cfg.skill, self.robot)
