@@ -194,11 +194,11 @@ def check_robot(
             "leg_joints": list(parts.leg_joints),
         }
         how, missing = dict(parts.how), list(parts.missing)
-        try:
+        if parts.feet is None:  # reported, not raised: the check says what to name in the config
+            robot, notes = None, list(fm.notes) + ["cannot build the robot without its feet"]
+        else:
             robot = build_robot(fm, parts, user, lock)
             notes = list(robot.notes)
-        except SpotterError as err:  # reported, not raised: the check says what to put in the config
-            robot, notes = None, list(fm.notes) + [f"cannot build the robot: {err}"]
     stand = stand_test(robot) if robot is not None else None
     report = {
         "robot": name_or_path,
