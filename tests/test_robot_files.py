@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 import torch
+from conftest import ATLAS_URDF
 
 from spotter.cli import main
 from spotter.robots import load_robot
@@ -16,8 +17,6 @@ from spotter.robots.infer import side_of
 from spotter.robots.robot import ours
 from spotter.sim.env import EnvConfig, SpotterEnv
 from spotter.skills import make_task
-
-from conftest import ATLAS_URDF
 
 FIXTURES = Path(__file__).parent / "fixtures" / "robots"
 TINY_URDF = FIXTURES / "ros" / "tiny_description" / "urdf" / "tiny.urdf"
@@ -244,14 +243,31 @@ def test_check_says_why_a_robot_does_not_stand(tmp_path, capsys):
     assert "does not stand 5 s" in out and "falls forward" in out
 
 
+def test_check_catches_a_simulation_that_diverges_once_the_joints_move(tmp_path):
+    """Light ankle links under stiff default gains (kp = torque / 0.25 rad) stand still but blow up once a policy
+    moves them: the issue's episodes that all ended at once. Joint armature from the config cures it."""
+    stiff = tmp_path / "stiff.urdf"
+    stiff.write_text((FIXTURES / "mimic_fixed.urdf").read_text().replace('effort="10"', 'effort="40"'))
+    result = stand_test(load_robot(str(stiff)))
+    assert not result.stands and "diverges" in result.reasons[0] and "armature" in result.reasons[0]
+    config = tmp_path / "armature.json"
+    config.write_text(json.dumps({"actuators": {"ankle": {"armature": 0.01}}}))
+    robot = load_robot(str(stiff), config_path=str(config))
+    ankle = mujoco.mj_name2id(robot.model, mujoco.mjtObj.mjOBJ_JOINT, "l_ankle_pitch")
+    assert robot.model.dof_armature[robot.model.jnt_dofadr[ankle]] == 0.01
+    assert stand_test(robot).stands
+
+
 MALFORMED_FILES = [
     (None, "robot file not found"),
     ("<mujoco><worldbody>", "malformed XML"),
     ("<html/>", "neither MJCF"),
     ("<mujoco><worldbody/></mujoco>", "defines no bodies"),
     (
-        "<mujoco><asset><mesh name='m' file='absent.stl'/></asset><worldbody><body><freejoint/>"
-        "<geom type='mesh' mesh='m'/></body></worldbody></mujoco>",
+        (
+            "<mujoco><asset><mesh name='m' file='absent.stl'/></asset><worldbody><body><freejoint/>"
+            "<geom type='mesh' mesh='m'/></body></worldbody></mujoco>"
+        ),
         "MuJoCo cannot compile",
     ),
     ("<mujoco><include file='absent.xml'/></mujoco>", "MuJoCo cannot load MJCF"),
@@ -261,8 +277,10 @@ MALFORMED_FILES = [
     ),
     ("<robot name='x'><link name='a'/></robot>", "cannot infer the feet"),
     (
-        "<robot name='x'><link name='a'/><link name='b'/><joint name='j' type='revolute'><parent link='a'/>"
-        "<child link='b'/><limit effort='lots'/></joint></robot>",
+        (
+            "<robot name='x'><link name='a'/><link name='b'/><joint name='j' type='revolute'><parent link='a'/>"
+            "<child link='b'/><limit effort='lots'/></joint></robot>"
+        ),
         "malformed URDF",
     ),
     (

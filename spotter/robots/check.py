@@ -3,8 +3,10 @@
 The stand test holds every joint at its home angle with the robot's own servos for 5 s, unassisted, and
 watches what ends a training episode (the torso below 60 % of its home height or tilted 60 deg, a body other
 than the feet on the floor) plus what makes a home pose useless although it does not fall (sinking, tilting,
-joints pressed against their limits). Training and benchmarking run it first, so that a robot that cannot
-stand stops with the reason instead of training on episodes that end at once.
+joints pressed against their limits). Then 1 s of small random joint targets, as a first policy explores, must
+not make the simulation diverge (light links under stiff gains at a long timestep do). Training and
+benchmarking run it first, so that a robot that cannot stand stops with the reason instead of training on
+episodes that end at once.
 """
 
 from __future__ import annotations
@@ -24,6 +26,9 @@ FALL_UP_Z = 0.5  # torso z axis's world-z component (60 deg of tilt)
 SINK_SHARE = 0.15  # standing ends more than this share below the home torso height: it sinks
 TILT_DEG = 20.0  # standing ends tilted more than this: it leans
 LIMIT_MARGIN = 0.02  # a joint within this share of its range from a limit is at the limit
+MOVE_SECONDS = 1.0
+MOVE_STD = 0.15  # [rad] random target offsets: the walk's action scale 0.5 x its initial exploration std 0.3
+MAX_JOINT_VELOCITY = 200.0  # [rad/s] as EnvConfig.max_joint_velocity: beyond it a simulation has diverged
 
 
 @dataclass
@@ -90,7 +95,7 @@ def stand_test(robot: Robot, seconds: float = STAND_SECONDS) -> StandResult:
     for k in range(steps):
         mujoco.mj_step(m, d)
         t = (k + 1) * m.opt.timestep
-        if not np.all(np.isfinite(d.qpos)) or np.abs(d.qvel).max() > 1e3:
+        if _diverged(robot, d):
             reasons.append(f"the simulation diverges at {t:.2f} s (gains too stiff for the timestep?)")
             stood = t
             break
@@ -121,7 +126,35 @@ def stand_test(robot: Robot, seconds: float = STAND_SECONDS) -> StandResult:
     limits = _at_limits(robot, q) if np.all(np.isfinite(q)) else []
     if limits and reasons:
         reasons.append(f"joints at their limits: {', '.join(limits[:8])}")
+    if not reasons and (t := _diverges_moving(robot)) is not None:
+        reasons.append(
+            f"the simulation diverges {t:.2f} s into small random joint targets (light links under stiff gains at "
+            'this timestep: add joint "armature" in the config\'s actuators, lower kp, or a smaller "timestep")'
+        )
     return StandResult(not reasons, stood, reasons, round(drop, 4), round(tilt, 2), limits)
+
+
+def _diverged(robot: Robot, d: mujoco.MjData) -> bool:
+    return not np.all(np.isfinite(d.qpos)) or np.abs(d.qvel[robot.dof_adr]).max() > MAX_JOINT_VELOCITY
+
+
+def _diverges_moving(robot: Robot, seconds: float = MOVE_SECONDS) -> float | None:
+    """When (s) the simulation diverges under random joint targets about home, slewed at the servo speed; None if
+    it does not."""
+    m, d = robot.model, mujoco.MjData(robot.model)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    rng = np.random.default_rng(0)
+    lo, hi = robot.joint_range[:, 0], robot.joint_range[:, 1]
+    target = robot.home_joint_pos.copy()
+    step = robot.velocity_limit * robot.control_dt
+    for k in range(round(seconds / robot.control_dt)):
+        desired = np.clip(robot.home_joint_pos + MOVE_STD * rng.standard_normal(robot.nu), lo, hi)
+        target = target + np.clip(desired - target, -step, step)
+        d.ctrl[:] = target
+        mujoco.mj_step(m, d, nstep=robot.config.substeps)
+        if _diverged(robot, d):
+            return (k + 1) * robot.control_dt
+    return None
 
 
 def require_standing(robot: Robot, source: str) -> None:

@@ -11,7 +11,8 @@ Config keys (all optional; what is missing is inferred from common names and rep
     {"name": "my_bot", "torso": "utorso", "pelvis": "pelvis", "feet": ["l_foot", "r_foot"],
      "hands": ["l_hand", "r_hand"], "leg_joints": ["l_leg_hpz", ...],
      "assist_points": [["utorso", [0, 0.17, 0.4]], ["utorso", [0, -0.17, 0.4]]],
-     "actuators": {"<regex on joint names>": {"kp": 300, "kd": 6, "torque": 100, "velocity": 10, "home": 0.0}},
+     "actuators": {"<regex on joint names>": {"kp": 300, "kd": 6, "torque": 100, "velocity": 10, "home": 0.0,
+                                              "armature": 0.1, "damping": 0.5}},
      "sole": [0.26, 0.13, 0.08], "timestep": 0.005, "substeps": 4, "foot_friction": 0.8}
 
 Angles are radians. `sole` [length, width(, drop)] [m] gives a foot without collision geometry a box sole, its
@@ -59,7 +60,8 @@ CONFIG_KEYS = {
     "substeps": int,
     "foot_friction": (int, float),
 }
-ACTUATOR_KEYS = ("kp", "kd", "torque", "velocity", "home")
+ACTUATOR_KEYS = ("kp", "kd", "torque", "velocity", "home", "armature", "damping")
+JOINT_KEYS = ("armature", "damping")  # set on the joint itself (a URDF has no armature)
 
 
 @dataclass(frozen=True)
@@ -491,10 +493,21 @@ def add_soles(spec: mujoco.MjSpec, feet: tuple[str, str], sole: list[float] | No
         notes.append(f"foot {foot!r} has no collision geometry: a sole box {length:g} x {width:g} m from the config")
 
 
+def set_joint_properties(spec: mujoco.MjSpec, user: dict) -> None:
+    """The config's joint armature and damping (reflected rotor inertia and passive damping), by joint pattern."""
+    for pattern, values in user.get("actuators", {}).items():
+        for key in JOINT_KEYS:
+            if key in values:
+                for joint in spec.joints:
+                    if joint.type == mujoco.mjtJoint.mjJNT_HINGE and re.search(pattern, joint.name):
+                        setattr(joint, key, float(values[key]) if key == "armature" else [float(values[key]), 0, 0])
+
+
 def build_robot(fm: FileModel, parts: Parts, user: dict, lock: list[str] | None = None) -> Robot:
     notes = list(fm.notes)
     config = resolve_config(fm, parts, user, notes)
     add_soles(fm.spec, config.feet, user.get("sole"), notes)
+    set_joint_properties(fm.spec, user)
     try:
         robot = assemble(fm.spec, config, lock=lock, notes=notes)
     except ValueError as err:  # MuJoCo's compiler, e.g. a name of the file that starts with the reserved prefix

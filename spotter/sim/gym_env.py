@@ -30,8 +30,9 @@ class SpotterGymEnv(gym.Env):
         seed: int = 0,
         render_mode: str | None = None,
         lock_joints: list[str] | None = None,
+        robot_config: str | None = None,
     ):
-        self.robot = load_robot(robot, lock=lock_joints)
+        self.robot = load_robot(robot, lock=lock_joints, config_path=robot_config)
         self.skill = skill
         self._seed = seed
         self.render_mode = render_mode
