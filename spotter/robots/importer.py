@@ -33,7 +33,7 @@ import numpy as np
 
 from spotter.errors import SpotterError
 from spotter.files import read_json
-from spotter.robots.infer import BodyTree, Parts, infer_parts
+from spotter.robots.infer import BodyTree, Parts, infer_parts, word_rank
 from spotter.robots.robot import ActuatorParams, Robot, RobotConfig, assemble
 from spotter.robots.urdf import clean_urdf, mimic_joints, urdf_limits
 
@@ -192,7 +192,7 @@ def _joint_actuator_limits(model: mujoco.MjModel, fm: FileModel) -> None:
 def _home_from_keys(spec: mujoco.MjSpec, model: mujoco.MjModel, fm: FileModel) -> None:
     """Joint angles of the keyframe named like home/stand/init (qpos in `model`'s layout)."""
     keys = [(k.name, np.asarray(k.qpos, dtype=float)) for k in spec.keys]
-    ranked = [(rank, name, qpos) for name, qpos in keys if (rank := _word_rank(name, HOME_KEY_WORDS)) is not None]
+    ranked = [(rank, name, qpos) for name, qpos in keys if (rank := word_rank(name, HOME_KEY_WORDS)) is not None]
     if not ranked:
         if keys:
             fm.notes.append(f"no keyframe named like {'/'.join(HOME_KEY_WORDS)}: home angles are 0 (within range)")
@@ -205,11 +205,6 @@ def _home_from_keys(spec: mujoco.MjSpec, model: mujoco.MjModel, fm: FileModel) -
         if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE:
             fm.home[mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)] = float(qpos[model.jnt_qposadr[j]])
     fm.notes.append(f"home pose from keyframe {name!r}")
-
-
-def _word_rank(name: str, words: tuple[str, ...]) -> int | None:
-    low = name.lower()
-    return next((i for i, w in enumerate(words) if w in low), None)
 
 
 def _choose_root(spec: mujoco.MjSpec, notes: list[str]) -> None:

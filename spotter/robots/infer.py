@@ -44,7 +44,7 @@ def side_of(name: str) -> str | None:
     return found.pop() if len(found) == 1 else None
 
 
-def _rank(name: str, words: tuple[str, ...]) -> int | None:
+def word_rank(name: str, words: tuple[str, ...]) -> int | None:
     """Index of the first of `words` that the name contains (lower case), None if none."""
     low = name.lower()
     for i, word in enumerate(words):
@@ -127,7 +127,7 @@ def _by_name(tree: BodyTree, side: str | None, words: tuple[str, ...], prefer_co
     feet), then the shallowest (a hand before its fingers)."""
     best, best_key = None, None
     for b in tree.robot_bodies():
-        rank = _rank(tree.names[b], words)
+        rank = word_rank(tree.names[b], words)
         if rank is None or side_of(tree.names[b]) != side:
             continue
         key = (prefer_colliding and b not in tree.colliding, rank, tree.depth(b))
