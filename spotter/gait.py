@@ -10,8 +10,14 @@ the walk's success test on them: a walk succeeds only when it is a gait.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import mujoco
+
+    from spotter.robots import Robot
 
 GRAVITY = 9.81
 # step frequency band in units of sqrt(g / L): human cadence (about 1.4-2.2 steps/s at leg length 0.9 m over slow
@@ -30,7 +36,7 @@ def cadence_band(leg_length: float) -> tuple[float, float]:
     return CADENCE_BAND[0] * w, CADENCE_BAND[1] * w
 
 
-def mjdata_feet(robot, d) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def mjdata_feet(robot: Robot, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One MjData's foot signals as a batch of one: contact (1, 2), sole-site position and velocity (1, 2, 3)."""
     sd = d.sensordata
     sides = ("left", "right")
@@ -42,18 +48,6 @@ def mjdata_feet(robot, d) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 class GaitRecorder:
     """Per-step gait signals of N simulations; steps after an environment's episode ended are not recorded."""
-
-    @classmethod
-    def for_mjdata(cls, robot, d, control_dt: float) -> "GaitRecorder":
-        """A recorder for one MjData at its home pose (the standing sole heights read from it)."""
-        return cls(1, control_dt, robot.leg_mask, mjdata_feet(robot, d)[1][0, :, 2])
-
-    def record_mjdata(self, robot, d, target: np.ndarray) -> np.ndarray:
-        """One control step of one MjData (`target` the joint targets sent); returns the feet's contact (2,)."""
-        contact, pos, vel = mjdata_feet(robot, d)
-        qvel = d.qvel[robot.dof_adr][None]
-        self.record(np.ones(1, dtype=bool), contact, pos, vel, d.actuator_force[None], qvel, np.asarray(target)[None])
-        return contact[0]
 
     def __init__(self, num_envs: int, dt: float, leg_mask: np.ndarray, foot_ground_z: np.ndarray):
         self.n, self.dt = num_envs, dt
@@ -112,6 +106,17 @@ class GaitRecorder:
         self._live.append(live.copy())
         self.steps += live
         self._prev_contact = contact
+
+    @classmethod
+    def for_mjdata(cls, robot: Robot, d: mujoco.MjData, control_dt: float) -> GaitRecorder:
+        """A recorder for one MjData at its home pose (the standing sole heights read from it)."""
+        return cls(1, control_dt, robot.leg_mask, mjdata_feet(robot, d)[1][0, :, 2])
+
+    def record_mjdata(self, robot: Robot, d: mujoco.MjData, target: np.ndarray) -> None:
+        """One control step of one MjData (`target` the joint targets sent)."""
+        contact, pos, vel = mjdata_feet(robot, d)
+        qvel = d.qvel[robot.dof_adr][None]
+        self.record(np.ones(1, dtype=bool), contact, pos, vel, d.actuator_force[None], qvel, np.asarray(target)[None])
 
     def metrics(self, forward_speed: np.ndarray, weight: float) -> dict[str, np.ndarray]:
         """Per-episode gait figures; `forward_speed` (N,) net forward speed [m/s], `weight` m g [N]."""
