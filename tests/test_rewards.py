@@ -149,14 +149,14 @@ def test_step_air_time_pays_per_touchdown_from_single_support():
 
 def test_single_stance_pays_the_shorter_of_stance_and_swing_time():
     # env 0: right foot on the floor 0.3 s, left in the air 0.1 s; env 1: the same long enough to hit the cap;
-    # env 2: both feet down; env 3: env 0 under a standing command
-    feet, s = FootTimer(4, 0.02), FakeState(n=4)
-    s.foot_contact[:] = [[False, True], [False, True], [True, True], [False, True]]
-    feet.contact_time[:] = [[0.0, 0.3], [0.0, 0.5], [0.4, 0.4], [0.0, 0.3]]
-    feet.air_time[:] = [[0.1, 0.0], [0.3, 0.0], [0.0, 0.0], [0.1, 0.0]]
-    command = np.array([[0.1, 0, 0], [0.1, 0, 0], [0.1, 0, 0], [0.0, 0, 0]])
-    got = R.single_stance(ctx(s, n=4, command=command, feet=feet), max_s=0.2)
-    np.testing.assert_allclose(got, [0.5, 1.0, 0.0, 0.0])  # over max_s: 1 is the most per second
+    # env 2: both feet down; env 3: env 0 under a standing command; env 4: the left foot held up past until_s
+    feet, s = FootTimer(5, 0.02), FakeState(n=5)
+    s.foot_contact[:] = [[False, True], [False, True], [True, True], [False, True], [False, True]]
+    feet.contact_time[:] = [[0.0, 0.3], [0.0, 0.5], [0.4, 0.4], [0.0, 0.3], [0.0, 0.9]]
+    feet.air_time[:] = [[0.1, 0.0], [0.3, 0.0], [0.0, 0.0], [0.1, 0.0], [0.6, 0.0]]
+    command = np.array([[0.1, 0, 0], [0.1, 0, 0], [0.1, 0, 0], [0.0, 0, 0], [0.1, 0, 0]])
+    got = R.single_stance(ctx(s, n=5, command=command, feet=feet), max_s=0.2, until_s=0.5)
+    np.testing.assert_allclose(got, [0.5, 1.0, 0.0, 0.0, 0.0])  # over max_s: 1 is the most per second
 
 
 def test_gait_schedule_matches_contacts_to_the_clock():

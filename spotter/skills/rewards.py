@@ -137,14 +137,16 @@ def step_air_time(ctx: RewardContext, min_s: float = 0.15, max_s: float = 0.4) -
 # foot's time on the floor and the swing foot's time in the air, capped at `max_s`, when a motion is commanded
 # (Isaac Lab's and mjlab's biped air-time term). Reason: a step reward pays short swings as long as they pass
 # its minimum; this one pays a gait by how long each single stance lasts, so tapping (stances and swings of a
-# few control steps) earns almost nothing and a pendulum-length stance the most.
-def single_stance(ctx: RewardContext, max_s: float = 0.2) -> np.ndarray:
+# few control steps) earns almost nothing and a pendulum-length stance the most. Nothing once the swing foot has
+# been up `until_s`: paid for as long as it lasts, a robot stood on one leg for whole episodes (round 28's seed 2,
+# as round 4 did for eq. 8).
+def single_stance(ctx: RewardContext, max_s: float = 0.2, until_s: float = 0.5) -> np.ndarray:
     f = ctx.feet
     if f is None:
         return np.zeros(ctx.state.joint_pos.shape[0])
     contact = ctx.state.foot_contact
     in_mode = np.where(contact, f.contact_time, f.air_time)
-    single = contact.sum(axis=1) == 1
+    single = (contact.sum(axis=1) == 1) & (f.air_time.max(axis=1) <= until_s)
     moving = np.linalg.norm(ctx.command[:, :2], axis=1) > 1e-3
     return np.minimum(in_mode.min(axis=1), max_s) * single * moving / max_s
 

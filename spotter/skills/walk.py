@@ -51,7 +51,7 @@ def walk_task(robot: Robot) -> TaskConfig:
             # last. The step reward per touchdown of rounds 5-27 (weight 0; older runs set their own weight) paid
             # any swing past its minimum, and the walks tapped at 12-19 steps/s (results/gait/README.md)
             "step_air_time": RewardTerm("step_air_time", 0.0, swing),
-            "single_stance": RewardTerm("single_stance", 2.0, {"max_s": 1.3 * pendulum_s}),
+            "single_stance": RewardTerm("single_stance", 2.0, {"max_s": 1.3 * pendulum_s, "until_s": swing["max_s"]}),
             "assistance": RewardTerm("assistance", 0.0),  # k_T: set by the assist curriculum
             "assist_allowance": RewardTerm("assist_allowance", 0.0),  # k_T x allowance: set by the curriculum
             # so that falling is never the cheapest policy; kxr: a cost of living instead (SPOTTER_DESIGN)
