@@ -8,7 +8,10 @@ import argparse
 ROBOT_HELP = "built-in robot (kxr, jaxon, atlas) or an MJCF/URDF file"
 
 
-def add_robot_args(p: argparse.ArgumentParser, default: str | None = None, positional: bool = False) -> None:
+def add_robot_args(
+    p: argparse.ArgumentParser, default: str | None = None, positional: bool = False, lock: bool = True
+) -> None:
+    """`lock` False: the command locks joints its own way (the asymmetric experiment's --lock)."""
     if positional:
         p.add_argument("robot", help=ROBOT_HELP)
     else:
@@ -20,6 +23,8 @@ def add_robot_args(p: argparse.ArgumentParser, default: str | None = None, posit
         help="names, gains and home angles for a robot file (README, Your robot; `spotter robots check "
         "--write-config` writes one)",
     )
+    if not lock:
+        return
     p.add_argument(
         "--lock-joint",
         action="append",
@@ -32,4 +37,4 @@ def add_robot_args(p: argparse.ArgumentParser, default: str | None = None, posit
 def load_from_args(args: argparse.Namespace, name: str | None = None):
     from spotter.robots import load_robot
 
-    return load_robot(name or args.robot, lock=args.lock_joint, config_path=args.robot_config)
+    return load_robot(name or args.robot, lock=getattr(args, "lock_joint", []), config_path=args.robot_config)

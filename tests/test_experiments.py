@@ -211,3 +211,32 @@ def test_a_run_folder_gives_its_best_evaluated_checkpoint(tmp_path):
     lines[3] = json.dumps({"iteration": 200, "success_rate": 0.2, "fall_rate": 0.0, "meets_target": True})
     (tmp_path / "evals.jsonl").write_text("\n".join(lines) + "\n")
     assert best_checkpoint(tmp_path)[0] == ckpts / "model_200.pt"
+
+
+def test_experiments_train_a_robot_file_with_its_config(tmp_path, monkeypatch):
+    """learned_policy trains a robot file with its --robot-config and names the run by the file's stem; every
+    experiment takes the shared robot arguments."""
+    import subprocess
+
+    from spotter.cli import build_parser
+    from spotter.experiments import common
+
+    calls = []
+
+    def fake_run(cmd, *a, **k):
+        calls.append(cmd)
+        run = tmp_path / "bot-walk"
+        (run / "checkpoints").mkdir(parents=True)
+        (run / "checkpoints" / "latest.pt").write_bytes(b"x")
+        return subprocess.CompletedProcess(cmd, 0)
+
+    monkeypatch.setattr(common.subprocess, "run", fake_run)
+    ckpt = common.learned_policy(tmp_path, "robots/bot.xml", "walk", None, 1.0, robot_config="bot.json")
+    assert ckpt == tmp_path / "bot-walk" / "checkpoints" / "latest.pt"
+    cmd = calls[0]
+    assert cmd[cmd.index("--robot") + 1] == "robots/bot.xml" and cmd[cmd.index("--robot-config") + 1] == "bot.json"
+    assert cmd[cmd.index("--name") + 1] == "bot-walk"
+    parser = build_parser()
+    for name in ("torque", "push", "terrain", "asymmetric", "assist-trend"):
+        args = parser.parse_args(["experiment", name, "--robot", "bot.xml", "--robot-config", "bot.json"])
+        assert (args.robot, args.robot_config) == ("bot.xml", "bot.json")

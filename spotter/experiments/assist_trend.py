@@ -10,6 +10,7 @@ from pathlib import Path
 
 from spotter.errors import SpotterError
 from spotter.experiments.common import ExperimentResult, learned_policy
+from spotter.robot_args import add_robot_args
 
 FIELDS = (
     "iteration",
@@ -67,7 +68,15 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
     if args.run:
         run_dir = Path(args.run)
     else:
-        run_dir = learned_policy(args.policies, args.robot, args.skill, None, args.minutes).parent.parent
+        run_dir = learned_policy(
+            args.policies,
+            args.robot,
+            args.skill,
+            None,
+            args.minutes,
+            tuple(args.lock_joint),
+            robot_config=args.robot_config,
+        ).parent.parent
     rows = curriculum_rows(run_dir)
     config = run_dir / "config.json"
     threshold = json.loads(config.read_text())["curriculum"]["threshold"] if config.is_file() else 0.10
@@ -92,5 +101,5 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
 
 def add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--run", help="a curriculum run folder (default: train --robot's --skill with the curriculum)")
-    p.add_argument("--robot", default="jaxon", help="robot to train when no --run is given (default jaxon)")
+    add_robot_args(p, default="jaxon")  # the robot to train when no --run is given
     p.add_argument("--skill", default="walk", help="skill to train when no --run is given (default walk)")

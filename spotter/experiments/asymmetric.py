@@ -7,6 +7,7 @@ import argparse
 from pathlib import Path
 
 from spotter.experiments.common import ExperimentResult, learned_policy
+from spotter.robot_args import add_robot_args
 
 
 def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
@@ -17,7 +18,9 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
     from spotter.train.trainer import meets_target
 
     lock = tuple(args.lock or ["l_knee"])
-    ckpt = learned_policy(args.policies, args.robot, "walk", args.policy, args.minutes, lock_joints=lock)
+    ckpt = learned_policy(
+        args.policies, args.robot, "walk", args.policy, args.minutes, lock_joints=lock, robot_config=args.robot_config
+    )
     policy = load_policy(str(ckpt))
     command = (args.speed, 0.0, 0.0)
     result = evaluate(policy, policy.robot, policy.task, command, episodes=args.episodes, seed=args.seed)
@@ -66,7 +69,7 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
 
 
 def add_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot", default="kxr", help="built-in robot (default kxr)")
+    add_robot_args(p, default="kxr", lock=False)
     p.add_argument("--lock", action="append", default=None, metavar="JOINT", help="joint to lock (default l_knee)")
     p.add_argument("--speed", type=float, default=0.15, help="forward speed of the evaluation [m/s] (default 0.15)")
     p.add_argument("--episodes", type=int, default=32)

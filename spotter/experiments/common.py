@@ -12,6 +12,7 @@ from pathlib import Path
 
 from spotter.errors import SpotterError
 from spotter.files import atomic_write_text
+from spotter.robots import BUILTIN
 from spotter.train.checkpoint import best_checkpoint, checkpoint_path
 
 
@@ -82,6 +83,7 @@ def learned_policy(
     lock_joints: tuple[str, ...] = (),
     extra_args: tuple[str, ...] = (),
     tag: str = "",
+    robot_config: str | None = None,
 ) -> Path:
     """A checkpoint of `skill` on `robot`: `policy` when given; else the training run `policies/ROBOT-SKILL[-lock-
     JOINTS][-TAG]/` that experiments share (torque and push use one jaxon walk), trained now with `spotter train`
@@ -90,7 +92,8 @@ def learned_policy(
     if policy:
         path = Path(policy)
         return _chosen(path) if path.is_dir() else checkpoint_path(policy)
-    name = f"{robot}-{skill}" + (f"-lock-{'-'.join(lock_joints)}" if lock_joints else "") + (f"-{tag}" if tag else "")
+    stem = robot if robot in BUILTIN else Path(robot).stem  # a robot file's runs are named by its stem
+    name = f"{stem}-{skill}" + (f"-lock-{'-'.join(lock_joints)}" if lock_joints else "") + (f"-{tag}" if tag else "")
     run = policies / name
     if (run / "summary.json").is_file() and (run / "checkpoints" / "latest.pt").is_file():
         print(f"using the trained policy in {run} (delete it to train again)", flush=True)
@@ -101,6 +104,7 @@ def learned_policy(
         cmd = [sys.executable, "-m", "spotter.cli", "train", "--robot", robot, "--skill", skill]
         cmd += ["--minutes", str(minutes), "--runs", str(policies), "--name", name]
         cmd += [a for j in lock_joints for a in ("--lock-joint", j)] + list(extra_args)
+        cmd += ["--robot-config", robot_config] if robot_config else []
     print(f"no --policy given: training {robot} {skill} for {minutes:g} min ({' '.join(cmd[2:])})", flush=True)
     if subprocess.run(cmd).returncode != 0:
         raise SpotterError(f"training for the experiment failed; see {run}")

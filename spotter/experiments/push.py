@@ -18,6 +18,7 @@ import torch
 
 from spotter.errors import SpotterError
 from spotter.experiments.common import ExperimentResult, learned_policy
+from spotter.robot_args import add_robot_args, load_from_args
 
 DIRECTIONS = ("backward", "swing side", "support side")
 JAXON_PUSH_N = 500.0  # the seed's push on JAXON
@@ -85,9 +86,8 @@ def push_force(robot_mass: float) -> float:
 # ----- the capture-point controller -----
 def baseline_trials(args: argparse.Namespace) -> tuple[list[dict], dict]:
     from spotter.baseline.simulate import Push, log_columns, walk
-    from spotter.robots import load_robot
 
-    robot = load_robot(args.robot, lock=[])
+    robot = load_from_args(args)
     force = push_force(robot.mass)
     horizon = args.start + 2.0 + args.after
     ref = walk(robot, args.speed, horizon, record=True)
@@ -298,10 +298,16 @@ def plot_survival(rows: list[list], out: Path, title: str) -> Path:
 
 
 def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
-    from spotter.robots import load_robot
-
     base, base_info = baseline_trials(args)
-    ckpt = learned_policy(args.policies, args.robot, "walk", args.policy, args.minutes)
+    ckpt = learned_policy(
+        args.policies,
+        args.robot,
+        "walk",
+        args.policy,
+        args.minutes,
+        tuple(args.lock_joint),
+        robot_config=args.robot_config,
+    )
     learned, learned_info = learned_trials(args, ckpt)
     rows = []
     for ctrl, trials in (("capture point", base), ("learned", learned)):
@@ -312,7 +318,7 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
     # one typical trial per controller and direction: the middle push time of the cycle
     middle = args.trials // 2
     typical: dict[str, dict[str, dict]] = {"capture point": {}, "learned": {}}
-    robot = load_robot(args.robot, lock=[])
+    robot = load_from_args(args)
     for direction in DIRECTIONS:
         tr = [t for t in base if t["direction"] == direction][middle]
         path = baseline_paths(robot, tr["_table"])
@@ -360,7 +366,7 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
 
 
 def add_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot", default="jaxon", help="built-in robot (default jaxon, the seed's)")
+    add_robot_args(p, default="jaxon")
     p.add_argument("--speed", type=float, default=0.2, help="forward speed [m/s] (default 0.2)")
     p.add_argument("--trials", type=int, default=20, help="push times per direction and controller (default 20)")
     p.add_argument("--start", type=float, default=5.0, help="first push time [s] (default 5)")

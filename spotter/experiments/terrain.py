@@ -16,6 +16,7 @@ from pathlib import Path
 import torch
 
 from spotter.experiments.common import ExperimentResult, learned_policy
+from spotter.robot_args import add_robot_args, load_from_args
 from spotter.sim.terrain import pipe_field_for, with_terrain
 
 
@@ -90,11 +91,18 @@ def plot_walks(results: dict[tuple[str, str], list[dict]], speeds: dict[str, flo
 
 
 def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
-    from spotter.robots import load_robot
     from spotter.train.checkpoint import load_policy
 
     ckpt = learned_policy(
-        args.policies, args.robot, "walk", args.policy, args.minutes, extra_args=("--robust",), tag="robust"
+        args.policies,
+        args.robot,
+        "walk",
+        args.policy,
+        args.minutes,
+        tuple(args.lock_joint),
+        extra_args=("--robust",),
+        tag="robust",
+        robot_config=args.robot_config,
     )
     policy = load_policy(str(ckpt))
     learned_speed = (
@@ -103,7 +111,7 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
         else float(policy.infos.get("eval_command", [args.speed])[0])
     )
     speeds = {"capture point": args.speed, "learned": learned_speed}
-    full = load_robot(args.robot, lock=[])
+    full = load_from_args(args)
     path_m = max(speeds.values()) * args.duration + 0.5
     results: dict[tuple[str, str], list[dict]] = {}
     for layout in range(args.layouts):
@@ -169,7 +177,7 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
 
 
 def add_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot", default="kxr", help="built-in robot (default kxr, the seed's)")
+    add_robot_args(p, default="kxr")
     p.add_argument("--speed", type=float, default=0.1, help="capture-point controller's forward speed [m/s] (0.1)")
     p.add_argument(
         "--learned-speed", type=float, help="learned policy's forward speed [m/s] (default: its evaluation command's)"

@@ -13,6 +13,8 @@ import numpy as np
 
 from spotter.errors import SpotterError
 from spotter.experiments.common import ExperimentResult, learned_policy
+from spotter.robot_args import add_robot_args, load_from_args
+from spotter.robots import Robot
 from spotter.torques import TorqueLog, plot_torques, record_policy_torques, torque_averages
 
 SEED_JAXON = {  # the seed's Fig. 3 figures for JAXON [N m]: (total, legs)
@@ -21,11 +23,9 @@ SEED_JAXON = {  # the seed's Fig. 3 figures for JAXON [N m]: (total, legs)
 }
 
 
-def baseline_torque_log(robot_name: str, speed: float, duration_s: float) -> tuple[TorqueLog, dict]:
+def baseline_torque_log(robot: Robot, speed: float, duration_s: float) -> tuple[TorqueLog, dict]:
     from spotter.baseline.simulate import log_columns, walk
-    from spotter.robots import load_robot
 
-    robot = load_robot(robot_name, lock=[])
     result = walk(robot, speed, duration_s, record=True)
     columns = log_columns(robot)
     tau = result.table[:, [columns.index(f"tau_{n}") for n in robot.joint_names]]
@@ -50,8 +50,16 @@ def common_joints(a: TorqueLog, b: TorqueLog, start_s: float) -> tuple[TorqueLog
 def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
     from spotter.train.checkpoint import load_policy
 
-    base_log, base_walk = baseline_torque_log(args.robot, args.speed, args.duration)
-    ckpt = learned_policy(args.policies, args.robot, "walk", args.policy, args.minutes)
+    base_log, base_walk = baseline_torque_log(load_from_args(args), args.speed, args.duration)
+    ckpt = learned_policy(
+        args.policies,
+        args.robot,
+        "walk",
+        args.policy,
+        args.minutes,
+        tuple(args.lock_joint),
+        robot_config=args.robot_config,
+    )
     policy = load_policy(str(ckpt))
     learned_log = record_policy_torques(policy, policy.robot, policy.task, (args.speed, 0.0, 0.0), args.duration)
     base_cut, learned_cut = common_joints(base_log, learned_log, start_s=1.0)
@@ -123,6 +131,6 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
 
 
 def add_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot", default="jaxon", help="built-in robot (default jaxon, the seed's)")
+    add_robot_args(p, default="jaxon")
     p.add_argument("--speed", type=float, default=0.2, help="forward speed [m/s] (default 0.2, the seed's)")
     p.add_argument("--duration", type=float, default=10.0, help="seconds of walking per controller (default 10)")
