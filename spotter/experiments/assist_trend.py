@@ -9,7 +9,7 @@ import json
 from pathlib import Path
 
 from spotter.errors import SpotterError
-from spotter.experiments.common import ExperimentResult, learned_policy
+from spotter.experiments.common import ExperimentResult, policy_for
 from spotter.robot_args import add_robot_args
 
 FIELDS = (
@@ -68,15 +68,7 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
     if args.run:
         run_dir = Path(args.run)
     else:
-        run_dir = learned_policy(
-            args.policies,
-            args.robot,
-            args.skill,
-            None,
-            args.minutes,
-            tuple(args.lock_joint),
-            robot_config=args.robot_config,
-        ).parent.parent
+        run_dir = policy_for(args, skill=args.skill, policy=None).parent.parent
     rows = curriculum_rows(run_dir)
     config = run_dir / "config.json"
     threshold = json.loads(config.read_text())["curriculum"]["threshold"] if config.is_file() else 0.10

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from spotter.experiments.common import ExperimentResult, learned_policy
+from spotter.experiments.common import ExperimentResult, policy_for
 from spotter.robot_args import add_robot_args
 
 
@@ -18,9 +18,7 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
     from spotter.train.trainer import meets_target
 
     lock = tuple(args.lock or ["l_knee"])
-    ckpt = learned_policy(
-        args.policies, args.robot, "walk", args.policy, args.minutes, lock_joints=lock, robot_config=args.robot_config
-    )
+    ckpt = policy_for(args, lock_joints=lock)
     policy = load_policy(str(ckpt))
     command = (args.speed, 0.0, 0.0)
     result = evaluate(policy, policy.robot, policy.task, command, episodes=args.episodes, seed=args.seed)

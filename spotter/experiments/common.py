@@ -3,6 +3,7 @@ compares (given with --policy, reused from an earlier run of the experiment, or 
 
 from __future__ import annotations
 
+import argparse
 import json
 import subprocess
 import sys
@@ -109,6 +110,18 @@ def learned_policy(
     if subprocess.run(cmd).returncode != 0:
         raise SpotterError(f"training for the experiment failed; see {run}")
     return _chosen(run)
+
+
+def policy_for(args: argparse.Namespace, skill: str = "walk", **overrides) -> Path:
+    """`learned_policy` for an experiment's arguments: its robot (file, config, locked joints), `--policy`,
+    `--policies` and `--minutes`; `overrides` replace any of learned_policy's keyword arguments."""
+    kwargs = {
+        "policy": getattr(args, "policy", None),
+        "lock_joints": tuple(getattr(args, "lock_joint", ())),
+        "robot_config": args.robot_config,
+    } | overrides
+    policy = kwargs.pop("policy")
+    return learned_policy(args.policies, args.robot, skill, policy, args.minutes, **kwargs)
 
 
 def _chosen(run: Path) -> Path:

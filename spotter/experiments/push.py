@@ -17,7 +17,7 @@ import numpy as np
 import torch
 
 from spotter.errors import SpotterError
-from spotter.experiments.common import ExperimentResult, learned_policy
+from spotter.experiments.common import ExperimentResult, policy_for
 from spotter.robot_args import add_robot_args, load_from_args
 
 DIRECTIONS = ("backward", "swing side", "support side")
@@ -299,15 +299,7 @@ def plot_survival(rows: list[list], out: Path, title: str) -> Path:
 
 def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
     base, base_info = baseline_trials(args)
-    ckpt = learned_policy(
-        args.policies,
-        args.robot,
-        "walk",
-        args.policy,
-        args.minutes,
-        tuple(args.lock_joint),
-        robot_config=args.robot_config,
-    )
+    ckpt = policy_for(args)
     learned, learned_info = learned_trials(args, ckpt)
     rows = []
     for ctrl, trials in (("capture point", base), ("learned", learned)):

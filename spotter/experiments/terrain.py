@@ -15,7 +15,7 @@ from pathlib import Path
 
 import torch
 
-from spotter.experiments.common import ExperimentResult, learned_policy
+from spotter.experiments.common import ExperimentResult, policy_for
 from spotter.robot_args import add_robot_args, load_from_args
 from spotter.sim.terrain import pipe_field_for, with_terrain
 
@@ -93,17 +93,7 @@ def plot_walks(results: dict[tuple[str, str], list[dict]], speeds: dict[str, flo
 def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
     from spotter.train.checkpoint import load_policy
 
-    ckpt = learned_policy(
-        args.policies,
-        args.robot,
-        "walk",
-        args.policy,
-        args.minutes,
-        tuple(args.lock_joint),
-        extra_args=("--robust",),
-        tag="robust",
-        robot_config=args.robot_config,
-    )
+    ckpt = policy_for(args, extra_args=("--robust",), tag="robust")
     policy = load_policy(str(ckpt))
     learned_speed = (
         args.learned_speed

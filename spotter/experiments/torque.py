@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from spotter.errors import SpotterError
-from spotter.experiments.common import ExperimentResult, learned_policy
+from spotter.experiments.common import ExperimentResult, policy_for
 from spotter.robot_args import add_robot_args, load_from_args
 from spotter.robots import Robot
 from spotter.torques import TorqueLog, plot_torques, record_policy_torques, torque_averages
@@ -51,15 +51,7 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
     from spotter.train.checkpoint import load_policy
 
     base_log, base_walk = baseline_torque_log(load_from_args(args), args.speed, args.duration)
-    ckpt = learned_policy(
-        args.policies,
-        args.robot,
-        "walk",
-        args.policy,
-        args.minutes,
-        tuple(args.lock_joint),
-        robot_config=args.robot_config,
-    )
+    ckpt = policy_for(args)
     policy = load_policy(str(ckpt))
     learned_log = record_policy_torques(policy, policy.robot, policy.task, (args.speed, 0.0, 0.0), args.duration)
     base_cut, learned_cut = common_joints(base_log, learned_log, start_s=1.0)
