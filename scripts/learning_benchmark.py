@@ -128,9 +128,10 @@ def _skill_cell(m: dict, walk: bool) -> str:
     """The skill's own column: walk speed / command; jump apex rise / command (and the landed yaw error)."""
     if walk:  # a walk counts only with its gait beside it
         failed = ", ".join(m.get("failed") or []) or "none"
+        slip = m.get("foot_slip_m_per_s")
         return (
             f"{m['speed_mean']:.3f} / {m['speed_cmd']:.2f}, {m['steps_per_s']:.1f} steps/s, slip "
-            f"{m['foot_slip_m_per_s']:.3f} m/s, unmet: {failed}"
+            f"{'-' if slip is None else format(slip, '.3f')} m/s, unmet: {failed}"
         )
     yaw = m.get("landed_yaw_error_deg")
     return f"{m['apex_rise_mean_m']:.3f} / {m['apex_rise_cmd_m']:.3f}" + ("" if yaw is None else f", {yaw:.0f} deg")
