@@ -127,7 +127,7 @@ def ratio(rows: list[dict]) -> str:
 def _skill_cell(m: dict, walk: bool) -> str:
     """The skill's own column: walk speed / command; jump apex rise / command (and the landed yaw error)."""
     if walk:  # a walk counts only with its gait beside it
-        failed = ", ".join(m.get("failed") or []) or "none"
+        failed = (", ".join(m["failed"]) or "none") if "failed" in m else "-"
         slip = m.get("foot_slip_m_per_s")
         return (
             f"{m['speed_mean']:.3f} / {m['speed_cmd']:.2f}, {m['steps_per_s']:.1f} steps/s, slip "
