@@ -46,6 +46,25 @@ def mjdata_feet(robot: Robot, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray,
     return contact, pos, vel
 
 
+def mjdata_episode(
+    gait: GaitRecorder,
+    robot: Robot,
+    d: mujoco.MjData,
+    start_xy: np.ndarray,
+    path: float,
+    time_s: float,
+    survived: bool,
+) -> dict[str, float]:
+    """One MjData's walk episode as `spotter eval` records each of its own (`spotter play`, the capture-point
+    baseline): root displacement, path, heading and the gait figures."""
+    from spotter.sim.policy_io import quat_to_euler
+
+    dx, dy = (float(v) for v in d.qpos[:2] - start_xy)
+    figures = {k: float(v[0]) for k, v in gait.metrics(np.array([dx / time_s]), robot.weight).items()}
+    yaw = float(quat_to_euler(d.qpos[None, 3:7])[0, 2])
+    return figures | {"survived": survived, "time": time_s, "dx": dx, "dy": dy, "path": path, "yaw": yaw}
+
+
 class GaitRecorder:
     """Per-step gait signals of N simulations; steps after an environment's episode ended are not recorded."""
 

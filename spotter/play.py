@@ -20,7 +20,7 @@ import numpy as np
 from spotter.deploy import PolicyRunner
 from spotter.errors import SpotterError
 from spotter.evaluate import walk_metrics
-from spotter.gait import GaitRecorder
+from spotter.gait import GaitRecorder, mjdata_episode
 from spotter.robots import Robot, load_robot
 from spotter.robots.source import RobotSource
 from spotter.sim.policy_io import servo_slew
@@ -206,16 +206,7 @@ def _episode(
     if video:
         write_video(frames, video, fps=int(round(0.5 / control_dt)))
     t = fell_at if fell_at is not None else duration_s
-    w, x, y, z = d.qpos[3:7]
-    dx = float(d.qpos[0] - start[0])
-    return {k: float(v[0]) for k, v in gait.metrics(np.array([dx / t]), robot.weight).items()} | {
-        "survived": fell_at is None,
-        "time": t,
-        "dx": dx,
-        "dy": float(d.qpos[1] - start[1]),
-        "path": path,
-        "yaw": float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))),
-    }
+    return mjdata_episode(gait, robot, d, start, path, t, fell_at is None)
 
 
 def robot_fallen(

@@ -20,7 +20,7 @@ import numpy as np
 
 from spotter.baseline.footsteps import LEFT
 from spotter.baseline.walker import CapturePointWalker, WalkerConfig
-from spotter.gait import GaitRecorder
+from spotter.gait import GaitRecorder, mjdata_episode
 from spotter.play import robot_fallen, write_video
 from spotter.robots import Robot
 
@@ -211,16 +211,10 @@ def _gait_figures(
 ) -> dict:
     """The walk as `spotter eval` scores an episode of a learned policy (root displacement, gait figures)."""
     from spotter.evaluate import walk_metrics
-    from spotter.sim.policy_io import quat_to_euler
 
     t = fall_time if fall_time is not None else simulated
-    dx, dy = d.qpos[:2] - start_xy
-    ep = {k: v for k, v in gait.metrics(np.array([dx / t]), robot.weight).items()}
-    yaw = quat_to_euler(d.qpos[None, 3:7])[0, 2]
-    ep |= {
-        k: np.array([v]) for k, v in dict(survived=fall_time is None, time=t, dx=dx, dy=dy, path=path, yaw=yaw).items()
-    }
-    return walk_metrics(ep, command, robot.base_height)
+    episode = mjdata_episode(gait, robot, d, start_xy, path, t, fall_time is None)
+    return walk_metrics({k: np.array([v]) for k, v in episode.items()}, command, robot.base_height)
 
 
 def _push_direction(push: Push, walker: CapturePointWalker) -> np.ndarray:

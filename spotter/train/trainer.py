@@ -25,6 +25,7 @@ from spotter.assist.curriculum import Curriculum, CurriculumConfig, IterationSta
 from spotter.errors import SpotterError
 from spotter.evaluate import evaluate, summary_line
 from spotter.files import atomic_write_text
+from spotter.gait import MAX_FALL_RATE
 from spotter.robots import Robot
 from spotter.robots.source import RobotSource
 from spotter.robustness import RobustnessConfig
@@ -546,7 +547,7 @@ class Trainer:
             print(text, flush=True)
 
 
-def meets_target(result: dict, max_fall_rate: float = 0.10) -> bool:
+def meets_target(result: dict) -> bool:
     """The walk target: every walk criterion of the evaluation's means (`spotter.gait.walk_criteria`: falls in at
     most 10 % of episodes, speed within 25 % of the command, a natural step frequency, feet that do not slide,
     swings that clear the floor), for a forward command. Other skills: a success rate of at least 70 %."""
@@ -554,5 +555,5 @@ def meets_target(result: dict, max_fall_rate: float = 0.10) -> bool:
         return bool(result.get("success_rate", 0.0) >= 0.7)
     criteria = result.get("criteria") or {}
     return (
-        bool(criteria) and all(criteria.values()) and result["fall_rate"] <= max_fall_rate and result["speed_cmd"] != 0
+        bool(criteria) and all(criteria.values()) and result["fall_rate"] <= MAX_FALL_RATE and result["speed_cmd"] != 0
     )
