@@ -23,10 +23,9 @@ import torch
 def rollout(policy, cfg, robot, held: bool, command: tuple[float, ...], seconds: float, envs: int) -> dict:
     from spotter.train.trainer import build_env
 
-    mode = cfg.curriculum.mode if held else "none"
+    mode = cfg.assist.mode if held else "none"
     env = build_env(
-        replace(cfg, env=replace(cfg.env, num_envs=envs, nthread=1), curriculum=replace(cfg.curriculum, mode=mode)),
-        robot,
+        replace(cfg, env=replace(cfg.env, num_envs=envs, nthread=1), assist=replace(cfg.assist, mode=mode)), robot
     )
     if held:
         env.apply_curriculum(level=1.0, unassisted_share=0.0, penalty=0.0)
@@ -64,7 +63,7 @@ def main() -> None:
     args = p.parse_args()
     loaded = load_policy(args.checkpoint)
     command = tuple(float(x) for x in args.command.split(",")) if args.command else loaded.eval_command()
-    kinds = (True, False) if loaded.config.curriculum.mode != "none" else (False,)
+    kinds = (True, False) if loaded.config.assist.mode != "none" else (False,)
     results = [rollout(loaded, loaded.config, loaded.robot, h, command, args.seconds, args.envs) for h in kinds]
     if args.json:
         print(json.dumps(results, indent=2))

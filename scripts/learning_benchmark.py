@@ -1,12 +1,12 @@
 #!/usr/bin/env python
 """Learning benchmark: a skill (default kxr walk) with the full assistive-force curriculum against plain PPO
-(--assist none), same rewards, same budget (iterations, hence env steps, or wall time), trained side by side (one
+(assist.mode none), same rewards, same budget (iterations, hence env steps, or wall time), trained side by side (one
 core each), then both evaluated unassisted with the skill's success criteria (walk: 20 s at the evaluation
 command; jumps: one episode), at the end of training and at each run's best periodic evaluation.
 
     .venv/bin/python scripts/learning_benchmark.py --iterations 1500 --seed 3   # train both, then evaluate
     .venv/bin/python scripts/learning_benchmark.py --minutes 30 --skill jump --tag r9
-    .venv/bin/python scripts/learning_benchmark.py --iterations 900 -- --reward alive=0.5   # flags for both runs
+    .venv/bin/python scripts/learning_benchmark.py --iterations 900 -- --set skill.rewards.alive.weight=0.5   # flags for both runs
     .venv/bin/python scripts/learning_benchmark.py --collect RUN_A RUN_B   # only evaluate and tabulate
 
 Prints a Markdown table (wall time, env steps, stage-switch iterations, the first sample count meeting the
@@ -33,9 +33,9 @@ def train_both(args: argparse.Namespace, runs: Path, train_args: list[str]) -> l
     for core, assist in enumerate(("learned", "none")):
         name = f"{args.tag}-{args.robot}-{args.skill}-{assist}-s{args.seed}"
         dirs.append(runs / name)
-        cmd = [sys.executable, "-m", "spotter.cli", "train", "--robot", args.robot, "--skill", args.skill]
-        cmd += ["--assist", assist, *budget, "--threads", "1", "--seed", str(args.seed)]
-        cmd += ["--eval-every", str(args.eval_every), "--eval-episodes", "16", "--runs", str(runs), "--name", name]
+        cmd = [sys.executable, "-m", "spotter.cli", "train", args.skill, "--robot", args.robot]
+        cmd += ["--set", f"assist.mode={assist}", *budget, "--threads", "1", "--seed", str(args.seed)]
+        cmd += ["--set", f"eval.every={args.eval_every}", "--set", "eval.episodes=16", "--runs", str(runs), "--name", name]
         cmd += train_args
         log = open(runs / f"{name}.log", "w")
         procs.append(subprocess.Popen(_on_core(cmd, core), stdout=log, stderr=subprocess.STDOUT))

@@ -17,7 +17,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from spotter.commands_train import _command  # noqa: E402  (the CLI's own VX,VY,WZ parser)
+from spotter.cli.args import command as _command  # noqa: E402  (the CLI's own VX,VY,WZ parser)
 
 
 class NoisyPolicy:

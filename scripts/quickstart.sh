@@ -4,4 +4,4 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-exec .venv/bin/spotter train --robot kxr --skill walk "$@"
+exec .venv/bin/spotter train walk/kxr "$@"

@@ -19,7 +19,6 @@ import torch
 from spotter.robots import Robot, load_robot
 from spotter.sim.env import EnvConfig, SpotterEnv
 from spotter.sim.physics import BatchSim
-from spotter.skills import make_task
 
 
 @dataclass
@@ -73,7 +72,9 @@ def bench_robot(
         robot = load_robot(robot)
     substeps = robot.config.substeps
     cfg = EnvConfig(num_envs=num_envs, nthread=nthread, seed=seed, **(env_cfg_overrides or {}))
-    env = SpotterEnv(robot, make_task(skill, robot), cfg)
+    from spotter.config.run import preset_task
+
+    env = SpotterEnv(robot, preset_task(skill, robot), cfg)
     gen = torch.Generator().manual_seed(seed)
     actions = [0.3 * torch.randn(num_envs, env.num_actions, generator=gen) for _ in range(64)]
     counter = iter(range(10**12))

@@ -24,9 +24,9 @@ def policy_metadata(p: LoadedPolicy) -> dict:
     return {
         "format": FORMAT,
         "robot": robot.name,
-        "robot_source": cfg.robot_source().as_dict(),  # the file and config to rebuild it from, with their hashes
+        "robot_source": cfg.robot.source().as_dict(),  # the file and config to rebuild it from, with their hashes
         "skill": task.name,
-        "lock_joints": list(cfg.lock_joints),
+        "lock_joints": list(cfg.robot.lock_joints),
         "joint_names": list(robot.joint_names),
         "action_joints": [robot.joint_names[i] for i in env.action_index],
         "kp": robot.kp.tolist(),

@@ -121,7 +121,7 @@ def plot_run_torques(
         raise SpotterError(str(err)) from None
     if len(log.time) == 0:
         raise SpotterError(f"the policy of {run} ended its episode at once: no torques to plot")
-    fig = plot_torques({f"{cfg.robot_source().stem} {cfg.skill}": log}, run / "plots" / "torques.png", run.name)
+    fig = plot_torques({f"{cfg.robot.source().stem} {cfg.skill.name}": log}, run / "plots" / "torques.png", run.name)
     table = torque_averages(log) | {
         "command": list(command),
         "fell_at_s": log.fell_at,
@@ -138,10 +138,9 @@ def plot_run(run: Path) -> list[Path]:
     if not rows:
         raise SpotterError(f"no metrics.jsonl with rows in {run}: is it a run folder?")
     evals = read_jsonl(run / "evals.jsonl")
-    threshold = 0.10
-    config = run / "config.json"
-    if config.is_file():
-        threshold = json.loads(config.read_text())["curriculum"]["threshold"]
+    from spotter.config.run import recorded_tree
+
+    threshold = recorded_tree(run).get("curriculum", {}).get("threshold", 0.10)
     title = run.name
     return [
         plot_assist_trend(rows, run / "plots" / "assist_trend.png", threshold, title),

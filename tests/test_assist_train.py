@@ -40,29 +40,6 @@ def test_full_weight_holds_the_robot_up_in_the_air(robots):
     assert xf[2] == pytest.approx(robot.weight, rel=1e-3)
 
 
-def test_com_points_sit_at_the_centre_of_mass_and_hold_the_robot(robots):
-    import mujoco
-
-    robot = robots["kxr"]
-    env = assisted_env(robot, n=1, points="com")
-    assert env.assistant.bodies.tolist() == [robot.pelvis_body] * 2
-    data = mujoco.MjData(robot.model)
-    data.qpos[:] = robot.qpos_home
-    mujoco.mj_forward(robot.model, data)
-    points = data.site_xpos[env.assistant.sites]
-    np.testing.assert_allclose(points[:, 2], data.subtree_com[1, 2], atol=1e-9)
-    np.testing.assert_allclose(points.mean(axis=0)[:2], data.subtree_com[1, :2], atol=1e-9)
-    env.sim.qpos[:, 2] += 0.05
-    env.sim.forward()
-    env.state = env._read()
-    action = torch.zeros(1, env.num_actions)
-    action[:, env.num_joint_actions + 2] = action[:, env.num_joint_actions + 5] = 50.0
-    z0 = env.sim.qpos[0, 2].copy()
-    for _ in range(10):
-        env.step(action)
-    assert abs(env.sim.qpos[0, 2] - z0) < 0.01
-
-
 def test_stage3_forces_exactly_zero(robots):
     env = assisted_env(robots["kxr"], n=3)
     env.apply_curriculum(level=0.0, unassisted_share=1.0, penalty=0.0)
@@ -90,41 +67,6 @@ def test_a_lifting_only_spotter_has_no_horizontal_force(robots):
     np.testing.assert_allclose(f[..., 2], -0.5 * robots["kxr"].weight, rtol=1e-3)
 
 
-def test_a_catching_spotter_helps_only_a_tilted_robot(robots):
-    from spotter.assist import catch_gain
-
-    np.testing.assert_allclose(catch_gain(np.cos(np.radians([0.0, 15.0, 45.0, 80.0])), (15.0, 75.0)), [0, 0, 0.5, 1])
-    env = assisted_env(robots["kxr"], n=2, catch_tilt_deg=(15.0, 75.0))
-    half = np.radians(45.0) / 2  # env 1 pitched 45 degrees about y (root quaternion w, x, y, z)
-    env.sim.qpos[1, 3:7] = [np.cos(half), 0.0, np.sin(half), 0.0]
-    env.sim.forward()
-    env.state = env._read()
-    env.step(torch.full((2, env.num_actions), 50.0))
-    bound = 0.5 * robots["kxr"].weight
-    assert np.all(env.assist_force[0] == 0.0)  # upright: no help
-    np.testing.assert_allclose(env.assist_force[1, :, 2], [0.5 * bound] * 2, rtol=1e-3)  # halfway up the gate
-
-
-def test_a_pushing_only_spotter_has_no_vertical_force(robots):
-    env = assisted_env(robots["kxr"], n=1, horizontal_share=1.0, vertical_share=0.0)
-    env.step(torch.full((1, env.num_actions), 50.0))
-    bound = 0.5 * robots["kxr"].weight
-    np.testing.assert_allclose(env.assist_force[0], [[bound, bound, 0.0]] * 2, rtol=1e-3)
-
-
-def test_the_spotter_lets_go_of_a_lunge_past_the_release_tilt(robots):
-    env = assisted_env(robots["kxr"], n=3, release_tilt_deg=20.0)
-    env.apply_curriculum(level=1.0, unassisted_share=1 / 3, penalty=0.0)  # env 0 unassisted
-    half = np.radians(30.0) / 2  # all pitched 30 degrees: past the release, short of the 60-degree fall
-    env.sim.qpos[:, 3:7] = [np.cos(half), 0.0, np.sin(half), 0.0]
-    env.sim.qpos[:, 2] += 0.02
-    env.sim.forward()
-    held_falls = env._fallen(env._read())
-    assert held_falls.tolist() == [False, True, True]  # only the held robots are let go
-    env.apply_curriculum(level=0.0, unassisted_share=1.0, penalty=0.0)  # Stage 3: nobody is held
-    assert not env._fallen(env._read()).any()
-
-
 def test_the_pd_lead_pulls_towards_the_commanded_velocity(robots):
     robot = robots["kxr"]
     env = assisted_env(robot, mode="pd", n=2, pd_lead_gain=2.0, pd_tilt_gain=0.0, pd_height_gain=0.0, pd_damping=0.0)
@@ -137,38 +79,6 @@ def test_the_pd_lead_pulls_towards_the_commanded_velocity(robots):
     pull = 0.5 * robot.weight / 9.81 * 2.0 * 0.1  # per point, the robot standing still
     np.testing.assert_allclose(f[0, :, :2], [[pull, 0.0]] * 2, atol=1e-6)
     np.testing.assert_allclose(f[1, :, :2], [[pull, 0.0]] * 2, atol=1e-6)
-
-
-def test_the_timed_release_lets_go_part_way_through_each_episode(robots):
-    robot = robots["kxr"]
-    task = make_task("walk", robot)
-    task.episode_length_s = 0.2  # 10 control steps
-    env = SpotterEnv(robot, task, EnvConfig(num_envs=2), assist=AssistConfig())
-    env.apply_curriculum(level=1.0, unassisted_share=0.5, penalty=0.0, hold_share=0.3)  # env 0: never helped
-    action = torch.zeros(2, env.num_actions)
-    action[:, env.num_joint_actions + 2] = action[:, env.num_joint_actions + 5] = 50.0
-    held = []
-    for _ in range(12):
-        env.step(action)
-        held.append(bool(np.abs(env.assist_force[1]).sum() > 0))
-        assert np.all(env.assist_force[0] == 0.0)
-    # held for the first 3 steps of each episode; the episode times out after 10 and the next is held again
-    assert held == [True] * 3 + [False] * 7 + [True] * 2
-    env.apply_curriculum(level=1.0, unassisted_share=0.0, penalty=0.0)  # hold_share 1: whole episodes again
-    assert env.assistant.state.assisted.all()
-
-
-def test_a_drag_only_spotter_pulls_without_holding(robots):
-    robot = robots["kxr"]
-    env = assisted_env(robot, mode="pd", n=1, pd_lead_gain=2.0, pd_hold=0.0)
-    env.command[:] = [[0.1, 0.0, 0.0]]
-    env.sim.qpos[0, 2] -= 0.02  # sunk under the home height and tilted: a full hold would lift and push back
-    env.sim.qpos[0, 3:7] = [np.cos(0.1), np.sin(0.1), 0.0, 0.0]
-    env.sim.forward()
-    env.state = env._read()
-    f = env.assistant.forces(np.zeros((1, 0)), env)
-    pull = 0.5 * robot.weight / 9.81 * 2.0 * 0.1
-    np.testing.assert_allclose(f[0], [[pull, 0.0, 0.0]] * 2, atol=1e-6)
 
 
 def test_the_pd_prior_holds_at_zero_outputs_and_learns_the_correction(robots):
@@ -212,33 +122,6 @@ def test_a_roll_righting_hold_leaves_a_forward_lean_alone(robots):
     np.testing.assert_allclose(roll[1], full[1], atol=1e-9)
 
 
-def test_a_roll_only_spotter_applies_a_pure_couple(robots):
-    env = assisted_env(robots["kxr"], n=2, roll_only=True)
-    action = torch.zeros(2, env.num_actions)
-    action[:, env.num_joint_actions :] = 50.0  # both vertical outputs equal: no couple
-    action[1, env.num_joint_actions + 5] = -50.0  # left up, right down: the full couple
-    env.step(action)
-    f, bound = env.assist_force, 0.5 * robots["kxr"].weight
-    assert np.all(f[0] == 0.0) and np.all(f[1, :, :2] == 0.0)
-    np.testing.assert_allclose(f[1, :, 2], [bound, -bound], rtol=1e-3)
-    np.testing.assert_allclose(f[1].sum(axis=0), 0.0, atol=1e-9)  # no net force: it cannot lift
-
-
-def test_clamped_cap_leaves_forces_under_it_alone(robots):
-    env = assisted_env(robots["kxr"], n=2, cap="clamp")
-    env.apply_curriculum(level=0.5, unassisted_share=0.0, penalty=1.0)
-    action = torch.zeros(2, env.num_actions)
-    action[0, env.num_joint_actions + 2] = float(np.arctanh(0.3))  # 0.3 of the bound: under the cap of 0.5
-    action[1, env.num_joint_actions + 2] = 50.0  # the whole bound: clipped to the cap
-    env.step(action)
-    bound = 0.5 * robots["kxr"].weight
-    np.testing.assert_allclose(env.assist_force[:, 0, 2], [0.3 * bound, 0.5 * bound], rtol=1e-6)
-    scaled = assisted_env(robots["kxr"], n=2)  # the default scales every force by the level
-    scaled.apply_curriculum(level=0.5, unassisted_share=0.0, penalty=1.0)
-    scaled.step(action)
-    np.testing.assert_allclose(scaled.assist_force[0, 0, 2], 0.15 * bound, rtol=1e-6)
-
-
 def test_allowance_makes_the_spotter_never_cost_more_than_it_pays(robots):
     """Assistance penalty + allowance = k_T (cap - |F|) / (m g): zero at the largest force the cap allows, k_T x
     cap where the robot goes unhelped, nothing for the unassisted environments."""
@@ -268,25 +151,11 @@ def test_pd_assistant_lifts_a_sagging_robot(robots):
 
 
 def _train(tmp_path: Path, name: str, iterations: int, assist: str = "learned", extra: tuple[str, ...] = ()) -> Path:
+    sets = ("eval.every=2", "eval.episodes=2", f"assist.mode={assist}")
     code = main(
-        [
-            "train",
-            "--iterations",
-            str(iterations),
-            "--num-envs",
-            "8",
-            "--eval-every",
-            "2",
-            "--eval-episodes",
-            "2",
-            "--assist",
-            assist,
-            "--runs",
-            str(tmp_path),
-            "--name",
-            name,
-            *extra,
-        ]
+        ["train", "--iterations", str(iterations), "--num-envs", "8", "--runs", str(tmp_path), "--name", name]
+        + [a for s in sets for a in ("--set", s)]
+        + list(extra)
     )
     assert code == 0
     return tmp_path / name
@@ -311,7 +180,7 @@ def test_sigterm_stops_after_the_iteration_with_a_checkpoint(tmp_path, monkeypat
         return log_iteration(self, *args)
 
     monkeypatch.setattr(Trainer, "_log_iteration", log_and_signal)
-    code = main(["train", "--iterations", "50", "--num-envs", "4", "--eval-every", "0", "--runs", str(tmp_path)])
+    code = main(["train", "--iterations", "50", "--num-envs", "4", "--set", "eval.every=0", "--runs", str(tmp_path)])
     assert code == 130
     run = next(tmp_path.iterdir())
     summary = json.loads((run / "summary.json").read_text())
@@ -323,10 +192,10 @@ def test_sigterm_stops_after_the_iteration_with_a_checkpoint(tmp_path, monkeypat
 
 def test_two_iteration_training_run_and_resume_keeps_stage(tmp_path):
     run = _train(tmp_path, "r", 2)
-    for item in ("config.json", "metrics.jsonl", "evals.jsonl", "summary.json", "checkpoints/latest.pt"):
+    for item in ("config.toml", "metrics.jsonl", "evals.jsonl", "summary.json", "checkpoints/latest.pt"):
         assert (run / item).exists(), item
     assert list((run / "tb").iterdir())
-    assert json.loads((run / "config.json").read_text())["ppo"]["init_std"] == 0.3  # the walk's noise, resolved
+    assert _recorded(run)["ppo"]["init_std"] == 0.3  # the walk's noise
     rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
     assert [r["iteration"] for r in rows] == [1, 2]
     assert {
@@ -356,7 +225,7 @@ def test_held_gait_rolls_a_checkpoint_out_held_and_alone(tmp_path):
     spec = importlib.util.spec_from_file_location("held_gait", Path(__file__).parents[1] / "scripts" / "held_gait.py")
     held_gait = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(held_gait)
-    loaded = load_policy(str(_train(tmp_path, "held", 1, extra=("--assist-prior", "none"))))
+    loaded = load_policy(str(_train(tmp_path, "held", 1, extra=("--set", "assist.prior=none"))))
     held, alone = (
         held_gait.rollout(loaded, loaded.config, loaded.robot, h, (0.15, 0, 0), 0.2, 2) for h in (True, False)
     )
@@ -412,23 +281,16 @@ def test_eval_best_takes_the_run_s_best_evaluated_checkpoint(tmp_path, capsys):
     "argv",
     [
         ["train", "--num-envs", "0"],
-        ["train", "--threshold", "1.5"],
-        ["train", "--assist-horizontal", "1.5"],
-        ["train", "--assist-catch", "40,20"],
-        ["train", "--assist-vertical", "-0.1"],
-        ["train", "--assist-release", "0"],
-        ["train", "--pd-lead", "-1"],
-        ["train", "--assist-prior", "none", "--pd-lead", "4", "--iterations", "1"],  # no PD hold to lead with
-        ["train", "--assist", "pd", "--pd-hold", "0", "--pd-lead", "0", "--iterations", "1"],  # neither hold nor lead
-        ["train", "--skill", "jump", "--pd-tilt-roll", "--iterations", "1"],  # the jump's spotter has no PD prior
-        ["train", "--pd-hold", "1.5"],
-        ["train", "--assist", "pd", "--assist-prior", "pd", "--iterations", "1"],  # the prior is the learned one's
-        ["train", "--assist", "none", "--assist-catch", "15,35", "--iterations", "1"],
-        ["train", "--assist-catch", "fast"],
+        ["train", "--set", "curriculum.threshold=1.5"],
+        ["train", "--set", "assist.horizontal_share=1.5"],
+        ["train", "--set", "assist.pd_lead_gain=-1"],
+        ["train", "--set", "assist.catch_tilt_deg=[15, 35]", "--iterations", "1"],  # deleted: measured not to help
+        ["train", "--set", "assist.prior=magic", "--iterations", "1"],
         ["train", "--robot", "nobody", "--iterations", "1"],
-        ["train", "--skill", "fly", "--iterations", "1"],
-        ["train", "--ppo", "entropy=0", "--iterations", "1"],
-        ["train", "--ppo", "num_mini_batches=2.5", "--iterations", "1"],
+        ["train", "fly", "--iterations", "1"],
+        ["train", "--set", "ppo.entropy=0", "--iterations", "1"],
+        ["train", "--set", "ppo.num_mini_batches=2.5", "--iterations", "1"],
+        ["train", "--resume", "/no/such/run"],
         ["eval", "/no/such/run"],
         ["eval", "/no/such/run", "--command", "fast"],
         ["eval", "/no/such/run", "--best"],
@@ -445,49 +307,52 @@ def test_bad_cli_values_exit_2(argv, capsys, tmp_path):
     assert "error" in err and "Traceback" not in err
 
 
-def test_jump_trains_with_its_own_exploration_noise_and_init_std_overrides_it(tmp_path):
-    from spotter.skills.jump import JUMP_NOISE_STD
-    from spotter.train.trainer import TrainConfig, Trainer
+def _recorded(run: Path) -> dict:
+    import tomllib
+
+    return tomllib.loads((run / "config.toml").read_text())
+
+
+def test_jump_trains_with_its_preset_s_exploration_noise_and_set_overrides_it(tmp_path):
+    from spotter.config.run import resolve_run
+    from spotter.train.trainer import Trainer
 
     def recorded_std(name: str, extra: list[str]) -> float:
-        args = ["train", "--skill", "jump", "--iterations", "1", "--num-envs", "8", "--eval-every", "0"]
+        args = ["train", "jump", "--iterations", "1", "--num-envs", "8", "--set", "eval.every=0"]
         assert main(args + extra + ["--runs", str(tmp_path), "--name", name]) == 0
-        return json.loads((tmp_path / name / "config.json").read_text())["ppo"]["init_std"]
+        return _recorded(tmp_path / name)["ppo"]["init_std"]
 
-    assert recorded_std("skill", []) == JUMP_NOISE_STD
-    assert recorded_std("flag", ["--init-std", "0.05"]) == 0.05
-    cfg = TrainConfig(skill="jump")
-    cfg.env.num_envs = 4
+    assert recorded_std("preset", []) == 0.15
+    assert recorded_std("set", ["--set", "ppo.init_std=0.05"]) == 0.05
+    cfg = resolve_run("jump", sets=("env.num_envs=4",))
     trainer = Trainer(cfg, tmp_path / "direct", quiet=True)
     joint_std = trainer.runner.alg.get_policy().distribution.std_param.data[: trainer.env.num_joint_actions]
-    torch.testing.assert_close(joint_std, torch.full_like(joint_std, JUMP_NOISE_STD))
+    torch.testing.assert_close(joint_std, torch.full_like(joint_std, 0.15))
 
 
-def test_the_skills_curriculum_settings_come_before_the_flags(tmp_path):
-    from spotter.skills.jump import SPIN_CURRICULUM
-
-    args = ["train", "--skill", "spin_jump", "--iterations", "1", "--num-envs", "4", "--eval-every", "0"]
-    assert main(args + ["--runs", str(tmp_path), "--name", "skill"]) == 0
-    got = json.loads((tmp_path / "skill" / "config.json").read_text())["curriculum"]
-    assert all(got[k] == v for k, v in SPIN_CURRICULUM.items())
-    assert main(args + ["--runs", str(tmp_path), "--name", "flag", "--curriculum", "ramp_iterations=100"]) == 0
-    assert json.loads((tmp_path / "flag" / "config.json").read_text())["curriculum"]["ramp_iterations"] == 100
+def test_the_presets_curriculum_settings_come_before_set(tmp_path):
+    args = ["train", "spin_jump", "--iterations", "1", "--num-envs", "4", "--set", "eval.every=0"]
+    assert main(args + ["--runs", str(tmp_path), "--name", "preset"]) == 0
+    got = _recorded(tmp_path / "preset")["curriculum"]
+    assert (got["ramp_iterations"], got["stage2_max_iterations"]) == (900, 1200)
+    assert main(args + ["--runs", str(tmp_path), "--name", "set", "--set", "curriculum.ramp_iterations=100"]) == 0
+    assert _recorded(tmp_path / "set")["curriculum"]["ramp_iterations"] == 100
 
 
-def test_the_spotter_starts_with_the_skills_initial_support(tmp_path):
-    from spotter.skills.jump import JUMP_INIT_SUPPORT, SPIN_INIT_SUPPORT
-    from spotter.train.trainer import TrainConfig, Trainer
+def test_the_spotter_starts_with_the_presets_initial_support(tmp_path):
+    from spotter.config.run import resolve_run
+    from spotter.train.trainer import Trainer
 
-    for skill, support in (("jump", JUMP_INIT_SUPPORT), ("spin_jump", SPIN_INIT_SUPPORT), ("walk", 0.25)):
-        cfg = TrainConfig(skill=skill)
-        cfg.env.num_envs = 2
-        trainer = Trainer(cfg, tmp_path / skill, quiet=True)
-        assert json.loads((tmp_path / skill / "config.json").read_text())["ppo"]["assist_init_support"] == support
+    for preset, support in (("jump", 0.1), ("spin_jump", 0.17), ("walk/jaxon", 0.25)):
+        cfg = resolve_run(preset, sets=("env.num_envs=2",))
+        run = tmp_path / preset.replace("/", "-")
+        trainer = Trainer(cfg, run, quiet=True)
+        assert _recorded(run)["ppo"]["assist_init_support"] == support
         bias = trainer.runner.alg.get_policy().mlp[-1].bias.detach()  # the outputs' mean force at zero input
         nj = trainer.env.num_joint_actions
         lift = torch.tanh(bias[[nj + 2, nj + 5]]) * 0.5  # over m g, beta 0.5
         torch.testing.assert_close(lift, torch.full_like(lift, support))
-    cfg = TrainConfig()
-    cfg.env.num_envs, cfg.assist.prior = 2, "pd"  # the PD prior is the initial support: no learned lift on top
+    cfg = resolve_run("walk/kxr", sets=("env.num_envs=2",))  # the PD prior is the initial support: no learned lift
+    assert cfg.assist.prior == "pd"
     bias = Trainer(cfg, tmp_path / "prior", quiet=True).runner.alg.get_policy().mlp[-1].bias.detach()
     assert torch.all(bias[[-4, -1]] == 0.0)  # the two vertical corrections

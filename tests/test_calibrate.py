@@ -13,7 +13,7 @@ from spotter.calibrate.parameters import PARAMETERS, from_unit, parse_params
 from spotter.calibrate.rollout import Problem, evaluate, simulate
 from spotter.calibrate.search import Evaluator, grid_points, sensitivity
 from spotter.cli import main
-from spotter.commands_calibrate import calibrate
+from spotter.calibrate.search import calibrate
 from spotter.errors import SpotterError
 from spotter.robots import load_builtin
 

@@ -47,74 +47,75 @@ def test_bad_values_exit_2(capsys):
     assert main(["robots", "show", "nobody"]) == 2
     assert main(["robots", "show", "kxr", "--lock-joint", "nope"]) == 2
     assert main(["bench", "--num-envs", "0"]) == 2
-    assert main(["train", "--reward", "no_such_term=1", "--iterations", "1"]) == 2
-    assert main(["train", "--curriculum", "no_such_setting=1", "--iterations", "1"]) == 2
-    assert main(["train", "--curriculum", "stage1_max_iterations=2.5", "--iterations", "1"]) == 2
-    assert main(["train", "--assist-init-support", "0.5", "--iterations", "1"]) == 2  # not below beta 0.5
+    assert main(["train", "--set", "skill.rewards.no_such_term.weight=1", "--iterations", "1"]) == 2
+    assert main(["train", "--set", "curriculum.no_such_setting=1", "--iterations", "1"]) == 2
+    assert main(["train", "--set", "curriculum.stage1_max_iterations=2.5", "--iterations", "1"]) == 2
+    assert main(["train", "--set", "ppo.assist_init_support=0.5", "--iterations", "1"]) == 2  # not below beta 0.5
+    assert main(["train", "walk/kxr", "-c", "no_such.toml"]) == 2
     err = capsys.readouterr().err
-    assert err.count("spotter: error:") == 7 and "Traceback" not in err
-    assert "settings: stage1_penalty" in err and "whole number" in err
-    with pytest.raises(SystemExit) as bad:
-        main(["train", "--reward", "alive"])
-    assert bad.value.code == 2
+    assert err.count("spotter: error:") == 8 and "Traceback" not in err
+    assert "curriculum.no_such_setting: unknown key; keys: stage1_penalty" in err and "whole number" in err
+    assert "skill.rewards.no_such_term.func: a value is needed" in err
+    assert main(["train", "--set", "alive"]) == 2 and "KEY=VALUE" in capsys.readouterr().err
+    for argv in (["eval", "RUN", "--command", "nan,0,0"], ["train", "--seed", "x"], ["train", "--minutes", "inf"]):
+        with pytest.raises(SystemExit) as bad:
+            main(argv)
+        assert bad.value.code == 2
 
 
-def test_curriculum_settings_reach_the_run_config():
-    import argparse
-
-    from spotter.commands_train import _train_config
+def test_settings_reach_the_run_config():
     from spotter.cli import build_parser
+    from spotter.cli.train import run_config_from_args
 
-    args = build_parser().parse_args(
-        ["train", "--curriculum", "stage1_penalty=2", "--curriculum", "stage1_max_iterations=100", "--iterations", "1"]
-    )
-    assert isinstance(args, argparse.Namespace)
-    cfg = _train_config(args)
+    def config(*argv: str):
+        return run_config_from_args(build_parser().parse_args(["train", *argv, "--iterations", "1"]))
+
+    cfg = config("--set", "curriculum.stage1_penalty=2", "--set", "curriculum.stage1_max_iterations=100")
     assert cfg.curriculum.stage1_penalty == 2.0 and cfg.curriculum.stage1_max_iterations == 100
-    cfg = _train_config(build_parser().parse_args(["train", "--ppo", "entropy_coef=0", "--ppo", "num_mini_batches=2"]))
+    assert isinstance(cfg.curriculum.stage1_max_iterations, int) and cfg.budget.iterations == 1
+    cfg = config("--set", "ppo.entropy_coef=0", "--set", "ppo.num_mini_batches=2", "--seed", "3", "--num-envs", "8")
     assert cfg.ppo.entropy_coef == 0.0 and cfg.ppo.num_mini_batches == 2 and isinstance(cfg.ppo.num_mini_batches, int)
-    assert isinstance(cfg.curriculum.stage1_max_iterations, int)
-    args = build_parser().parse_args(["train", "--assist-init-support", "0", "--init-std", "0.2", "--iterations", "1"])
-    cfg = _train_config(args)
-    assert cfg.ppo.assist_init_support == 0.0 and cfg.ppo.init_std == 0.2
-    assert cfg.assist.horizontal_share == 0.3  # the default
-    cfg = _train_config(build_parser().parse_args(["train", "--assist-horizontal", "0", "--iterations", "1"]))
-    assert cfg.assist.horizontal_share == 0.0
-    cfg = _train_config(build_parser().parse_args(["train", "--assist-catch", "15,35", "--iterations", "1"]))
-    assert cfg.assist.catch_tilt_deg == (15.0, 35.0)
+    assert cfg.seed == 3 and cfg.env.num_envs == 8 and cfg.budget.minutes is None
+    cfg = config("--set", "ppo.assist_init_support=0", "--set", "ppo.init_std=0.2", "--set", "assist.horizontal_share=0")
+    assert cfg.ppo.assist_init_support == 0.0 and cfg.ppo.init_std == 0.2 and cfg.assist.horizontal_share == 0.0
+    assert config("--robust").env.robustness.pushes.enabled
 
 
-def test_the_skills_spotter_and_rewards_are_the_defaults_and_flags_override_them():
-    from spotter.commands_train import _train_config
+def test_the_presets_give_each_robot_and_skill_its_measured_settings():
     from spotter.cli import build_parser
-    from spotter.skills.walk import WALK_ASSIST, WALK_CURRICULUM
+    from spotter.cli.train import run_config_from_args
 
-    def config(*flags: str):
-        return _train_config(build_parser().parse_args(["train", *flags, "--iterations", "1"]))
+    def config(*argv: str):
+        return run_config_from_args(build_parser().parse_args(["train", *argv, "--iterations", "1"]))
 
     walk = config()  # kxr walk: the learned correction to the PD hold, rights roll only, leads at 8/s
+    assert walk.preset == "walk/kxr"
     assert (walk.assist.prior, walk.assist.pd_tilt_roll_only, walk.assist.pd_lead_gain) == ("pd", True, 8.0)
-    assert WALK_ASSIST == {"prior": "pd", "pd_tilt_roll_only": True, "pd_lead_gain": 8.0}
-    assert all(getattr(walk.curriculum, k) == v for k, v in WALK_CURRICULUM.items())
-    assert walk.reward_weights["alive"] == -2.0 and walk.reward_weights["command_tracking"] == 4.0  # every term
-    plain = config("--assist", "none")  # plain PPO: the same rewards, no prior recorded
-    assert plain.assist.prior == "none" and plain.reward_weights == walk.reward_weights
-    scheduled = config("--assist", "pd")  # the scheduled hold: the same hold, without the learned correction
-    assert (scheduled.assist.prior, scheduled.assist.pd_lead_gain, scheduled.assist.pd_tilt_roll_only) == (
-        "none",
-        8.0,
-        True,
-    )
-    old = config("--assist-prior", "none", "--reward", "alive=0.5")  # no PD hold in use: none of its settings
-    assert (old.assist.prior, old.assist.pd_tilt_roll_only, old.assist.pd_lead_gain) == ("none", False, 0.0)
-    assert old.reward_weights["alive"] == 0.5
-    assert not config("--assist", "pd", "--no-pd-tilt-roll").assist.pd_tilt_roll_only
+    assert (walk.curriculum.stage1_max_iterations, walk.curriculum.handover_max) == (30, 0.0)
+    assert walk.skill.rewards["alive"].weight == -2.0 and walk.skill.rewards["command_tracking"].weight == 4.0
+    plain = config("walk/kxr-plain")  # plain PPO: the same rewards, no prior recorded
+    assert plain.assist.mode == "none" and plain.assist.prior == "none" and plain.skill.rewards == walk.skill.rewards
+    scheduled = config("walk/kxr-pd")  # the scheduled hold: the same hold, without the learned correction
+    assert (scheduled.assist.mode, scheduled.assist.prior, scheduled.assist.pd_lead_gain) == ("pd", "none", 8.0)
     jaxon = config("--robot", "jaxon")  # measured with the learned force alone and an alive bonus (round 24)
-    assert (jaxon.assist.prior, jaxon.assist.pd_lead_gain, jaxon.reward_weights["alive"]) == ("none", 0.0, 0.5)
+    assert jaxon.preset == "walk/jaxon" and jaxon.skill.command_high[0] == 0.3
+    assert (jaxon.assist.prior, jaxon.assist.pd_lead_gain, jaxon.skill.rewards["alive"].weight) == ("none", 0.0, 0.5)
     assert jaxon.curriculum.handover_max == 0.75 and jaxon.curriculum.ramp_iterations == 300
-    jump = config("--skill", "jump")  # a skill without its own spotter settings: AssistConfig's defaults
-    assert (jump.assist.prior, jump.assist.pd_lead_gain, jump.assist.pd_tilt_roll_only) == ("none", 0.0, False)
-    assert config("--skill", "jump", "--beta", "0.4").assist.beta == 0.4
+    jump = config("jump/atlas")  # a built-in robot without its own jump file: the jump's base on it
+    assert jump.robot.name == "atlas" and (jump.ppo.init_std, jump.ppo.assist_init_support) == (0.15, 0.1)
+    assert config("jump", "--set", "assist.beta=0.4").assist.beta == 0.4
+    spin = config("spin_jump_360")
+    assert spin.skill.name == "spin_jump_360" and spin.curriculum.ramp_iterations == 900
+
+
+def test_print_config_shows_the_resolved_tree(capsys):
+    import tomllib
+
+    assert main(["train", "walk/kxr", "--print-config", "--set", "ppo.learning_rate=3e-4"]) == 0
+    tree = tomllib.loads(capsys.readouterr().out)
+    assert tree["ppo"]["learning_rate"] == 3e-4 and tree["skill"]["rewards"]["alive"]["weight"] == -2.0
+    assert main(["presets", "walk"]) == 0
+    assert "walk/kxr-plain" in capsys.readouterr().out
 
 
 def test_bench_json_keys(capsys):

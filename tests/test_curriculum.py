@@ -73,27 +73,6 @@ def in_stage2(**changes) -> Curriculum:
     return c
 
 
-def test_an_unassisted_share_from_the_start_grows_from_there():
-    c = in_stage2(unassisted_start=0.4)
-    assert c.s.unassisted_share == 0.4  # unchanged from the start until the ramp begins
-    c.update(stats(unassisted=0.0))  # 1 of 4 ramp iterations: a quarter of the way from 0.4 to 0.8
-    assert abs(c.s.unassisted_share - (0.4 + 0.25 * 0.4)) < 1e-9
-
-
-def test_the_timed_release_shortens_the_held_part_of_each_episode_over_the_ramp():
-    c = in_stage2(hold_floor=0.2)
-    assert c.s.hold_share == 1.0
-    c.update(stats(unassisted=0.0))  # 1 of 4 ramp iterations
-    assert abs(c.s.hold_share - (1.0 - 0.25 * 0.8)) < 1e-9
-    for _ in range(5):
-        c.update(stats(unassisted=0.0))
-    assert abs(c.s.hold_share - 0.2) < 1e-9
-    for _ in range(20):
-        c.update(stats(unassisted=0.0))
-    assert c.stage == 3 and c.s.hold_share == 0.0
-    assert Curriculum(CFG).s.hold_share == 1.0 and CFG.hold_floor == 1.0  # the default holds whole episodes
-
-
 def test_stage3_needs_each_force_low_and_unassisted_survival():
     c = Curriculum(CFG)
     for _ in range(3):
@@ -139,9 +118,9 @@ def test_state_dict_round_trip_keeps_stage():
 
 
 def test_none_and_pd_modes():
-    none = Curriculum(CurriculumConfig(mode="none"))
+    none = Curriculum(CurriculumConfig(), "none")
     assert none.stage == 3 and none.s.level == 0.0
-    pd = Curriculum(CurriculumConfig(mode="pd", pd_decay_iterations=4))
+    pd = Curriculum(CurriculumConfig(pd_decay_iterations=4), "pd")
     pd.update(stats())
     assert pd.stage == 2
     for _ in range(4):
@@ -149,40 +128,3 @@ def test_none_and_pd_modes():
     assert pd.stage == 3 and pd.s.level == 0.0
 
 
-def test_the_adaptive_decay_follows_the_held_robots_survival():
-    """adaptive_survival 0.8: full rate with no falls, standstill at the target, backing off below it."""
-    pd = Curriculum(
-        CurriculumConfig(mode="pd", pd_decay_iterations=10, adaptive_survival=0.8, stage2_max_iterations=50)
-    )
-    pd.update(stats(survival=1.0))  # enters Stage 2 with the level at 1
-    pd.update(stats(survival=1.0))
-    assert pd.stage == 2 and abs(pd.s.level - 0.9) < 1e-9
-    pd.update(stats(survival=0.8))
-    assert abs(pd.s.level - 0.9) < 1e-9  # at the target: no progress
-    pd.update(stats(survival=0.7))
-    assert abs(pd.s.level - 0.95) < 1e-9  # half the margin below the target: back by half a step
-    pd.update(stats(survival=0.0))
-    assert pd.s.level == 1.0  # never above full help
-    for _ in range(10):
-        pd.update(stats(survival=1.0))
-    assert pd.stage == 3 and pd.s.switches[-1] == {"stage": 3, "iteration": 15, "forced": False}
-    stuck = Curriculum(
-        CurriculumConfig(mode="pd", pd_decay_iterations=10, adaptive_survival=0.8, stage2_max_iterations=5)
-    )
-    for _ in range(6):
-        stuck.update(stats(survival=0.5))
-    assert stuck.stage == 3 and stuck.s.switches[-1]["forced"] and stuck.s.level == 0.0
-
-
-def test_the_adaptive_ramp_drives_the_learned_schedule_and_survives_a_resume():
-    cfg = CurriculumConfig(**{**CFG.__dict__, "adaptive_survival": 0.8})
-    c = Curriculum(cfg)
-    for _ in range(3):
-        c.update(stats(survival=0.9))  # Stage 2 at the third iteration
-    c.update(stats(survival=0.9, unassisted=0.0))  # half the full rate: 1/8 of the ramp
-    assert c.stage == 2 and abs(c.s.progress - 0.125) < 1e-9
-    assert abs(c.s.penalty - (0.5 + 0.125 * 3.5)) < 1e-9 and abs(c.s.unassisted_share - 0.125 * 0.8) < 1e-9
-    resumed = Curriculum(cfg)
-    resumed.load_state_dict(c.state_dict())
-    resumed.update(stats(survival=1.0, unassisted=0.0))
-    assert abs(resumed.s.progress - 0.375) < 1e-9

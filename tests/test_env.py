@@ -1,3 +1,5 @@
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import torch
@@ -91,7 +93,7 @@ def test_joint_target_filter_low_passes_the_policy_targets(robots):
     # a small constant action (the servo's speed limit does not bind): the target approaches home + scale * a as
     # 1 - (1 - alpha)^k, alpha = dt / (tau + dt); the deployment runner uses the same filter
     robot = robots["kxr"]
-    env = SpotterEnv(robot, make_task("walk", robot), EnvConfig(num_envs=2, target_filter_s=0.06))
+    env = SpotterEnv(robot, replace(make_task("walk", robot), target_filter_s=0.06), EnvConfig(num_envs=2))
     a = torch.zeros(2, env.num_actions)
     a[:, : env.num_joint_actions] = 0.1
     alpha = env.dt / (0.06 + env.dt)
@@ -100,7 +102,7 @@ def test_joint_target_filter_low_passes_the_policy_targets(robots):
     for k in range(1, 4):
         env.step(a)
         np.testing.assert_allclose(env.target[:, j] - env.home[j], want * (1 - (1 - alpha) ** k), rtol=1e-6)
-    assert make_env(robot).task.target_filter_s == make_task("walk", robot).target_filter_s  # None: the skill's
+    assert make_task("walk", robot).target_filter_s > 0  # the walk's own filter
 
 
 def test_gymnasium_registration():
@@ -179,7 +181,7 @@ def test_rotation_jump_policy_sees_the_heading_it_turned(robots):
     robot = robots["kxr"]
     task = make_task("spin_jump", robot)
     assert task.observe_heading and not make_task("walk", robot).observe_heading
-    plain = SpotterEnv(robot, task, EnvConfig(num_envs=2, seed=0, observe_heading=False))
+    plain = SpotterEnv(robot, replace(task, observe_heading=False), EnvConfig(num_envs=2, seed=0))
     env = SpotterEnv(robot, task, EnvConfig(num_envs=2, seed=0))  # the skill's choice
     assert env.observation_layout()[-1][:2] == ("heading_turned", 1)
     assert env.get_observations()["policy"].shape[1] == plain.get_observations()["policy"].shape[1] + 1

@@ -1,6 +1,7 @@
 """The experiments' metrics on data with known answers, and each experiment command end to end at tiny sizes."""
 
 import json
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -183,7 +184,7 @@ def test_asymmetric_trains_its_policy_and_assist_trend_reads_the_run(tmp_path):
     args = ["--episodes", "2", "--no-video", "--minutes", "0.05", "--out", str(tmp_path)]
     assert main(["experiment", "asymmetric", *args]) == 0
     run = tmp_path / "policies" / "kxr-walk-lock-l_knee"
-    assert json.loads((run / "config.json").read_text())["lock_joints"][0] == "l_knee"
+    assert tomllib.loads((run / "config.toml").read_text())["robot"]["lock_joints"][0] == "l_knee"
     res = json.loads((tmp_path / "asymmetric" / "results.json").read_text())
     assert res["rows"][0][1] == "l_knee" and res["data"]["eval"]["episodes"] == 2
     assert main(["experiment", "assist-trend", "--run", str(run), "--out", str(tmp_path)]) == 0
@@ -214,28 +215,34 @@ def test_a_run_folder_gives_its_best_evaluated_checkpoint(tmp_path):
 
 
 def test_experiments_train_a_robot_file_with_its_config(tmp_path, monkeypatch):
-    """learned_policy trains a robot file with its --robot-config and names the run by the file's stem; every
-    experiment takes the shared robot arguments."""
-    import subprocess
+    """learned_policy trains a robot file with its --robot-config in-process and names the run by the file's stem;
+    every experiment takes the shared robot arguments."""
+    from types import SimpleNamespace
 
+    import spotter.config.run as run_config
+    import spotter.train.trainer as trainer
     from spotter.cli import build_parser
     from spotter.experiments import common
 
     calls = []
 
-    def fake_run(cmd, *a, **k):
-        calls.append(cmd)
-        run = tmp_path / "bot-walk"
+    def fake_resolve(preset, **kwargs):
+        calls.append((preset, kwargs))
+        return SimpleNamespace(preset=preset)
+
+    def fake_trainer(cfg, run, resume=False):
         (run / "checkpoints").mkdir(parents=True)
         (run / "checkpoints" / "latest.pt").write_bytes(b"x")
-        return subprocess.CompletedProcess(cmd, 0)
+        return run
 
-    monkeypatch.setattr(common.subprocess, "run", fake_run)
+    monkeypatch.setattr(run_config, "resolve_run", fake_resolve)
+    monkeypatch.setattr(trainer, "Trainer", fake_trainer)
+    monkeypatch.setattr(trainer, "run_trainer", lambda t: {"stopped_early": False})
     ckpt = common.learned_policy(tmp_path, "robots/bot.xml", "walk", None, 1.0, robot_config="bot.json")
     assert ckpt == tmp_path / "bot-walk" / "checkpoints" / "latest.pt"
-    cmd = calls[0]
-    assert cmd[cmd.index("--robot") + 1] == "robots/bot.xml" and cmd[cmd.index("--robot-config") + 1] == "bot.json"
-    assert cmd[cmd.index("--name") + 1] == "bot-walk"
+    preset, kwargs = calls[0]
+    assert preset == "walk" and (kwargs["robot"], kwargs["robot_config"]) == ("robots/bot.xml", "bot.json")
+    assert kwargs["budget"] == {"minutes": 1.0}
     parser = build_parser()
     for name in ("torque", "push", "terrain", "asymmetric", "assist-trend"):
         args = parser.parse_args(["experiment", name, "--robot", "bot.xml", "--robot-config", "bot.json"])

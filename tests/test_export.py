@@ -15,7 +15,7 @@ from spotter.cli import main
 def trained(tmp_path_factory):
     runs = tmp_path_factory.mktemp("runs")
     assert (
-        main(["train", "--iterations", "2", "--num-envs", "8", "--eval-every", "0", "--runs", str(runs), "--name", "p"])
+        main(["train", "--iterations", "2", "--num-envs", "8", "--set", "eval.every=0", "--runs", str(runs), "--name", "p"])
         == 0
     )
     run = runs / "p"
@@ -74,13 +74,13 @@ def test_runner_tracks_the_heading_as_the_rotation_jump_was_trained(tmp_path):
     from spotter.deploy import PolicyRunner
     from spotter.train.checkpoint import load_policy
 
-    args = ["train", "--skill", "spin_jump", "--iterations", "2", "--num-envs", "4", "--eval-every", "1"]
-    assert main(args + ["--eval-episodes", "2", "--runs", str(tmp_path), "--name", "s"]) == 0  # evaluations too
+    args = ["train", "spin_jump", "--iterations", "2", "--num-envs", "4", "--set", "eval.every=1"]
+    assert main(args + ["--set", "eval.episodes=2", "--runs", str(tmp_path), "--name", "s"]) == 0  # evaluations too
     assert main(["eval", str(tmp_path / "s"), "--episodes", "2"]) == 0
     assert main(["export", str(tmp_path / "s")]) == 0
     p = load_policy(str(tmp_path / "s"))
     env = p.env
-    assert env.env_cfg.observe_heading and env.observation_layout()[-1][0] == "heading_turned"  # recorded
+    assert env.task.observe_heading and env.observation_layout()[-1][0] == "heading_turned"  # recorded
     runner = PolicyRunner(tmp_path / "s" / "policy.onnx")
     assert runner.meta["observe_heading"]
     env.sim.qvel[:, 5] = 10.0

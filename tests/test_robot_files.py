@@ -365,12 +365,14 @@ def test_run_records_the_robot_file_and_checks_it(tmp_path, capsys):
     config.write_text(json.dumps({"actuators": {"_knee$": {"home": 0.2}, "_(hip|ankle)_pitch$": {"home": -0.1}}}))
     runs = tmp_path / "runs"
     argv = ["train", "--robot", str(robot), "--robot-config", str(config), "--iterations", "1", "--num-envs", "8"]
-    assert main(argv + ["--eval-every", "0", "--runs", str(runs)]) == 0
+    assert main(argv + ["--set", "eval.every=0", "--runs", str(runs)]) == 0
     (run,) = runs.iterdir()
     assert run.name.startswith("biped-walk-learned-")  # the file's stem, under --runs
-    cfg = json.loads((run / "config.json").read_text())
-    assert cfg["robot"] == str(robot.resolve()) and cfg["robot_config"] == str(config.resolve())
-    assert len(cfg["robot_sha256"]) == 64 and len(cfg["robot_config_sha256"]) == 64
+    import tomllib
+
+    cfg = tomllib.loads((run / "config.toml").read_text())["robot"]
+    assert cfg["name"] == str(robot.resolve()) and cfg["config"] == str(config.resolve())
+    assert len(cfg["sha256"]) == 64 and len(cfg["config_sha256"]) == 64
     capsys.readouterr()
     assert main(["eval", str(run), "--episodes", "1", "--duration", "0.5"]) == 0
     config.write_text(config.read_text() + "\n")  # any change to the config counts

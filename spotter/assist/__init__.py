@@ -3,8 +3,7 @@
 `LearnedAssistant`: 6 extra policy outputs become two world-frame forces at the two assist points,
 F_i = level * beta * m g * tanh(a_i), applied every physics substep of the control step through
 `xfrc_applied` (as a force at the point: the torque about the body's centre of mass follows).
-`level` in [0, 1] is the curriculum's cap on the force itself (`cap="clamp"`: F_i = beta m g tanh(a_i) clipped
-to +-level beta m g per axis, so a force under the cap is the policy's own); `assisted` picks the environments
+`level` in [0, 1] is the curriculum's cap on the force itself; `assisted` picks the environments
 that get help at all (the curriculum hands over by growing the unassisted share). In Stage 3 both are zero, so the
 forces are exactly zero.
 
@@ -19,10 +18,11 @@ penalty) is what the policy learns; the force applied, penalised and switched on
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
+from spotter.config.tree import checked
 from spotter.sim.state import quat_z_axis, rotate_to_heading
 
 if TYPE_CHECKING:
@@ -31,50 +31,26 @@ if TYPE_CHECKING:
 
 @dataclass
 class AssistConfig:
-    mode: str = "learned"  # learned | pd | none
-    beta: float = 0.5  # each force is bounded by beta * m g
-    # shoulders (the robot's default points) | hands | pelvis_torso | com (on the pelvis at the home centre of mass's
-    # height: body-weight support without a righting moment)
-    points: str = "shoulders"
+    mode: Literal["learned", "pd", "none"] = "learned"  # the one place the assist mode is set
+    beta: float = checked(0.5, gt=0)  # each force is bounded by beta * m g
     # horizontal components are bounded by this share of the bound: the spotter holds the robot up and rights
     # it, but cannot carry it along (a fully 3-D assistant propelled METHOD.md's prototype, "walking" suspended)
-    horizontal_share: float = 0.3
-    # the bound of the vertical component as a share of the bound (0 with a horizontal share: a spotter that only
-    # pushes the robot along, never holds it up)
-    vertical_share: float = 1.0
-    # how the curriculum's level caps the force: "scale" multiplies every force by it, "clamp" clips each axis to
-    # level x its bound (forces under the cap are left as the policy asks)
-    cap: str = "scale"
-    # the spotter as a catcher, not a harness: (start, full) torso tilts [deg]. The learned force is scaled by 0
-    # while the torso tilts less than `start`, rising linearly to 1 at `full` (the fall is at 60 deg), so the
-    # nominal motion gets no help and only a fall in the making is caught. None: help at any tilt
-    catch_tilt_deg: tuple[float, float] | None = None
-    # the spotter only rights roll: equal and opposite vertical forces at the two points (a couple about the
-    # robot's forward axis; no net force, no pitch moment), so it steadies single support but cannot hold a
-    # forward lean (with the full spotter the kxr walk leaned on it and fell without it, results/README.md round 23)
-    roll_only: bool = False
-    # the spotter lets go of a lunge: an assisted environment's episode ends as a fall once its torso tilts more
-    # than this [deg] (unassisted ones fall at the task's 60 deg), so the assisted motion stays in states an
-    # unassisted robot can recover from. None: assisted robots fall where unassisted ones do
-    release_tilt_deg: float | None = None
+    horizontal_share: float = checked(0.3, ge=0, le=1)
     # pd mode: lift per point = m g / 2 * gain * height error / (10 % of the home torso height), and a push back
     # over the hips of m g / 2 * tilt gain * (horizontal part of the torso's z axis)
-    pd_height_gain: float = 1.0
-    pd_tilt_gain: float = 1.0
+    pd_height_gain: float = checked(1.0, ge=0)
+    pd_tilt_gain: float = checked(1.0, ge=0)
     # pd: the tilt push rights the sideways lean only (the heading frame's lateral part of the torso's tilt), so the
     # held gait keeps its own pitch balance and cannot lunge forward on the spotter (every held kxr walk did)
     pd_tilt_roll_only: bool = False
-    pd_damping: float = 0.2  # [s] velocity feedback, as a time constant
+    pd_damping: float = checked(0.2, ge=0)  # [s] velocity feedback, as a time constant
     # [1/s] pd mode: also lead the robot at the commanded velocity, a pull of m x gain x (v_cmd - v) on the
     # heading-frame vx, vy shared by the two points (a parent walking a toddler by the hands); 0: hold only
-    pd_lead_gain: float = 0.0
-    # pd mode: the share of the hold (lift and tilt push) applied; 0 with a lead: a spotter that only drags the
-    # robot along at the command and never holds it up, so it must step to keep its feet under it
-    pd_hold: float = 1.0
+    pd_lead_gain: float = checked(0.0, ge=0)
     # learned mode: none | pd. "pd": the 6 outputs are a correction added to the PD hold above (each axis of the sum
     # clipped to +-beta m g), so the spotter holds a sagging or tilting robot before the policy has learned to ask
     # (with a zero-mean learned force the held robots of round 25's cost-of-living walk fell like the unheld ones)
-    prior: str = "none"
+    prior: Literal["none", "pd"] = "none"
 
 
 class AssistState:
@@ -83,36 +59,15 @@ class AssistState:
     def __init__(self, num_envs: int):
         self.level = 1.0  # cap on the force as a share of its bound
         self.chosen = np.ones(num_envs, dtype=bool)  # the environments the curriculum hands help to
-        # help for the first `hold_steps` control steps of each episode only (the timed release); None: throughout
-        self.hold_steps: int | None = None
-        self.assisted = np.ones(num_envs, dtype=bool)  # chosen and still within the held part of the episode
+        self.assisted = np.ones(num_envs, dtype=bool)  # chosen (a copy kept for the coming control step)
 
     def update(self, episode_step: np.ndarray) -> None:
         """Recompute `assisted` for the coming control step."""
         np.copyto(self.assisted, self.chosen)
-        if self.hold_steps is not None:
-            self.assisted &= episode_step < self.hold_steps
 
     def gain(self) -> np.ndarray:
         """(N, 1, 1) factor: level where assisted, 0 elsewhere."""
         return (self.level * self.assisted)[:, None, None]
-
-
-def assist_points(env: "SpotterEnv", points: str) -> tuple[np.ndarray, np.ndarray]:
-    """Body ids and site ids (two each) of the chosen assist points."""
-    r = env.robot
-    if points == "shoulders":
-        return np.array(r.assist_bodies), np.array(r.assist_sites)
-    if points == "hands":
-        sites = [r.site(f"hand_{s}") for s in ("left", "right")]
-        return np.array(r.hand_bodies), np.array(sites)
-    if points == "com":
-        sites = [r.site(f"assist_com_{s}") for s in ("left", "right")]
-        return np.array([r.pelvis_body, r.pelvis_body]), np.array(sites)
-    if points == "pelvis_torso":
-        sites = [r.site("imu"), r.site("assist_left")]
-        return np.array([r.torso_body, r.torso_body]), np.array(sites)
-    raise ValueError(f"unknown assist points {points!r}")
 
 
 def apply_point_forces(env: "SpotterEnv", bodies: np.ndarray, sites: np.ndarray, forces: np.ndarray) -> None:
@@ -135,7 +90,8 @@ class _PointAssistant:
     def __init__(self, cfg: AssistConfig, env: "SpotterEnv"):
         self.cfg = cfg
         self.state = AssistState(env.num_envs)
-        self.bodies, self.sites = assist_points(env, cfg.points)
+        # the two points: the robot's shoulders (its assist sites); other points were measured not to help
+        self.bodies, self.sites = np.array(env.robot.assist_bodies), np.array(env.robot.assist_sites)
         self.weight = env.robot.weight  # [N]
         self.bound = cfg.beta * self.weight
         self.largest_point_force = self.bound  # [N] the largest |F| of one point at level 1
@@ -153,36 +109,19 @@ class LearnedAssistant(_PointAssistant):
         super().__init__(cfg, env)
         if cfg.prior not in ("none", "pd"):
             raise ValueError(f"unknown assist prior {cfg.prior!r}")
-        self.axis_bound = self.bound * np.array([cfg.horizontal_share, cfg.horizontal_share, cfg.vertical_share])
+        self.axis_bound = self.bound * np.array([cfg.horizontal_share, cfg.horizontal_share, 1.0])
         # the bound of each axis of the applied force: the outputs' own, or with the PD prior the hold's (beta m g)
         self.force_bound = np.full(3, self.bound) if cfg.prior == "pd" else self.axis_bound
         self.largest_point_force = float(np.linalg.norm(self.force_bound))
 
     def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
         f = self.axis_bound * np.tanh(actions.reshape(-1, 2, 3))
-        if self.cfg.roll_only:  # the couple: half the difference of the two vertical outputs (0 at equal biases)
-            couple = 0.5 * (f[:, 0, 2] - f[:, 1, 2])
-            f[:] = 0.0
-            f[:, 0, 2], f[:, 1, 2] = couple, -couple
         if self.cfg.prior == "pd":
             f += pd_hold_forces(self.cfg, env, self.weight, self.z_home)
             np.clip(f, -self.force_bound, self.force_bound, out=f)
-        if self.cfg.cap == "clamp":
-            limit = self.force_bound * self.state.level
-            f = np.clip(f, -limit, limit) * self.state.assisted[:, None, None]
-        else:
-            f *= self.state.gain()
-        if self.cfg.catch_tilt_deg is not None:
-            f *= catch_gain(env.state.up_z, self.cfg.catch_tilt_deg)[:, None, None]
+        f *= self.state.gain()  # the curriculum's cap scales the force
         apply_point_forces(env, self.bodies, self.sites, f)
         return f
-
-
-def catch_gain(up_z: np.ndarray, tilt_deg: tuple[float, float]) -> np.ndarray:
-    """(N,) 0 while the torso's tilt from vertical is under tilt_deg[0], rising linearly to 1 at tilt_deg[1]."""
-    tilt = np.degrees(np.arccos(np.clip(up_z, -1.0, 1.0)))
-    start, full = tilt_deg
-    return np.clip((tilt - start) / max(full - start, 1e-6), 0.0, 1.0)
 
 
 def pd_hold_forces(cfg: AssistConfig, env: "SpotterEnv", weight: float, z_home: float) -> np.ndarray:
@@ -201,7 +140,6 @@ def pd_hold_forces(cfg: AssistConfig, env: "SpotterEnv", weight: float, z_home: 
     f[:, :, 0] = (-0.5 * cfg.pd_tilt_gain * weight * tilt[:, 0])[:, None]
     f[:, :, 1] = (-0.5 * cfg.pd_tilt_gain * weight * tilt[:, 1])[:, None]
     f[:, :, 2] = np.maximum(lift, 0.0)[:, None]
-    f *= cfg.pd_hold
     if cfg.pd_lead_gain > 0.0:
         f[:, :, :2] += _lead(cfg, env)[:, None, :]
     bound = cfg.beta * weight

@@ -16,47 +16,36 @@ curriculum knows lives in `state_dict()`, which checkpoints carry, so a resumed 
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
+from typing import Literal
+
+from spotter.config.tree import checked
 
 
 @dataclass
 class CurriculumConfig:
-    mode: str = "learned"  # learned | pd | none (mirrors the assist mode)
-    stage1_penalty: float = 0.5  # k_T in Stage 1 [reward per (|F1|+|F2|)/(m g) per second]
-    penalty_max: float = 4.0  # k_T at the end of the Stage-2 ramp
+    stage1_penalty: float = checked(0.5, ge=0)  # k_T in Stage 1 [reward per (|F1|+|F2|)/(m g) per second]
+    penalty_max: float = checked(4.0, ge=0)  # k_T at the end of the Stage-2 ramp
     # share of the largest penalty the cap allows that is paid back to the assisted environments each step, so
     # that a fall never pays (rewards.assist_allowance); 0 = eq. 9 alone (the ablation)
-    penalty_allowance: float = 1.0
-    stage1_min_iterations: int = 30
-    stage1_max_iterations: int = 250
-    entry_survival: float = 0.8  # assisted episodes without a fall, to enter Stage 2
+    penalty_allowance: float = checked(1.0, ge=0, le=1)
+    stage1_min_iterations: int = checked(30, ge=0)
+    stage1_max_iterations: int = checked(250, ge=0)
+    entry_survival: float = checked(0.8, ge=0, le=1)  # assisted episodes without a fall, to enter Stage 2
     # command tracking term over its weight (1 = perfect), to enter Stage 2. With the walk's kernel (4 on the linear
     # velocity) standing at the sampled commands pays 0.35 and half the commanded speed 0.63
-    entry_tracking: float = 0.6
-    ramp_iterations: int = 300  # Stage-2 schedule length
-    level_floor: float = 0.1  # the cap at the end of the ramp (0.1 x beta x m g per force)
-    handover_max: float = 0.75  # unassisted share of environments at the end of the ramp
-    # unassisted share from the start (Stage 1): those environments keep showing the policy, which does not know
-    # which kind it is in, what its behaviour does without help; the Stage-2 ramp grows the share from here
-    unassisted_start: float = 0.0
-    # the timed release: the share of each episode, from its start, for which the assisted environments are held at
-    # the end of the ramp (it falls from 1 over the ramp). Below 1, a held robot is let go mid-episode, so the
-    # unassisted experience starts from the held motion (a gait under way) rather than from a standstill at reset,
-    # where the share handover's unassisted environments start. 1: held for whole episodes
-    hold_floor: float = 1.0
-    threshold: float = 0.10  # each force's statistic over m g, to switch to Stage 3 (the seed's 10 %)
-    statistic: str = "mean"  # mean | p90 over the iteration's assisted steps
-    stage3_survival: float = 0.6  # unassisted episodes without a fall, to switch to Stage 3
+    entry_tracking: float = checked(0.6, ge=0, le=1)
+    ramp_iterations: int = checked(300, gt=0)  # Stage-2 schedule length
+    level_floor: float = checked(0.1, ge=0, le=1)  # the cap at the end of the ramp (0.1 x beta x m g per force)
+    handover_max: float = checked(0.75, ge=0, le=1)  # unassisted share of environments at the end of the ramp
+    threshold: float = checked(0.10, gt=0, lt=1)  # each force's statistic over m g, to switch to Stage 3 (the seed's 10 %)
+    statistic: Literal["mean", "p90"] = "mean"  # over the iteration's assisted steps
+    stage3_survival: float = checked(0.6, ge=0, le=1)  # unassisted episodes without a fall, to switch to Stage 3
     # unassisted command tracking (term / weight), also needed for Stage 3: standing survives too (round 4 of
     # results/README.md switched on survival alone and stood)
-    stage3_tracking: float = 0.55
-    stage2_max_iterations: int = 600  # force the switch after this many Stage-2 iterations
-    pd_decay_iterations: int = 200  # pd mode: the hold decays linearly to zero over this many iterations
-    # > 0: a learner-centred schedule (after Yu, Turk and Liu 2018). The Stage-2 ramp (pd mode: the decay) advances
-    # only as fast as the assisted robots keep surviving this share of their episode time: at its full rate while
-    # none falls, not at all at the target, backing off below it; forced on to Stage 3 after
-    # `stage2_max_iterations`. 0: the fixed ramp
-    adaptive_survival: float = 0.0
+    stage3_tracking: float = checked(0.55, ge=0, le=1)
+    stage2_max_iterations: int = checked(600, ge=0)  # force the switch after this many Stage-2 iterations
+    pd_decay_iterations: int = checked(200, gt=0)  # pd mode: the hold decays linearly to zero over this many iterations
 
 
 @dataclass
@@ -78,20 +67,19 @@ class CurriculumState:
     penalty: float = 0.0  # k_T
     level: float = 1.0  # cap on the force as a share of its bound
     unassisted_share: float = 0.0
-    hold_share: float = 1.0  # share of each episode, from its start, that the assisted environments are held
     progress: float = 0.0  # how far along the Stage-2 ramp (pd mode: the decay), 0 to 1
     switches: list = field(default_factory=list)  # [{"stage": 2, "iteration": 37, "forced": False}, ...]
 
 
 class Curriculum:
-    def __init__(self, cfg: CurriculumConfig):
-        self.cfg = cfg
+    def __init__(self, cfg: CurriculumConfig, mode: str = "learned"):
+        """`mode`: the run's assist mode (`AssistConfig.mode`): learned, pd or none."""
+        self.cfg, self.mode = cfg, mode
         self.s = CurriculumState()
-        if cfg.mode == "none":
+        if mode == "none":
             self.s.stage, self.s.level, self.s.penalty = 3, 0.0, 0.0
         else:
-            self.s.penalty = cfg.stage1_penalty if cfg.mode == "learned" else 0.0
-            self.s.unassisted_share = cfg.unassisted_start if cfg.mode == "learned" else 0.0
+            self.s.penalty = cfg.stage1_penalty if mode == "learned" else 0.0
 
     @property
     def stage(self) -> int:
@@ -106,10 +94,10 @@ class Curriculum:
         c, s = self.cfg, self.s
         events: list[str] = []
         s.iteration += 1
-        if c.mode == "none" or s.stage == 3:
+        if self.mode == "none" or s.stage == 3:
             return events
         in_stage = s.iteration - s.stage_start
-        if c.mode == "pd":
+        if self.mode == "pd":
             return self._update_pd(stats, events)
 
         if s.stage == 1:
@@ -123,8 +111,7 @@ class Curriculum:
         progress = self._advance(stats, in_stage, c.ramp_iterations)
         s.penalty = c.stage1_penalty + progress * (c.penalty_max - c.stage1_penalty)
         s.level = 1.0 - progress * (1.0 - c.level_floor)
-        s.unassisted_share = c.unassisted_start + progress * max(0.0, c.handover_max - c.unassisted_start)
-        s.hold_share = 1.0 - progress * (1.0 - c.hold_floor)
+        s.unassisted_share = progress * c.handover_max
         low = max(stats.assist) < c.threshold
         survives = stats.unassisted_survival is not None and stats.unassisted_survival >= c.stage3_survival
         skilled = stats.unassisted_tracking is not None and stats.unassisted_tracking >= c.stage3_tracking
@@ -136,15 +123,10 @@ class Curriculum:
         return events
 
     def _advance(self, stats: IterationStats, in_stage: int, length: int) -> float:
-        """The ramp's progress after this iteration: by the clock, or (adaptive) by the assisted survival."""
-        c, s = self.cfg, self.s
-        if c.adaptive_survival <= 0.0:
-            s.progress = min(1.0, in_stage / max(1, length))
-        elif in_stage > 0:  # the iteration that enters the stage leaves the ramp at its start
-            margin = (stats.assisted_survival - c.adaptive_survival) / max(1.0 - c.adaptive_survival, 1e-6)
-            progress = s.progress + min(1.0, max(-1.0, margin)) / max(1, length)
-            s.progress = 1.0 if progress > 1.0 - 1e-9 else max(0.0, progress)  # sums of 1/length reach 1
-        return s.progress
+        """The ramp's progress after this iteration, by the clock (a schedule paced by the assisted survival was
+        measured not to help, round 25)."""
+        self.s.progress = min(1.0, in_stage / max(1, length))
+        return self.s.progress
 
     def _update_pd(self, stats: IterationStats, events: list[str]) -> list[str]:
         c, s = self.cfg, self.s
@@ -153,19 +135,18 @@ class Curriculum:
             events.append(f"stage 2 at iteration {s.iteration}")
         in_stage = s.iteration - s.stage_start
         s.level = 1.0 - self._advance(stats, in_stage, c.pd_decay_iterations)
-        capped = c.adaptive_survival > 0.0 and in_stage >= c.stage2_max_iterations
-        if s.level <= 0.0 or capped:
-            forced = s.level > 0.0
-            self._enter_stage3(forced)
-            events.append(f"stage 3 at iteration {s.iteration}" + (" (iteration cap)" if forced else ""))
+        if s.level <= 0.0:
+            self._enter_stage3(forced=False)
+            events.append(f"stage 3 at iteration {s.iteration}")
         return events
 
     def _enter_stage3(self, forced: bool) -> None:
         self._switch(3, forced)
-        self.s.level, self.s.unassisted_share, self.s.penalty, self.s.hold_share = 0.0, 1.0, 0.0, 0.0
+        self.s.level, self.s.unassisted_share, self.s.penalty = 0.0, 1.0, 0.0
 
     def state_dict(self) -> dict:
         return {"config": asdict(self.cfg), "state": asdict(self.s)}
 
     def load_state_dict(self, data: dict) -> None:
-        self.s = CurriculumState(**data["state"])  # a checkpoint from before the timed release: hold_share 1
+        known = {f.name for f in fields(CurriculumState)}  # older checkpoints carry the deleted timed release's share
+        self.s = CurriculumState(**{k: v for k, v in data["state"].items() if k in known})

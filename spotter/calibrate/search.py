@@ -177,3 +177,25 @@ def sensitivity(
     for name, value in zip(owners, losses):
         rise[name].append(value / max(best_loss, 1e-12) - 1.0)
     return {name: float(min(v)) if v else 0.0 for name, v in rise.items()}
+
+
+def calibrate(problem, params, nominal, method, budget, seed, workers, progress) -> dict:
+    """The search from the nominal values within `budget` simulations, then the sensitivity probes around the best."""
+    import time
+
+    start = time.perf_counter()
+    with Evaluator(problem, workers or default_workers(), budget, progress) as evaluator:
+        run_search(method, params, nominal, evaluator, budget, seed)
+        searched = len(evaluator.history.losses)
+        best, best_loss = evaluator.history.best()
+        wall = time.perf_counter() - start
+        probes = sensitivity(params, best, best_loss, evaluator)
+    return {
+        "best_params": best,
+        "best_loss": best_loss,
+        "nominal_loss": evaluator.history.losses[0],
+        "evaluations": searched,
+        "wall_s": wall,
+        "sensitivity": probes,
+        "history": evaluator.history,
+    }

@@ -5,7 +5,6 @@ start and end and where each force first fell under the threshold."""
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from spotter.errors import SpotterError
@@ -70,8 +69,9 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
     else:
         run_dir = policy_for(args, skill=args.skill, policy=None).parent.parent
     rows = curriculum_rows(run_dir)
-    config = run_dir / "config.json"
-    threshold = json.loads(config.read_text())["curriculum"]["threshold"] if config.is_file() else 0.10
+    from spotter.config.run import recorded_tree
+
+    threshold = recorded_tree(run_dir).get("curriculum", {}).get("threshold", 0.10)
     figure = plot_assist_trend(rows, out / "assist_trend.png", threshold, f"Assistive force: {run_dir.name}")
     return ExperimentResult(
         name="assist-trend",

@@ -28,7 +28,7 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
         onnx = export_onnx(str(ckpt), str(out / "policy.onnx"))
         play(str(onnx), episodes=1, command=command, video=str(out / "walk.mp4"), seed=args.seed)
         figures.append("walk.mp4")
-    locked = ", ".join(policy.config.lock_joints) or "none"
+    locked = ", ".join(policy.config.robot.lock_joints) or "none"
     row = [
         args.robot,
         ", ".join(lock),

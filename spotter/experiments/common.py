@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -82,14 +80,20 @@ def learned_policy(
     policy: str | None,
     minutes: float,
     lock_joints: tuple[str, ...] = (),
-    extra_args: tuple[str, ...] = (),
+    robust: bool = False,
     tag: str = "",
     robot_config: str | None = None,
 ) -> Path:
     """A checkpoint of `skill` on `robot`: `policy` when given; else the training run `policies/ROBOT-SKILL[-lock-
-    JOINTS][-TAG]/` that experiments share (torque and push use one jaxon walk), trained now with `spotter train`
-    (the curriculum, `minutes` of wall time) unless it already holds a finished run. From a run folder the
-    checkpoint of its best periodic unassisted evaluation (`best_checkpoint`)."""
+    JOINTS][-TAG]/` that experiments share (torque and push use one jaxon walk), trained here (the skill's preset
+    for the robot, `minutes` of wall time; `robust`: with the seed's noise, pushes and randomisation) unless it
+    already holds a finished run. From a run folder the checkpoint of its best periodic unassisted evaluation
+    (`best_checkpoint`)."""
+    from dataclasses import replace
+
+    from spotter.config.run import BudgetConfig, load_run_config, resolve_run
+    from spotter.train.trainer import Trainer, run_trainer
+
     if policy:
         path = Path(policy)
         return _chosen(path) if path.is_dir() else checkpoint_path(policy)
@@ -99,16 +103,20 @@ def learned_policy(
     if (run / "summary.json").is_file() and (run / "checkpoints" / "latest.pt").is_file():
         print(f"using the trained policy in {run} (delete it to train again)", flush=True)
         return _chosen(run)
-    if run.exists() and any(run.iterdir()):
-        cmd = [sys.executable, "-m", "spotter.cli", "train", "--resume", str(run), "--minutes", str(minutes)]
+    resume = run.exists() and any(run.iterdir())
+    if resume:
+        cfg = replace(load_run_config(run), budget=BudgetConfig(minutes=minutes))
     else:
-        cmd = [sys.executable, "-m", "spotter.cli", "train", "--robot", robot, "--skill", skill]
-        cmd += ["--minutes", str(minutes), "--runs", str(policies), "--name", name]
-        cmd += [a for j in lock_joints for a in ("--lock-joint", j)] + list(extra_args)
-        cmd += ["--robot-config", robot_config] if robot_config else []
-    print(f"no --policy given: training {robot} {skill} for {minutes:g} min ({' '.join(cmd[2:])})", flush=True)
-    if subprocess.run(cmd).returncode != 0:
-        raise SpotterError(f"training for the experiment failed; see {run}")
+        cfg = resolve_run(skill, robot=robot, robot_config=robot_config, lock_joints=lock_joints,
+                          budget={"minutes": minutes})
+        if robust:
+            from spotter.robustness import RobustnessConfig
+
+            cfg.env = replace(cfg.env, robustness=RobustnessConfig.seed_defaults())
+    print(f"no --policy given: training {robot} {skill} for {minutes:g} min (preset {cfg.preset}) in {run}", flush=True)
+    summary = run_trainer(Trainer(cfg, run, resume=resume))
+    if summary["stopped_early"]:
+        raise SpotterError(f"training for the experiment was stopped; continue with: spotter train --resume {run}")
     return _chosen(run)
 
 

@@ -93,7 +93,7 @@ def plot_walks(results: dict[tuple[str, str], list[dict]], speeds: dict[str, flo
 def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
     from spotter.train.checkpoint import load_policy
 
-    ckpt = policy_for(args, extra_args=("--robust",), tag="robust")
+    ckpt = policy_for(args, robust=True, tag="robust")
     policy = load_policy(str(ckpt))
     learned_speed = (
         args.learned_speed

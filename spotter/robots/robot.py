@@ -459,7 +459,6 @@ def assemble(
     mujoco.mj_kinematics(model, data)
     height = _highest_point(model, data)
     qpos_home = data.qpos.copy()
-    _add_com_assist_sites(spec, model, data, config)
     spec.add_key(name=ours("home"), qpos=qpos_home.tolist(), ctrl=home.tolist())
     model = spec.compile()
 
@@ -498,22 +497,6 @@ def assemble(
         locked_joints=tuple(lock),
         notes=list(notes or []),
     )
-
-
-def _add_com_assist_sites(spec: mujoco.MjSpec, model: mujoco.MjModel, data: mujoco.MjData, config: RobotConfig) -> None:
-    """Sites `assist_com_left/right` on the pelvis at the height of the whole robot's centre of mass in the home
-    pose, as far apart sideways as the shoulder points: a body-weight-support harness (`--assist-points com`)
-    that lifts without the righting moment of a lift above the centre of mass."""
-    mujoco.mj_comPos(model, data)
-    pelvis = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, config.pelvis)
-    com = data.subtree_com[root_id(model)]
-    local = data.xmat[pelvis].reshape(3, 3).T @ (com - data.xpos[pelvis])
-    half_width = abs(float(config.assist_points[0][1][1]))
-    for side, sign in (("left", 1.0), ("right", -1.0)):
-        pos = local + np.array([0.0, sign * half_width, 0.0])
-        _body(spec, config.pelvis, "pelvis").add_site(
-            name=ours(f"assist_com_{side}"), pos=pos.tolist(), size=[0.01, 0, 0], type=mujoco.mjtGeom.mjGEOM_SPHERE
-        )
 
 
 def root_id(model: mujoco.MjModel) -> int:

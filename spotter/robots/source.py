@@ -1,6 +1,6 @@
 """Where a run's robot came from: a built-in name, or a robot file and its config, each with its SHA-256.
 
-A run folder records it (`TrainConfig`), and so does an exported policy, so that eval, export, play and
+A run folder records it (`RunConfig.robot`), and so does an exported policy, so that eval, export, play and
 `--resume` rebuild the robot that was trained, and say so plainly when the file has changed or moved.
 """
 

@@ -21,6 +21,7 @@ from tensordict import TensorDict
 
 from spotter.assist import ASSISTANTS, AssistConfig
 from spotter.robots import Robot
+from spotter.config.tree import checked
 from spotter.robustness import Robustness, RobustnessConfig
 from spotter.sim.physics import BatchSim
 from spotter.sim.policy_io import (
@@ -41,19 +42,14 @@ from spotter.skills.rewards import TERMS, RewardContext, RobotScale
 
 @dataclass
 class EnvConfig:
-    num_envs: int = 64
-    nthread: int = 0  # 0: every core this process may use (its CPU affinity)
+    num_envs: int = checked(64, gt=0)
+    nthread: int = checked(0, ge=0)  # simulation threads; 0: every core this process may use (its CPU affinity)
     seed: int = 0
-    action_clip: float = 5.0  # policy outputs are clipped to +-this before scaling
-    max_joint_velocity: float = 200.0  # [rad/s] beyond this a simulation counts as diverged
-    obs_scales: dict = field(default_factory=lambda: dict(OBS_SCALES))
+    action_clip: float = checked(5.0, gt=0)  # policy outputs are clipped to +-this before scaling
+    max_joint_velocity: float = checked(200.0, gt=0)  # [rad/s] beyond this a simulation counts as diverged
+    obs_scales: dict[str, float] = field(default_factory=lambda: dict(OBS_SCALES))
     robustness: RobustnessConfig = field(default_factory=RobustnessConfig)  # noise, pushes, randomisation
-    velocity_filter_s: float = 0.2  # [s] time constant of the base velocity filter the tracking term reads
-    # the policy also sees the heading turned since the episode start. None: the skill's choice
-    # (TaskConfig.observe_heading); a run records the value it trained with, so its checkpoints rebuild that
-    observe_heading: bool | None = None
-    # the joint-target filter's time constant [s]. None: the skill's (TaskConfig.target_filter_s); runs record it
-    target_filter_s: float | None = None
+    velocity_filter_s: float = checked(0.2, gt=0)  # [s] time constant of the base velocity filter tracking reads
 
 
 class SpotterEnv(VecEnv):
@@ -68,10 +64,6 @@ class SpotterEnv(VecEnv):
         device: str = "cpu",
     ):
         cfg = cfg or EnvConfig()
-        if cfg.observe_heading is not None:
-            task = replace(task, observe_heading=cfg.observe_heading)
-        if cfg.target_filter_s is not None:
-            task = replace(task, target_filter_s=cfg.target_filter_s)
         self.robot, self.task, self.env_cfg = robot, task, cfg
         self.cfg = {"robot": robot.name, "task": task.name, "env": asdict(self.env_cfg)}
         self.device = device
@@ -196,11 +188,6 @@ class SpotterEnv(VecEnv):
     def _fallen(self, s: SimState) -> np.ndarray:
         low = s.torso_pos[:, 2] < self.task.fall_height * self.home_torso_z
         tilted = s.up_z < self.task.fall_up_z
-        release = self.assist_cfg.release_tilt_deg
-        if release is not None:  # the spotter lets go of a held robot that leans past the release tilt
-            st = self.assistant.state
-            held = st.assisted & (st.level > 0.0)
-            tilted |= held & (s.up_z < np.cos(np.radians(release)))
         return low | tilted | s.nonfoot_contact
 
     def _rewards(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -278,15 +265,12 @@ class SpotterEnv(VecEnv):
         unassisted_share: float,
         penalty: float,
         allowance: float = 0.0,
-        hold_share: float = 1.0,
     ) -> None:
-        """Set the assistance cap, which environments get help (the first share of them does not), k_T, the
-        share of the largest penalty the cap allows that is paid back (`rewards.assist_allowance`), and the share
-        of each episode, from its start, for which help lasts (the timed release; 1: the whole episode)."""
+        """Set the assistance cap, which environments get help (the first share of them does not), k_T and the
+        share of the largest penalty the cap allows that is paid back (`rewards.assist_allowance`)."""
         st = self.assistant.state
         st.level = level
         st.chosen[:] = np.arange(self.num_envs) >= int(round(unassisted_share * self.num_envs))
-        st.hold_steps = None if hold_share >= 1.0 else int(round(hold_share * self.max_episode_length))
         st.update(self.episode_step)
         if "assistance" in self.reward_terms:
             self.reward_terms["assistance"].weight = -abs(penalty)

@@ -17,7 +17,7 @@ import torch
 
 from spotter.robots import BUILTIN, load_robot
 from spotter.sim.env import EnvConfig, SpotterEnv
-from spotter.skills import SKILLS, make_task
+from spotter.skills import SKILLS
 
 
 class SpotterGymEnv(gym.Env):
@@ -32,8 +32,11 @@ class SpotterGymEnv(gym.Env):
         lock_joints: list[str] | None = None,
         robot_config: str | None = None,
     ):
+        from spotter.config.run import preset_task
+
         self.robot = load_robot(robot, lock=lock_joints, config_path=robot_config)
         self.skill = skill
+        self.task = preset_task(skill, self.robot, robot)  # the skill's preset for this robot, as `spotter train`
         self._seed = seed
         self.render_mode = render_mode
         self._renderer = None
@@ -45,7 +48,7 @@ class SpotterGymEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.env.dt))}
 
     def _make_env(self, seed: int) -> SpotterEnv:
-        return SpotterEnv(self.robot, make_task(self.skill, self.robot), EnvConfig(num_envs=1, nthread=1, seed=seed))
+        return SpotterEnv(self.robot, self.task, EnvConfig(num_envs=1, nthread=1, seed=seed))
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)

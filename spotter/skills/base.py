@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from spotter.config.tree import checked
 from spotter.skills.rewards import TERMS
 
 
@@ -27,12 +28,12 @@ class TaskConfig:
     command_low: tuple[float, ...]
     command_high: tuple[float, ...]
     rewards: dict[str, RewardTerm]
-    episode_length_s: float = 20.0
-    command_resample_s: float = 10.0
-    action_scale: float = 0.5  # [rad] joint target offset from home per unit action
-    fall_height: float = 0.6  # torso below this fraction of its home height ends the episode
-    fall_up_z: float = 0.5  # torso z axis below this world-z component (60 deg tilt) ends the episode
-    standing_fraction: float = 0.1  # share of episodes with a zero command
+    episode_length_s: float = checked(20.0, gt=0)
+    command_resample_s: float = checked(10.0, gt=0)
+    action_scale: float = checked(0.5, gt=0)  # [rad] joint target offset from home per unit action
+    fall_height: float = checked(0.6, ge=0, lt=1)  # torso below this fraction of its home height ends the episode
+    fall_up_z: float = checked(0.5, ge=-1, lt=1)  # torso z axis below this world-z component (60 deg tilt) ends it
+    standing_fraction: float = checked(0.1, ge=0, le=1)  # share of episodes with a zero command
     # regexes of the joints the policy drives; the others hold their home angle (None: all joints)
     action_joints: tuple[str, ...] | None = None
     # regexes of joints the skill holds still: `spotter train` welds them at home (fewer DoF, faster physics;
@@ -40,33 +41,23 @@ class TaskConfig:
     held_joints: tuple[str, ...] = ()
     # the labelled gait-clock variant: (sin, cos) of the phase of this period in the policy observation. None
     # (every default skill): no clock, reference-free
-    gait_period_s: float | None = None
+    gait_period_s: float | None = checked(None, gt=0)
     # the skill's eq. 1 term: the curriculum's tracking statistics read it (term / weight, 1 = exact)
     tracking_term: str = "command_tracking"
-    # PPO's initial exploration noise on the joint actions (std in action units; the target moves by
-    # action_scale x that in rad)
-    action_noise_std: float = 0.3
-    # each assist point's initial upward force over m g: the spotter starts by holding (the policy then learns
-    # where it can let go; 0 starts it idle, which lets early episodes end in falls as without help)
-    assist_init_support: float = 0.25
-    # the skill's own curriculum settings (CurriculumConfig field -> value), applied before `--curriculum`
-    curriculum: dict = field(default_factory=dict)
-    # the skill's own spotter settings (AssistConfig field -> value), applied before the `--assist-*`/`--pd-*` flags;
-    # `prior` applies to the learned spotter only
-    assist: dict = field(default_factory=dict)
     # the critic also sees the flight bookkeeping (airborne, flights, time since landing, best apex, yaw turned in
     # the air): the jumps' eq. 1 pays after a landing by the flights' apex or turn, history the joint state does
     # not show, so without it the value cannot tell what a fall after the landing costs
     critic_flight_state: bool = False
     # the policy also sees the heading turned since the episode start (the IMU's yaw, unwrapped): a rotation jump's
     # robot otherwise cannot tell standing before its turn from standing after it, so it hopped on after turning
-    # and could not correct a short turn (rounds 20 and 21 of results/README.md). `EnvConfig.observe_heading`
-    # overrides it; runs record it there, so their checkpoints rebuild the observation they were trained with
+    # and could not correct a short turn (rounds 20 and 21 of results/README.md)
     observe_heading: bool = False
     # time constant of a first-order low-pass filter on the policy's joint targets [s] (0: none): the servos' set
-    # point cannot follow exploration noise or tapping at the control rate. `EnvConfig.target_filter_s` overrides
-    # it; runs record the value they trained with, and exported policies carry it (`spotter.deploy`)
-    target_filter_s: float = 0.0
+    # point cannot follow exploration noise or tapping at the control rate; exported policies carry it
+    target_filter_s: float = checked(0.0, ge=0)
+    # the skill builder's arguments this task was made with (`skill.params` of a preset; a record, the fields
+    # above are what the environment uses)
+    params: dict = field(default_factory=dict)
 
     def with_weights(self, weights: dict[str, float]) -> "TaskConfig":
         """A copy with some reward weights replaced (ablations: `spotter train --reward step_air_time=0`)."""
@@ -84,7 +75,7 @@ class TaskConfig:
         return [n for n in joint_names if any(re.search(p, n) for p in self.held_joints)]
 
     # width of each command's tracking kernel (eq. 1), in the command's unit; None: the span of its range
-    tracking_widths: tuple[float, ...] | None = None
+    tracking_widths: tuple[float, ...] | None = checked(None, gt=0)
 
     def command_scale(self) -> np.ndarray:
         """Width of each command's kernel: the configured widths, else the span of each range (at least 0.05)."""

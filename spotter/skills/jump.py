@@ -18,18 +18,7 @@ from spotter.skills.base import RewardTerm, TaskConfig
 
 JUMP_RISE = (0.10, 0.25)  # commanded apex rise as a share of leg length
 WHOLE_BODY = (r"hip|knee|ankle|_leg_", r"shoulder_pitch|shoulder_roll|arm_shx|arm_ely|elbow|arm_elx", r"back_bk|chest")
-# at the walk's 0.3 the unassisted Stage-2 environments fell on nearly every landing (rounds 10 and 11 of
-# results/README.md), and the policy gave jumping up
-JUMP_NOISE_STD = 0.15
-# a spotter that starts by holding half the weight (0.25 m g per point, the walk's) taught jumping in half
-# gravity: the Stage-1 robot fell within a second without help and lost jumping when Stage 2 lowered the cap
-# (rounds 14 and 16 of results/README.md); starting at 0.1 m g per point it jumped unassisted within Stage 2
-JUMP_INIT_SUPPORT = 0.1
-# the rotation jump needs more of the spotter to find the turn (at 0.1 it gave jumping up in Stage 1, round 17)
-# and a slower handover: at the jump's 300-iteration ramp its assisted survival fell from 0.93 to 0 within 150
-# iterations (rounds 15 and 16); over 900 it held 0.7-0.8 and jumped and turned unassisted (round 18)
-SPIN_INIT_SUPPORT = 0.17
-SPIN_CURRICULUM = {"ramp_iterations": 900, "stage2_max_iterations": 1200}
+# the exploration noise, the spotter's initial support and the spin jump's slower handover are in their presets
 HELD = (r"neck|head|wrist|gripper|shoulder_yaw|arm_shz|arm_uwy|arm_mwx|arm_lwy|collar",)
 
 
@@ -64,8 +53,6 @@ def jump_task(robot: Robot) -> TaskConfig:
         episode_length_s=6.0,
         command_resample_s=1e9,
         action_scale=0.6,
-        action_noise_std=JUMP_NOISE_STD,
-        assist_init_support=JUMP_INIT_SUPPORT,
         critic_flight_state=True,
         standing_fraction=0.0,
         action_joints=WHOLE_BODY,
@@ -94,9 +81,6 @@ def spin_jump_task(robot: Robot, turn: float = math.pi, continuous: bool = False
         episode_length_s=12.0 if continuous else 6.0,
         command_resample_s=1e9,
         action_scale=0.6,
-        action_noise_std=JUMP_NOISE_STD,
-        assist_init_support=SPIN_INIT_SUPPORT,
-        curriculum=dict(SPIN_CURRICULUM),
         critic_flight_state=True,
         observe_heading=True,
         standing_fraction=0.0,

@@ -7,21 +7,21 @@ import math
 from spotter.robots import Robot
 from spotter.skills.base import RewardTerm, TaskConfig
 
-# forward speed range per robot [m/s]: jaxon and atlas cover the seed's 0.2 m/s; kxr's is scaled to its legs
-# (0.18 m of leg; JSK's kxr walked near 0.3 m/s)
-MAX_FORWARD_SPEED = {"kxr": 0.2, "jaxon": 0.3, "atlas": 0.3}
 LOCOMOTION_JOINTS = (r"hip|knee|ankle|_leg_", r"shoulder_pitch|shoulder_roll|arm_shx|arm_ely|elbow|arm_elx")
 HELD_JOINTS = (r"neck|head|wrist|gripper|shoulder_yaw|arm_shz|arm_uwy|arm_mwx|arm_lwy|collar",)
 GRAVITY = 9.81
-DEFAULT_FORWARD_PER_LEG = 1.0  # [1/s]: max forward speed = leg length per second for other robots
+DEFAULT_FORWARD_PER_LEG = 1.0  # [1/s]: max forward speed = leg length per second, unless a preset says
 
 
-def walk_task(robot: Robot) -> TaskConfig:
+def walk_task(robot: Robot, max_forward_speed: float | None = None) -> TaskConfig:
+    """The walk on `robot`; `max_forward_speed` [m/s] tops the commanded range (the built-in robots' presets set
+    theirs), by default one leg length per second."""
     leg = leg_length(robot)
-    vmax = MAX_FORWARD_SPEED.get(robot.name, DEFAULT_FORWARD_PER_LEG * leg)
+    vmax = DEFAULT_FORWARD_PER_LEG * leg if max_forward_speed is None else float(max_forward_speed)
+    if not vmax > 0:
+        raise ValueError(f"max_forward_speed must be positive, got {max_forward_speed}")
     pendulum_s = math.sqrt(leg / GRAVITY)  # time scale of a leg as an inverted pendulum (kxr 0.14 s, atlas 0.29 s)
     swing = {"min_s": 1.0 * pendulum_s, "max_s": 2.5 * pendulum_s}
-    design = SPOTTER_DESIGN.get(robot.name, {})
     return TaskConfig(
         name="walk",
         command_names=("vx", "vy", "wz"),
@@ -54,8 +54,8 @@ def walk_task(robot: Robot) -> TaskConfig:
             "single_stance": RewardTerm("single_stance", 2.0, {"max_s": 1.3 * pendulum_s, "until_s": swing["max_s"]}),
             "assistance": RewardTerm("assistance", 0.0),  # k_T: set by the assist curriculum
             "assist_allowance": RewardTerm("assist_allowance", 0.0),  # k_T x allowance: set by the curriculum
-            # so that falling is never the cheapest policy; kxr: a cost of living instead (SPOTTER_DESIGN)
-            "alive": RewardTerm("alive", design.get("alive", 0.5)),
+            # so that falling is never the cheapest policy (kxr's preset: a cost of living instead)
+            "alive": RewardTerm("alive", 0.5),
         },
         # kernel widths from the robot's speed scale, the same for vx and vy: a narrow lateral kernel turns the
         # small robot's step-to-step sway into a tracking loss that no gait can avoid (measured: run round1)
@@ -69,40 +69,17 @@ def walk_task(robot: Robot) -> TaskConfig:
         # the servos' set point low-passed with 0.3 sqrt(L/g) (kxr 0.04 s, a 4 Hz corner): tapping at the control
         # rate and exploration noise do not reach the joints
         target_filter_s=0.3 * pendulum_s,
-        assist=dict(design.get("assist", {})),
-        curriculum=dict(design.get("curriculum", {})),
     )
 
 
-# the walk's spotter where it was measured to beat plain PPO (kxr, round 26 of results/README.md, three seeds):
-# - a cost of living, alive -2 (the seed's regime: standing still pays about nothing, so plain PPO "is discouraged
-#   by the early termination"; with +0.5 plain PPO walked first, round 7);
-# - the learned force corrects a PD hold (zero outputs hold the robot, letting go is what it learns), whose tilt
-#   push rights the sideways lean only (a pitch push let every held gait lunge forward on it) and which leads the
-#   robot at the commanded velocity (m x 8/s x the velocity error);
-# - every robot held until Stage 3 (no unassisted share): 30 iterations of Stage 1, the cap ramped 1 -> 0 over 400,
-#   Stage 3 at the latest 400 iterations into Stage 2.
-# The other robots keep the settings they were measured with (jaxon, round 24): the learned force alone, an alive
-# bonus, the curriculum's defaults. `spotter train --reward alive=-2 --assist-prior pd ...` gives them this one.
-WALK_ASSIST = {"prior": "pd", "pd_tilt_roll_only": True, "pd_lead_gain": 8.0}
-WALK_CURRICULUM = {
-    "stage1_max_iterations": 30,
-    "level_floor": 0.0,
-    "ramp_iterations": 400,
-    "stage2_max_iterations": 400,
-    "handover_max": 0.0,
-}
-SPOTTER_DESIGN = {"kxr": {"alive": -2.0, "assist": WALK_ASSIST, "curriculum": WALK_CURRICULUM}}
-
-
-GAIT_PERIOD_S = {"kxr": 0.5}  # a full left-right cycle; larger robots step slower (pendulum time scale)
-
-
-def walk_clock_task(robot: Robot) -> TaskConfig:
+def walk_clock_task(
+    robot: Robot, max_forward_speed: float | None = None, gait_period_s: float | None = None
+) -> TaskConfig:
     """`walk` plus a gait clock in the observation and a contact-schedule reward: NOT reference-free (a periodic
-    prior), a labelled comparison variant (METHOD.md section 8), never a default."""
-    task = walk_task(robot)
-    period = GAIT_PERIOD_S.get(robot.name, 3.5 * math.sqrt(leg_length(robot) / GRAVITY))
+    prior), a labelled comparison variant (METHOD.md section 8), never a default. `gait_period_s`: a full
+    left-right cycle, by default 3.5 sqrt(L/g) (larger robots step slower)."""
+    task = walk_task(robot, max_forward_speed)
+    period = 3.5 * math.sqrt(leg_length(robot) / GRAVITY) if gait_period_s is None else float(gait_period_s)
     task.name = "walk_clock"
     task.gait_period_s = period
     task.rewards["gait_schedule"] = RewardTerm("gait_schedule", 1.0, {"period_s": period})

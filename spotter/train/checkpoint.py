@@ -14,7 +14,7 @@ class LoadedPolicy:
     env: object  # a 1-environment SpotterEnv built as in training (for layouts and scales)
     robot: object
     task: object
-    config: object  # TrainConfig
+    config: object  # RunConfig
     infos: dict
     path: Path
 
@@ -25,7 +25,7 @@ class LoadedPolicy:
         """The command of the run's periodic evaluations (recorded in the checkpoint), else the skill's default."""
         from spotter.train.trainer import default_eval_command
 
-        return tuple(self.infos.get("eval_command") or default_eval_command(self.config.skill, self.robot))
+        return tuple(self.infos.get("eval_command") or default_eval_command(self.task))
 
 
 def checkpoint_path(path_text: str) -> Path:
@@ -54,20 +54,33 @@ def best_checkpoint(run: Path) -> tuple[Path, dict | None]:
     return best if best is not None else (checkpoint_path(str(run)), None)
 
 
+def checkpoint_config(infos: dict):
+    """The run's tree from a checkpoint's infos: recorded whole (`run_config`), or a run from before the tree."""
+    from spotter.config.legacy import from_legacy
+    from spotter.config.run import RunConfig
+
+    if "run_config" in infos:
+        return RunConfig.from_record(infos["run_config"])
+    return from_legacy(infos["train_config"])
+
+
 def load_policy(path_text: str) -> LoadedPolicy:
+    """The policy of a checkpoint (its actor: the critic is for training; some older runs' critics saw other
+    inputs), with its robot, task and config."""
     import torch
 
-    from spotter.train.trainer import TrainConfig, build_env, make_runner
+    from spotter.train.trainer import build_env, make_runner
 
     ckpt = checkpoint_path(path_text)
     try:
         data = torch.load(ckpt, weights_only=False, map_location="cpu")
-        cfg = TrainConfig.from_dict(data["infos"]["train_config"])
+        infos = data["infos"]
     except Exception as err:
         raise SpotterError(f"cannot read checkpoint {ckpt}: {str(err).splitlines()[0]}") from None
+    cfg = checkpoint_config(infos)
     robot = cfg.load_robot()
     env = build_env(replace(cfg, env=replace(cfg.env, num_envs=1)), robot)
     runner = make_runner(env, cfg)
-    runner.alg.load(data, None, True)
+    runner.alg.load(data, {"actor": True}, True)
     model = runner.get_inference_policy()
     return LoadedPolicy(model, env, robot, env.task, cfg, data["infos"], ckpt)

@@ -5,175 +5,55 @@ curriculum needs between iterations: statistics for the stage logic, a periodic 
 the skill's success criteria, budgets by iterations, env steps or wall time, atomic checkpoints that carry
 the curriculum state, TensorBoard scalars and a progress line.
 
-Run folder:  config.json  metrics.jsonl (one line per iteration)  evals.jsonl  checkpoints/{latest,model_N}.pt
+Run folder:  config.toml (the resolved tree)  metrics.jsonl (one line per iteration)  evals.jsonl  checkpoints/{latest,model_N}.pt
              tb/ (TensorBoard)  plots/ (spotter plot)
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import signal
 import time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from spotter.assist import AssistConfig
-from spotter.assist.curriculum import Curriculum, CurriculumConfig, IterationStats
+from spotter.assist.curriculum import Curriculum, IterationStats
+from spotter.config.run import CONFIG_FILE, RunConfig
 from spotter.errors import SpotterError
 from spotter.evaluate import evaluate, summary_line
 from spotter.files import atomic_write_text
 from spotter.gait import MAX_FALL_RATE
 from spotter.robots import Robot
-from spotter.robots.source import RobotSource
-from spotter.robustness import RobustnessConfig
-from spotter.sim.env import EnvConfig, SpotterEnv
-from spotter.skills import make_task
-
-
-@dataclass
-class PPOConfig:
-    learning_rate: float = 1e-3
-    num_learning_epochs: int = 4
-    num_mini_batches: int = 4
-    clip_param: float = 0.2
-    gamma: float = 0.99
-    lam: float = 0.95
-    entropy_coef: float = 0.004
-    desired_kl: float = 0.01
-    max_grad_norm: float = 1.0
-    actor_hidden: tuple[int, ...] = (128, 128)
-    critic_hidden: tuple[int, ...] = (128, 128)
-    init_std: float | None = None  # exploration noise of the joint actions at the start (None: the skill's)
-    assist_init_std: float = 0.1  # exploration noise of the 6 assist outputs: no random shoves at the start
-    # each assist point's initial mean upward force over m g (None: the skill's, TaskConfig.assist_init_support)
-    assist_init_support: float | None = None
-    num_steps_per_env: int = 24
-
-
-@dataclass
-class TrainConfig:
-    robot: str = "kxr"  # a built-in name or the robot file's absolute path
-    skill: str = "walk"
-    # the robot file's config and both files' SHA-256 (`RobotSource`): eval, export, play and --resume check them
-    robot_config: str | None = None
-    robot_sha256: str | None = None
-    robot_config_sha256: str | None = None
-    lock_joints: list[str] = field(default_factory=list)
-    seed: int = 0
-    env: EnvConfig = field(default_factory=lambda: EnvConfig(num_envs=128))
-    assist: AssistConfig = field(default_factory=AssistConfig)
-    curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
-    ppo: PPOConfig = field(default_factory=PPOConfig)
-    max_iterations: int | None = None
-    max_env_steps: int | None = None
-    max_wall_s: float | None = None
-    # the reward weights (spotter train records every term; older runs recorded only the changed ones)
-    reward_weights: dict[str, float] = field(default_factory=dict)
-    eval_every: int = 50  # iterations between unassisted evaluations (0: never)
-    eval_episodes: int = 16
-    eval_duration_s: float | None = None  # None: the skill's (20 s of walking, a jump's episode)
-    eval_command: tuple[float, ...] | None = None  # None: the skill's default evaluation command
-    checkpoint_every: int = 50
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    def robot_source(self) -> RobotSource:
-        return RobotSource(self.robot, self.robot_config, self.robot_sha256, self.robot_config_sha256)
-
-    def load_robot(self) -> Robot:
-        """The run's robot (its file checked against the recorded hash), with the run's welded joints."""
-        return self.robot_source().load(lock=self.lock_joints)
-
-    @staticmethod
-    def from_dict(d: dict) -> "TrainConfig":
-        d = dict(d)
-        env = dict(d["env"])
-        env["robustness"] = RobustnessConfig.from_dict(env.get("robustness"))
-        env.setdefault("observe_heading", False)  # runs from before the heading observation did not see it
-        env.setdefault("target_filter_s", 0.0)  # nor the joint-target filter
-        d["env"] = EnvConfig(**env)
-        d["assist"] = AssistConfig(**d["assist"])
-        d["curriculum"] = CurriculumConfig(**d["curriculum"])
-        ppo = dict(d["ppo"])
-        ppo["actor_hidden"], ppo["critic_hidden"] = tuple(ppo["actor_hidden"]), tuple(ppo["critic_hidden"])
-        d["ppo"] = PPOConfig(**ppo)
-        if d.get("eval_command") is not None:
-            d["eval_command"] = tuple(d["eval_command"])
-        return TrainConfig(**d)
+from spotter.sim.env import SpotterEnv
+from spotter.skills.base import TaskConfig
+from spotter.train.ppo import make_runner as make_ppo_runner
 
 
 SEED_EVAL_SPEED = 0.2  # [m/s] the seed's walk evaluation command
 EVAL_SHARE_OF_MAX = 0.75  # a robot too small for it walks at this share of its top commanded speed
 
 
-def default_eval_command(skill: str, robot: Robot) -> tuple[float, ...]:
+def default_eval_command(task: TaskConfig) -> tuple[float, ...]:
     """walk: the seed's 0.2 m/s forward, or 3/4 of the robot's top commanded speed if that is less (kxr: 0.15 m/s);
     jumps: the middle of the range."""
-    task = make_task(skill, robot)
-    if skill in ("walk", "walk_clock"):
+    if task.name.startswith("walk"):
         return (round(min(SEED_EVAL_SPEED, EVAL_SHARE_OF_MAX * task.command_high[0]), 3), 0.0, 0.0)
     return tuple(0.5 * (lo + hi) for lo, hi in zip(task.command_low, task.command_high))
 
 
-def rsl_config(cfg: TrainConfig) -> dict:
-    p = cfg.ppo
-    return {
-        "num_steps_per_env": p.num_steps_per_env,
-        "save_interval": 10**9,  # checkpoints are written by the trainer, atomically
-        "obs_groups": {"actor": ["policy"], "critic": ["critic"]},
-        "algorithm": {
-            "class_name": "PPO",
-            "learning_rate": p.learning_rate,
-            "num_learning_epochs": p.num_learning_epochs,
-            "num_mini_batches": p.num_mini_batches,
-            "clip_param": p.clip_param,
-            "gamma": p.gamma,
-            "lam": p.lam,
-            "entropy_coef": p.entropy_coef,
-            "desired_kl": p.desired_kl,
-            "max_grad_norm": p.max_grad_norm,
-            "schedule": "adaptive",
-        },
-        "actor": {
-            "class_name": "MLPModel",
-            "hidden_dims": list(p.actor_hidden),
-            "activation": "elu",
-            "obs_normalization": True,
-            "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": p.init_std},
-        },
-        "critic": {
-            "class_name": "MLPModel",
-            "hidden_dims": list(p.critic_hidden),
-            "activation": "elu",
-            "obs_normalization": True,
-        },
-    }
+def make_runner(env: SpotterEnv, cfg: RunConfig):
+    """rsl-rl's OnPolicyRunner for the run's PPO settings."""
+    return make_ppo_runner(env, cfg.ppo)
 
 
-def make_runner(env: SpotterEnv, cfg: TrainConfig):
-    """rsl-rl's OnPolicyRunner (PPO, models, storage), without its model printout on stdout."""
-    import contextlib
-    import io
-
-    from rsl_rl.runners import OnPolicyRunner
-
-    if cfg.ppo.init_std is None:  # the skill's exploration noise, resolved here so config.json records it
-        cfg.ppo = replace(cfg.ppo, init_std=env.task.action_noise_std)
-    if cfg.ppo.assist_init_support is None:
-        cfg.ppo = replace(cfg.ppo, assist_init_support=env.task.assist_init_support)
-    with contextlib.redirect_stdout(io.StringIO()):
-        return OnPolicyRunner(env, rsl_config(cfg), log_dir=None, device="cpu")
-
-
-def build_env(cfg: TrainConfig, robot: Robot | None = None) -> SpotterEnv:
+def build_env(cfg: RunConfig, robot: Robot | None = None) -> SpotterEnv:
     robot = robot or cfg.load_robot()
-    assist = AssistConfig(**{**asdict(cfg.assist), "mode": cfg.curriculum.mode})
-    task = make_task(cfg.skill, robot).with_weights(cfg.reward_weights)
-    return SpotterEnv(robot, task, replace(cfg.env, seed=cfg.seed), assist=assist)
+    return SpotterEnv(robot, cfg.skill, replace(cfg.env, seed=cfg.seed), assist=cfg.assist)
 
 
 class StatsCollector:
@@ -286,7 +166,7 @@ def _fmt_time(seconds: float) -> str:
 
 
 class Trainer:
-    def __init__(self, cfg: TrainConfig, run_dir: Path, resume: bool = False, quiet: bool = False):
+    def __init__(self, cfg: RunConfig, run_dir: Path, resume: bool = False, quiet: bool = False):
         from torch.utils.tensorboard import SummaryWriter
 
         self.cfg, self.run_dir, self.quiet = cfg, Path(run_dir), quiet
@@ -296,8 +176,8 @@ class Trainer:
         np.random.seed(cfg.seed)
         self.robot = cfg.load_robot()
         self.env = build_env(cfg, self.robot)
-        self.curriculum = Curriculum(cfg.curriculum)
-        self.eval_command = cfg.eval_command or default_eval_command(cfg.skill, self.robot)
+        self.curriculum = Curriculum(cfg.curriculum, cfg.assist.mode)
+        self.eval_command = cfg.eval.command or default_eval_command(cfg.skill)
         self.ckpt_dir = self.run_dir / "checkpoints"
         self.ckpt_dir.mkdir(parents=True, exist_ok=True)
         self.runner = make_runner(self.env, cfg)
@@ -311,7 +191,7 @@ class Trainer:
         if resume:
             self._load(self.ckpt_dir / "latest.pt")
         else:
-            (self.run_dir / "config.json").write_text(json.dumps(cfg.to_dict(), indent=2))
+            atomic_write_text(self.run_dir / CONFIG_FILE, cfg.to_toml())
         self.writer = SummaryWriter(str(self.run_dir / "tb"))
         self._apply_curriculum()
 
@@ -334,7 +214,7 @@ class Trainer:
             "curriculum": self.curriculum.state_dict(),
             "env_steps": self.env_steps,
             "wall_s": self.wall_s,
-            "train_config": self.cfg.to_dict(),
+            "run_config": self.cfg.to_dict(),
             "first_success": self.first_success,
             "rng": self.env.rng.bit_generator.state,
             "smoothed_stats": dict(self.smoother.values),
@@ -366,26 +246,24 @@ class Trainer:
     # ----- the loop -----
     def _apply_curriculum(self) -> None:
         s = self.curriculum.s
-        self.env.apply_curriculum(
-            s.level, s.unassisted_share, s.penalty, self.curriculum.cfg.penalty_allowance, hold_share=s.hold_share
-        )
+        self.env.apply_curriculum(s.level, s.unassisted_share, s.penalty, self.curriculum.cfg.penalty_allowance)
 
     def _budget_done(self) -> bool:
-        c = self.cfg
+        b = self.cfg.budget
         return (
-            (c.max_iterations is not None and self.iteration >= c.max_iterations)
-            or (c.max_env_steps is not None and self.env_steps >= c.max_env_steps)
-            or (c.max_wall_s is not None and self.wall_s >= c.max_wall_s)
+            (b.iterations is not None and self.iteration >= b.iterations)
+            or (b.env_steps is not None and self.env_steps >= b.env_steps)
+            or (b.minutes is not None and self.wall_s >= b.minutes * 60.0)
         )
 
     def _progress_fraction(self) -> float:
-        c, fractions = self.cfg, []
-        if c.max_iterations:
-            fractions.append(self.iteration / c.max_iterations)
-        if c.max_env_steps:
-            fractions.append(self.env_steps / c.max_env_steps)
-        if c.max_wall_s:
-            fractions.append(self.wall_s / c.max_wall_s)
+        b, fractions = self.cfg.budget, []
+        if b.iterations:
+            fractions.append(self.iteration / b.iterations)
+        if b.env_steps:
+            fractions.append(self.env_steps / b.env_steps)
+        if b.minutes:
+            fractions.append(self.wall_s / (b.minutes * 60.0))
         return max(fractions) if fractions else 0.0
 
     def train(self) -> dict:
@@ -421,7 +299,7 @@ class Trainer:
                 events = self.curriculum.update(it_stats)
                 self._apply_curriculum()
                 row = self._log_iteration(it_stats, logs, losses, rewards_sum, steps_per_iter, collect_s, iter_s)
-                if cfg.eval_every and self.iteration % cfg.eval_every == 0:
+                if cfg.eval.every and self.iteration % cfg.eval.every == 0:
                     row["eval"] = self.periodic_eval()
                 metrics_file.write(json.dumps(row) + "\n")
                 metrics_file.flush()
@@ -436,7 +314,7 @@ class Trainer:
             metrics_file.close()
         self.save(tag=str(self.iteration))
         # a stopped run exits promptly: no final evaluation (`spotter eval` gives one, `--resume` continues)
-        final = self.periodic_eval() if cfg.eval_every and not self.stop_requested else None
+        final = self.periodic_eval() if cfg.eval.every and not self.stop_requested else None
         self.save()
         self.writer.close()
         return {
@@ -466,8 +344,8 @@ class Trainer:
             self.robot,
             self.env.task,
             self.eval_command,
-            episodes=self.cfg.eval_episodes,
-            duration_s=self.cfg.eval_duration_s,
+            episodes=self.cfg.eval.episodes,
+            duration_s=self.cfg.eval.duration_s,
             seed=10_000 + self.iteration,
         )
         self.runner.alg.train_mode()
@@ -509,7 +387,6 @@ class Trainer:
             "Curriculum/penalty_k_T": cur.penalty,
             "Curriculum/level": cur.level,
             "Curriculum/unassisted_share": cur.unassisted_share,
-            "Curriculum/hold_share": cur.hold_share,
             "Curriculum/assisted_survival": st.assisted_survival,
             "Curriculum/tracking": st.tracking,
             "Perf/steps_per_s": steps_per_iter / iter_s,
@@ -532,9 +409,7 @@ class Trainer:
         ep_text = f"{ep_len:.1f} s" if ep_len is not None else "- (none ended)"
         self._print(
             f"it {self.iteration:5d} | stage {cur.stage} | assist {st.assist[0]:.2f}+{st.assist[1]:.2f} mg "
-            f"(cap {cur.level:.2f}, unassisted {cur.unassisted_share:.0%}, k_T {cur.penalty:.2f}"
-            + (f", held {cur.hold_share:.0%} of episodes" if cur.hold_share < 1.0 and cur.stage < 3 else "")
-            + ") | "
+            f"(cap {cur.level:.2f}, unassisted {cur.unassisted_share:.0%}, k_T {cur.penalty:.2f}" + ") | "
             f"reward {scalars['Train/mean_step_reward']:.4f} | "
             f"ep {ep_text} | {steps_per_iter / iter_s:,.0f} steps/s | "
             f"{self.env_steps / 1e6:.2f} M | "
@@ -557,3 +432,33 @@ def meets_target(result: dict) -> bool:
     return (
         bool(criteria) and all(criteria.values()) and result["fall_rate"] <= MAX_FALL_RATE and result["speed_cmd"] != 0
     )
+
+
+@contextlib.contextmanager
+def stop_on_signals(trainer: "Trainer"):
+    """Ctrl-C or SIGTERM: the trainer finishes its iteration and checkpoints; a second Ctrl-C aborts at once."""
+
+    def stop(signum, frame):
+        trainer.request_stop()
+        print("stopping after this iteration (Ctrl-C again to abort at once)", flush=True)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():  # handlers can only be set from the main thread
+        yield
+        return
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def run_trainer(trainer: Trainer) -> dict:
+    """Train to the budget (Ctrl-C or SIGTERM: stop after the iteration, checkpointed) and write summary.json."""
+    with stop_on_signals(trainer):
+        summary = trainer.train()
+    atomic_write_text(trainer.run_dir / "summary.json", json.dumps(summary, indent=2, default=str))
+    return summary

@@ -6,7 +6,6 @@ import argparse
 import csv
 import io
 import json
-import time
 from pathlib import Path
 
 from spotter.errors import SpotterError
@@ -45,6 +44,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     if out.exists() and not out.is_dir():
         raise SpotterError(f"{out} exists and is not a folder")
     nominal = identity_params(robot)
+    from spotter.calibrate.search import calibrate
+
     result = calibrate(problem, params, nominal, args.method, args.budget, args.seed, args.workers, not args.json)
     write_outputs(out, problem, params, nominal, result, args)
     if args.json:
@@ -64,27 +65,6 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     )
     print(f"wrote {out}/params.json (spotter train --params), evaluations.csv, summary.json, loss.png, joints.png")
     return 0
-
-
-def calibrate(problem, params, nominal, method, budget, seed, workers, progress) -> dict:
-    from spotter.calibrate.search import Evaluator, default_workers, run_search, sensitivity
-
-    start = time.perf_counter()
-    with Evaluator(problem, workers or default_workers(), budget, progress) as evaluator:
-        run_search(method, params, nominal, evaluator, budget, seed)
-        searched = len(evaluator.history.losses)
-        best, best_loss = evaluator.history.best()
-        wall = time.perf_counter() - start
-        probes = sensitivity(params, best, best_loss, evaluator)
-    return {
-        "best_params": best,
-        "best_loss": best_loss,
-        "nominal_loss": evaluator.history.losses[0],
-        "evaluations": searched,
-        "wall_s": wall,
-        "sensitivity": probes,
-        "history": evaluator.history,
-    }
 
 
 def write_outputs(out: Path, problem, params, nominal, result, args) -> None:
@@ -133,7 +113,7 @@ def register(sub) -> None:
     from spotter.calibrate.parameters import DEFAULT_PARAMS, PARAMETERS
     from spotter.calibrate.rollout import MODES
     from spotter.calibrate.search import METHODS
-    from spotter.commands_train import _positive
+    from spotter.cli.args import positive as _positive
     from spotter.robot_args import add_robot_args
 
     p = sub.add_parser(

@@ -1,4 +1,4 @@
-"""The `spotter` command. Every subcommand has --help; a user error prints one line and exits with code 2."""
+"""`spotter robots`: list, inspect, check, render or export the robots."""
 
 from __future__ import annotations
 
@@ -12,7 +12,6 @@ from spotter.robot_args import add_robot_args
 from spotter.robot_args import load_from_args as _load
 
 
-# ----- robots -----
 def cmd_robots_list(args: argparse.Namespace) -> int:
     from spotter.robots import BUILTIN, load_builtin
 
@@ -128,44 +127,7 @@ def print_check(report: dict) -> None:
         print(f"wrote {report['wrote_config']}: edit it, then --robot-config {report['wrote_config']}")
 
 
-# ----- bench -----
-def cmd_bench(args: argparse.Namespace) -> int:
-    from spotter.bench import bench_robot, format_table, machine_summary
-    from spotter.robots import BUILTIN, load_robot
-    from spotter.robots.check import require_standing
-
-    robots = [r for r in args.robots.split(",") if r]
-    if args.num_envs < 1:
-        raise SpotterError(f"--num-envs must be at least 1, got {args.num_envs}")
-    files = [r for r in robots if r not in BUILTIN]
-    if args.robot_config and len(files) != 1:
-        raise SpotterError(f"--robot-config needs exactly one robot file in --robots, got {len(files)}")
-    overrides = {}
-    if args.robust:
-        from spotter.robustness import RobustnessConfig
-
-        overrides["robustness"] = RobustnessConfig.seed_defaults()
-    loaded = []
-    for name in robots:  # every robot built and its stand test passed before any is timed
-        robot = load_robot(name, lock=args.lock_joint, config_path=args.robot_config if name in files else None)
-        require_standing(robot, name)
-        loaded.append(robot)
-    results = [bench_robot(r, args.num_envs, args.seconds, args.threads, env_cfg_overrides=overrides) for r in loaded]
-    if args.json:
-        print(json.dumps([r.as_dict() for r in results], indent=2))
-    else:
-        print(machine_summary())
-        print(format_table(results))
-    return 0
-
-
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="spotter",
-        description="Reference-free bipedal motor skills with learned assistive force curricula (MuJoCo + rsl-rl).",
-    )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-
+def register(sub: argparse._SubParsersAction) -> None:
     robots = sub.add_parser("robots", help="list, inspect, render or export the robots")
     rsub = robots.add_subparsers(dest="robots_command", required=True, metavar="ACTION")
     p = rsub.add_parser("list", help="the built-in robots with mass, height and DoF")
@@ -195,57 +157,3 @@ def build_parser() -> argparse.ArgumentParser:
         "--json", action="store_true", help="one object: inferred, missing, stands, mass_kg, dof, notes (and more)"
     )
     p.set_defaults(func=cmd_robots_check)
-
-    p = sub.add_parser("bench", help="physics ceiling vs full environment throughput, per robot")
-    p.add_argument(
-        "--robots",
-        "--robot",
-        dest="robots",
-        default="kxr,jaxon,atlas",
-        metavar="NAMES_OR_FILES",
-        help="comma-separated built-in robots or MJCF/URDF files",
-    )
-    p.add_argument("--robot-config", metavar="JSON", help="names, gains and home angles for the robot file")
-    p.add_argument("--lock-joint", action="append", default=[], metavar="NAME", help="weld a joint (repeatable)")
-    p.add_argument("--num-envs", type=int, default=64)
-    p.add_argument("--seconds", type=float, default=3.0, help="wall time per measurement")
-    p.add_argument("--threads", type=int, default=0, help="simulation threads (0: every core this process may use)")
-    p.add_argument(
-        "--robust", action="store_true", help="with every robustness feature on (noise, pushes, domain randomisation)"
-    )
-    p.add_argument("--json", action="store_true", help="print one JSON object per robot")
-    p.set_defaults(func=cmd_bench)
-
-    from spotter import commands_train
-
-    commands_train.register(sub)
-    from spotter import commands_baseline
-
-    commands_baseline.register(sub)
-    from spotter import commands_calibrate
-
-    commands_calibrate.register(sub)
-    from spotter import commands_experiment
-
-    commands_experiment.register(sub)
-    return parser
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return int(args.func(args) or 0)
-    except SpotterError as err:
-        print(f"spotter: error: {err}", file=sys.stderr)
-        return 2
-    except BrokenPipeError:  # output piped into head and the like
-        sys.stderr.close()
-        return 0
-    except KeyboardInterrupt:
-        print("spotter: interrupted", file=sys.stderr)
-        return 130
-
-
-if __name__ == "__main__":
-    sys.exit(main())

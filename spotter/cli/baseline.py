@@ -138,7 +138,7 @@ def cmd_baseline_bench(args: argparse.Namespace) -> int:
 
 
 def register(sub) -> None:
-    from spotter.commands_train import _positive
+    from spotter.cli.args import positive as _positive
     from spotter.robot_args import add_robot_args
 
     base = sub.add_parser("baseline", help="the model-based baseline: capture-point walking with footstep changes")

@@ -1,0 +1,168 @@
+"""`spotter train` and `spotter presets`: a run's configuration from a preset, files and --set, then the trainer."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from spotter.cli.args import add_params_arg, positive
+from spotter.errors import SpotterError
+
+EPILOG = """examples:
+  spotter train walk/kxr                       kxr's measured walk preset (30 minutes)
+  spotter train walk --robot my.xml --robot-config my.json
+  spotter train walk/kxr -c mine.toml --set ppo.learning_rate=3e-4 --set skill.rewards.alive.weight=-2
+  spotter train walk/kxr-plain --iterations 2000   the plain-PPO ablation
+  spotter train --resume runs/kxr-walk-learned-20261218-120000
+settings: spotter train walk/kxr --print-config shows every key; spotter presets lists the presets"""
+
+
+def budget_from_args(args: argparse.Namespace) -> dict:
+    budget = {"iterations": args.iterations, "env_steps": args.steps, "minutes": args.minutes}
+    return {k: (int(v) if k == "env_steps" else v) for k, v in budget.items() if v is not None}
+
+
+def run_config_from_args(args: argparse.Namespace):
+    """The resolved tree of `spotter train PRESET ...`, every value checked."""
+    from spotter.config.run import BudgetConfig, resolve_run
+    from spotter.robots.check import require_standing
+
+    sets = list(args.set)
+    if args.seed is not None:
+        sets.append(f"seed={args.seed}")
+    if args.num_envs is not None:
+        sets.append(f"env.num_envs={args.num_envs}")
+    if args.threads is not None:
+        sets.append(f"env.nthread={args.threads}")
+    cfg = resolve_run(
+        args.preset,
+        robot=args.robot,
+        robot_config=args.robot_config,
+        lock_joints=tuple(args.lock_joint),
+        files=tuple(args.config),
+        sets=tuple(sets),
+    )
+    budget = budget_from_args(args)
+    if budget:  # the command's budget replaces the files' whole budget
+        cfg.budget = BudgetConfig(**budget)
+    if args.robust or args.params:
+        from spotter.cli.args import robustness_from_args
+
+        cfg.env = replace(cfg.env, robustness=robustness_from_args(args))
+    # a robot that cannot stand in its home pose would train on episodes that end at once: stop with the reason
+    require_standing(cfg.load_robot(), cfg.robot.name)
+    return cfg
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    from spotter.config.run import CONFIG_FILE, load_run_config
+    from spotter.train.trainer import Trainer, run_trainer
+
+    if args.resume:
+        run_dir = Path(args.resume)
+        given = [f for f in ("preset", "robot", "robot_config") if getattr(args, f) not in (None, "walk")]
+        if args.config or args.set or args.lock_joint or given:
+            raise SpotterError("--resume continues a run as it was configured; only a new budget may be given")
+        cfg = load_run_config(run_dir)
+        from spotter.config.legacy import require_resumable
+
+        require_resumable(cfg)
+        budget = budget_from_args(args)
+        if budget:  # a resumed run may get a new budget
+            from spotter.config.run import BudgetConfig
+            from spotter.files import atomic_write_text
+
+            cfg.budget = BudgetConfig(**budget)
+            if (run_dir / CONFIG_FILE).is_file():
+                atomic_write_text(run_dir / CONFIG_FILE, cfg.to_toml())
+        trainer = Trainer(cfg, run_dir, resume=True)
+        print(f"resuming {run_dir} at iteration {trainer.iteration}, stage {trainer.curriculum.stage}")
+    else:
+        cfg = run_config_from_args(args)
+        if args.print_config:
+            print(cfg.to_toml(), end="")
+            return 0
+        stem = cfg.robot.source().stem  # a robot file's stem, not its path: the folder goes under --runs
+        name = args.name or f"{stem}-{cfg.skill.name}-{cfg.assist.mode}-{time.strftime('%Y%m%d-%H%M%S')}"
+        run_dir = Path(args.runs) / name
+        if run_dir.exists() and any(run_dir.iterdir()):
+            raise SpotterError(f"run folder {run_dir} exists; use --resume {run_dir} or another --name")
+        print(f"run folder: {run_dir} (preset {cfg.preset}; every setting in {run_dir / CONFIG_FILE})")
+        trainer = Trainer(cfg, run_dir)
+    summary = run_trainer(trainer)
+    print(finished_lines(summary, run_dir))
+    return 130 if summary["stopped_early"] else 0
+
+
+def finished_lines(summary: dict, run_dir: Path) -> str:
+    """Two lines on what the run did, then the commands a user runs next."""
+    from spotter.evaluate import summary_line
+
+    first = summary.get("first_success")
+    met = (
+        f"target first met at iteration {first['iteration']} ({first['env_steps'] / 1e6:.2f} M samples)"
+        if first
+        else "target not met by a periodic evaluation"
+    )
+    status = "stopped" if summary["stopped_early"] else "finished"
+    lines = [
+        f"{status}: {summary['iterations']} iterations, {summary['env_steps'] / 1e6:.2f} M samples in "
+        f"{summary['wall_s'] / 60:.1f} min, stage {summary['stage']}; {met}",
+        "last evaluation: " + (summary_line(summary["final_eval"]) if summary.get("final_eval") else "none"),
+    ]
+    if summary["stopped_early"]:
+        lines.append(f"continue with: spotter train --resume {run_dir}")
+    else:
+        lines.append(f"next: spotter eval {run_dir} --best   |   spotter play {run_dir} --video walk.mp4")
+    return "\n".join(lines)
+
+
+def cmd_presets(args: argparse.Namespace) -> int:
+    from spotter.config import presets
+
+    names = presets.of_skill(args.skill) if args.skill else presets.available()
+    if args.skill and not names:
+        raise SpotterError(f"no presets of {args.skill!r}; skills: {', '.join(presets.skills())}")
+    for name in names:
+        print(f"{name:<28} {presets.describe(name)}")
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    from spotter.robot_args import ROBOT_HELP
+
+    p = sub.add_parser(
+        "train",
+        help="train a skill with PPO (rsl-rl) and the assistive force curriculum",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "preset", nargs="?", default="walk", help="SKILL or SKILL/NAME (spotter presets; default walk: the robot's own)"
+    )
+    p.add_argument("-c", "--config", action="append", default=[], metavar="TOML", help="settings file over the preset")
+    p.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="one setting, e.g. ppo.entropy_coef=0"
+    )
+    p.add_argument("--robot", metavar="NAME_OR_FILE", help=ROBOT_HELP + " (default: the preset's, else kxr)")
+    p.add_argument("--robot-config", metavar="JSON", help="names, gains and home angles for a robot file")
+    p.add_argument("--lock-joint", action="append", default=[], metavar="NAME", help="weld a joint at home")
+    p.add_argument("--minutes", type=positive(float), help="budget: wall time (default 30 when none is given)")
+    p.add_argument("--iterations", type=positive(int), help="budget: PPO iterations")
+    p.add_argument("--steps", type=positive(float), help="budget: environment steps (e.g. 2e7)")
+    p.add_argument("--seed", type=int)
+    p.add_argument("--num-envs", type=positive(int), help="parallel environments (default 128)")
+    p.add_argument("--threads", type=positive(int, allow_zero=True), help="simulation threads (0: every core)")
+    p.add_argument("--robust", action="store_true", help="train with noise, pushes and domain randomisation")
+    add_params_arg(p)
+    p.add_argument("--runs", default="runs", help="parent folder of run folders (default runs/)")
+    p.add_argument("--name", help="run folder name (default ROBOT-SKILL-ASSIST-TIMESTAMP)")
+    p.add_argument("--resume", metavar="RUN", help="continue a run folder from its latest checkpoint and stage")
+    p.add_argument("--print-config", action="store_true", help="print the resolved configuration and exit")
+    p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser("presets", help="list the presets of `spotter train` (SKILL or SKILL/NAME)")
+    p.add_argument("skill", nargs="?", help="only this skill's presets")
+    p.set_defaults(func=cmd_presets)

@@ -1,0 +1,75 @@
+"""PPO's settings and rsl-rl-lib's runner built from them."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+from dataclasses import dataclass
+
+from spotter.config.tree import checked
+
+
+@dataclass
+class PPOConfig:
+    learning_rate: float = checked(1e-3, gt=0)
+    num_learning_epochs: int = checked(4, gt=0)
+    num_mini_batches: int = checked(4, gt=0)
+    clip_param: float = checked(0.2, gt=0)
+    gamma: float = checked(0.99, gt=0, le=1)
+    lam: float = checked(0.95, ge=0, le=1)
+    entropy_coef: float = checked(0.004, ge=0)
+    desired_kl: float = checked(0.01, gt=0)
+    max_grad_norm: float = checked(1.0, gt=0)
+    actor_hidden: tuple[int, ...] = checked((128, 128), gt=0)
+    critic_hidden: tuple[int, ...] = checked((128, 128), gt=0)
+    # exploration noise of the joint actions at the start (std in action units; the target moves by the skill's
+    # action_scale x that in rad). The jumps start lower (their presets): at 0.3 the unassisted Stage-2
+    # environments fell on nearly every landing and the policy gave jumping up
+    init_std: float = checked(0.3, gt=0)
+    assist_init_std: float = checked(0.1, gt=0)  # exploration noise of the 6 assist outputs: no random shoves
+    # each assist point's initial upward force over m g: the spotter starts by holding (the policy then learns
+    # where it can let go; 0 starts it idle, which lets early episodes end in falls as without help)
+    assist_init_support: float = checked(0.25, ge=0)
+    num_steps_per_env: int = checked(24, gt=0)
+
+
+def rsl_config(p: PPOConfig) -> dict:
+    return {
+        "num_steps_per_env": p.num_steps_per_env,
+        "save_interval": 10**9,  # checkpoints are written by the trainer, atomically
+        "obs_groups": {"actor": ["policy"], "critic": ["critic"]},
+        "algorithm": {
+            "class_name": "PPO",
+            "learning_rate": p.learning_rate,
+            "num_learning_epochs": p.num_learning_epochs,
+            "num_mini_batches": p.num_mini_batches,
+            "clip_param": p.clip_param,
+            "gamma": p.gamma,
+            "lam": p.lam,
+            "entropy_coef": p.entropy_coef,
+            "desired_kl": p.desired_kl,
+            "max_grad_norm": p.max_grad_norm,
+            "schedule": "adaptive",
+        },
+        "actor": {
+            "class_name": "MLPModel",
+            "hidden_dims": list(p.actor_hidden),
+            "activation": "elu",
+            "obs_normalization": True,
+            "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": p.init_std},
+        },
+        "critic": {
+            "class_name": "MLPModel",
+            "hidden_dims": list(p.critic_hidden),
+            "activation": "elu",
+            "obs_normalization": True,
+        },
+    }
+
+
+def make_runner(env, ppo: PPOConfig):
+    """rsl-rl's OnPolicyRunner (PPO, models, storage), without its model printout on stdout."""
+    from rsl_rl.runners import OnPolicyRunner
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        return OnPolicyRunner(env, rsl_config(ppo), log_dir=None, device="cpu")

@@ -1,0 +1,118 @@
+"""The configuration tree: presets reproduce the settings the code gave before it (fixtures recorded at c8590f0),
+keys and values are checked with one-line errors, and a run's recorded tree round-trips through TOML."""
+
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+import pytest
+
+from spotter.config import presets
+from spotter.config.legacy import DELETED_OFF
+from spotter.config.run import RunConfig, resolve_run
+from spotter.config.tree import ConfigError, parse_set, to_dict
+
+FIXTURES = Path(__file__).parent / "fixtures" / "refactor"
+REMOVED_TASK_FIELDS = ("action_noise_std", "assist_init_support", "assist", "curriculum")
+
+
+def plain(x):
+    return json.loads(json.dumps(x))
+
+
+@pytest.mark.parametrize("key", sorted(json.loads((FIXTURES / "defaults.json").read_text())))
+def test_presets_reproduce_the_defaults_of_c8590f0(key):
+    """`spotter train SKILL --robot R` resolves to what `spotter train --robot R --skill SKILL` trained before."""
+    old = json.loads((FIXTURES / "defaults.json").read_text())[key]
+    skill, robot = key.split("/")
+    cfg = resolve_run(skill, robot=robot)
+    old_task, old_train = old["task"], old["train"]
+    new_task = plain(asdict(cfg.skill))
+    assert new_task.pop("params") == plain(to_dict(cfg.skill.params))
+    assert new_task == {k: v for k, v in old_task.items() if k not in REMOVED_TASK_FIELDS}
+    old_curriculum = dict(old_train["curriculum"])
+    old_assist = old_train["assist"] | {"mode": old_curriculum.pop("mode")}
+    for section, values in (("assist", old_assist), ("curriculum", old_curriculum)):  # the deleted variants were off
+        for name in [k for k in values if f"{section}.{k}" in DELETED_OFF]:
+            assert plain(values.pop(name)) == plain(DELETED_OFF[f"{section}.{name}"])
+    assert plain(asdict(cfg.assist)) == old_assist
+    assert plain(asdict(cfg.curriculum)) == old_curriculum
+    ppo = old_train["ppo"] | {
+        "init_std": old_task["action_noise_std"],
+        "assist_init_support": old_task["assist_init_support"],
+    }
+    assert plain(asdict(cfg.ppo)) == ppo
+    env = dict(old_train["env"])
+    assert (env.pop("observe_heading"), env.pop("target_filter_s")) == (
+        cfg.skill.observe_heading,
+        cfg.skill.target_filter_s,
+    )
+    assert plain(asdict(cfg.env)) == env
+    assert cfg.robot.lock_joints == old_train["lock_joints"] and cfg.robot.name == old_train["robot"]
+    assert cfg.budget.minutes == old_train["max_wall_s"] / 60 and cfg.eval.every == old_train["eval_every"]
+
+
+def test_a_recorded_tree_round_trips_through_toml(tmp_path):
+    import tomllib
+
+    cfg = resolve_run("spin_jump/atlas", sets=("ppo.learning_rate=3e-4", "eval.command=[0.2, 3.0]"))
+    again = RunConfig.from_record(tomllib.loads(cfg.to_toml()))
+    assert again == cfg
+    assert again.ppo.learning_rate == 3e-4 and again.eval.command == (0.2, 3.0)
+
+
+def test_set_values_and_files_lay_over_the_preset(tmp_path):
+    mine = tmp_path / "mine.toml"
+    mine.write_text("[skill.rewards.alive]\nweight = 1.5\n[curriculum]\nthreshold = 0.05\n")
+    cfg = resolve_run("walk/kxr", files=(str(mine),), sets=("skill.rewards.alive.weight=-3", "assist.mode=none"))
+    assert cfg.skill.rewards["alive"].weight == -3.0  # --set after the file
+    assert cfg.curriculum.threshold == 0.05
+    assert cfg.assist.mode == "none" and cfg.assist.prior == "none"  # the preset's prior is the learned spotter's
+    assert cfg.curriculum.ramp_iterations == 400  # the kxr preset's, kept
+
+
+def test_presets_are_data_not_robot_names_in_code():
+    """kxr's walk design is its preset file; the base walk on kxr is the skill's builder alone."""
+    base = resolve_run("walk", robot="kxr", sets=())  # picks walk/kxr: the robot's own file
+    assert base.preset == "walk/kxr" and base.skill.rewards["alive"].weight == -2.0
+    plain_walk = resolve_run("walk/kxr-plain")
+    assert plain_walk.assist.mode == "none" and plain_walk.skill.rewards["alive"].weight == -2.0
+    assert "walk/kxr" in presets.available() and "jump" in presets.skills()
+
+
+@pytest.mark.parametrize(
+    "sets, message",
+    [
+        (("ppo.learning_rat=1",), "ppo.learning_rat: unknown key"),
+        (("ppo.learning_rate=-1",), "ppo.learning_rate: must be > 0"),
+        (("ppo.num_mini_batches=2.5",), "ppo.num_mini_batches: must be a whole number"),
+        (("assist.mode=magic",), "assist.mode: must be one of learned, pd, none"),
+        (("curriculum.threshold=1.5",), "curriculum.threshold: must be < 1"),
+        (("skill.rewards.alive.wieght=1",), "skill.rewards.alive.wieght: unknown key"),
+        (("skill.rewards.new_term.func='no_such'", "skill.rewards.new_term.weight=1"), "unknown reward term"),
+        (("skill.rewards.new_term.func='alive'",), "skill.rewards.new_term.weight: a value is needed"),
+        (("skill.params.speed=1",), "skill.params.speed: unknown key"),
+        (("env.num_envs=0",), "env.num_envs: must be > 0"),
+        (("eval.command=[0.1]",), "eval.command: walk takes 3 values"),
+        (("ppo.assist_init_support=0.5",), "ppo.assist_init_support: must be below assist.beta"),
+        (("seed=nan",), "seed: must be a finite number"),
+    ],
+)
+def test_bad_keys_and_values_are_one_line_errors_naming_the_key(sets, message):
+    with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace("[", r"\[")):
+        resolve_run("walk/kxr", sets=sets)
+
+
+def test_parse_set_reads_toml_values_and_bare_text():
+    assert parse_set("ppo.learning_rate=3e-4") == {"ppo": {"learning_rate": 3e-4}}
+    assert parse_set("assist.mode=none") == {"assist": {"mode": "none"}}
+    assert parse_set("eval.command=[0.1, 0, 0]") == {"eval": {"command": [0.1, 0, 0]}}
+    with pytest.raises(ConfigError, match="KEY=VALUE"):
+        parse_set("ppo.learning_rate")
+
+
+def test_unknown_presets_name_the_alternatives():
+    with pytest.raises(ConfigError, match="unknown preset 'wlak'"):
+        resolve_run("wlak")
+    with pytest.raises(ConfigError, match="presets of walk: walk, walk/atlas"):
+        resolve_run("walk/fast")

@@ -1,0 +1,63 @@
+"""Runs from before the config tree: every checkpoint committed under results/ loads and evaluates to the numbers
+it gave at c8590f0, and the kxr walk design trains its first 40 iterations as it did then (fixtures recorded by
+tests/fixtures/refactor/record_c8590f0.py)."""
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+FIXTURES = Path(__file__).parent / "fixtures" / "refactor"
+ROOT = Path(__file__).parents[1]
+EVALS = json.loads((FIXTURES / "legacy_evals.json").read_text())["evals"]
+
+
+@pytest.mark.parametrize("checkpoint", sorted(EVALS))
+def test_committed_checkpoints_evaluate_to_their_recorded_numbers(checkpoint):
+    from spotter.evaluate import evaluate
+    from spotter.train.checkpoint import load_policy
+
+    if not (ROOT / checkpoint).is_file():
+        pytest.skip(f"{checkpoint} is not in this checkout")
+    policy = load_policy(str(ROOT / checkpoint))
+    recorded = EVALS[checkpoint]
+    if "error" in recorded:  # did not load at c8590f0 (its critic saw other inputs); the actor alone does now
+        assert policy.config.skill.name.startswith("jump")
+        return
+    result = evaluate(policy, policy.robot, policy.task, policy.eval_command(), episodes=2, duration_s=2.0, seed=7)
+    for key, value in recorded.items():
+        got = result[key]
+        assert got == pytest.approx(value, rel=1e-6, abs=1e-9) or (math.isnan(value) and math.isnan(got)), key
+
+
+def test_the_kxr_walk_trains_its_first_40_iterations_as_before(tmp_path):
+    from spotter.cli import main
+
+    assert (
+        main(
+            [
+                "train",
+                "walk/kxr",
+                "--iterations",
+                "40",
+                "--threads",
+                "1",
+                "--num-envs",
+                "16",
+                "--set",
+                "eval.every=0",
+                "--runs",
+                str(tmp_path),
+                "--name",
+                "r",
+            ]
+        )
+        == 0
+    )
+    rows = [json.loads(line) for line in (tmp_path / "r" / "metrics.jsonl").read_text().splitlines()]
+    expected = json.loads((FIXTURES / "progress.json").read_text())["rows"]
+    assert len(rows) == len(expected) == 40
+    for row, old in zip(rows, expected):
+        for key, value in old.items():
+            assert row[key] == pytest.approx(value, rel=1e-6, abs=1e-9), (row["iteration"], key)
