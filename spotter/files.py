@@ -1,4 +1,4 @@
-"""Reading user files with one-line errors."""
+"""Reading user files with one-line errors; writing files (text, figures) atomically."""
 
 from __future__ import annotations
 
@@ -27,3 +27,15 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
     tmp.write_text(text)
     tmp.replace(p)
     return p
+
+
+def save_figure(fig, path: Path) -> Path:
+    """Write a matplotlib figure as a PNG (110 dpi, tight) through a temporary file beside `path`; close it."""
+    import matplotlib.pyplot as plt
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp.png")
+    fig.savefig(tmp, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    tmp.replace(path)
+    return path

@@ -12,6 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from spotter.errors import SpotterError  # noqa: E402
+from spotter.files import atomic_write_text, save_figure  # noqa: E402
 
 
 def read_jsonl(path: Path) -> list[dict]:
@@ -36,15 +37,6 @@ def stage_switches(rows: list[dict]) -> list[tuple[int, int]]:
     return out
 
 
-def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    tmp.replace(path)
-    return path
-
-
 def plot_assist_trend(rows: list[dict], out: Path, threshold: float = 0.10, title: str = "") -> Path:
     it = [r["iteration"] for r in rows]
     fig, ax = plt.subplots(figsize=(8, 4))
@@ -59,7 +51,7 @@ def plot_assist_trend(rows: list[dict], out: Path, threshold: float = 0.10, titl
     ax.set_ylabel("assistive force / robot weight")
     ax.set_title(title or "Assistive force during learning")
     ax.legend(loc="upper right", fontsize=8)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def plot_learning_curves(rows: list[dict], evals: list[dict], out: Path, title: str = "") -> Path:
@@ -95,7 +87,7 @@ def plot_learning_curves(rows: list[dict], evals: list[dict], out: Path, title: 
             a.axvline(next(r["env_steps"] for r in rows if r["iteration"] == x) / 1e6, color="grey", lw=0.8, ls=":")
     fig.suptitle(title)
     fig.tight_layout()
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def plot_run_torques(
@@ -107,7 +99,6 @@ def plot_run_torques(
     """Roll the run's latest policy (or `checkpoint`) out once, unassisted; write plots/torques.png and
     plots/torques.json."""
     from spotter.evaluate import default_duration
-    from spotter.files import atomic_write_text
     from spotter.torques import plot_torques, record_policy_torques, torque_averages
     from spotter.train.checkpoint import load_policy
 

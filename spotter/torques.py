@@ -89,7 +89,7 @@ def plot_torques(logs: dict[str, TorqueLog], out: Path, title: str = "") -> Path
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from spotter.plot import _save
+    from spotter.files import save_figure
 
     groups = [("legs", True), ("upper body", False)]
     groups = [(name, leg) for name, leg in groups if any((log.leg_mask == leg).any() for log in logs.values())]
@@ -115,4 +115,4 @@ def plot_torques(logs: dict[str, TorqueLog], out: Path, title: str = "") -> Path
         axes[-1, col].set_xlabel("time [s]" + (" (grey: in the air)" if log.airborne is not None else ""))
     fig.suptitle(title)
     fig.tight_layout()
-    return _save(fig, out)
+    return save_figure(fig, out)

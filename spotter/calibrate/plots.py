@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from spotter.plot import _save  # noqa: E402
+from spotter.files import save_figure  # noqa: E402
 
 
 def plot_loss(losses: list[float], path: Path, method: str, searched: int) -> Path:
@@ -27,7 +27,7 @@ def plot_loss(losses: list[float], path: Path, method: str, searched: int) -> Pa
     ax.set_title("calibration loss (seed eq. 10)")
     ax.legend()
     ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def main_leg_joints(q: np.ndarray, names: list[str], leg_mask: np.ndarray, count: int = 4) -> list[int]:
@@ -56,4 +56,4 @@ def plot_joints(
     axes[0, 0].legend(fontsize=8, ncol=3, loc="upper right")
     axes[-1, 0].set_xlabel("time [s]")
     fig.suptitle("joint positions: log against simulation before and after calibration")
-    return _save(fig, path)
+    return save_figure(fig, path)

@@ -236,7 +236,7 @@ def plot_paths(typical: dict[str, dict[str, dict]], out: Path, title: str) -> Pa
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from spotter.plot import _save
+    from spotter.files import save_figure
 
     controllers = list(typical)
     fig, axes = plt.subplots(len(controllers), len(DIRECTIONS), figsize=(4.2 * len(DIRECTIONS), 3.6 * len(controllers)))
@@ -272,7 +272,7 @@ def plot_paths(typical: dict[str, dict[str, dict]], out: Path, title: str) -> Pa
     axes[0, 0].legend(fontsize=7)
     fig.suptitle(title)
     fig.tight_layout()
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def plot_survival(rows: list[list], out: Path, title: str) -> Path:
@@ -281,7 +281,7 @@ def plot_survival(rows: list[list], out: Path, title: str) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from spotter.plot import _save
+    from spotter.files import save_figure
 
     controllers = sorted({r[0] for r in rows})
     fig, ax = plt.subplots(figsize=(6.5, 3.5))
@@ -294,7 +294,7 @@ def plot_survival(rows: list[list], out: Path, title: str) -> Path:
     ax.set_ylabel("survival rate")
     ax.set_title(title, fontsize=10)
     ax.legend(fontsize=8)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def run(args: argparse.Namespace, out: Path) -> ExperimentResult:

@@ -69,7 +69,7 @@ def plot_walks(results: dict[tuple[str, str], list[dict]], speeds: dict[str, flo
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from spotter.plot import _save
+    from spotter.files import save_figure
 
     controllers = list(speeds)
     fig, ax = plt.subplots(figsize=(7.0, 3.5))
@@ -87,7 +87,7 @@ def plot_walks(results: dict[tuple[str, str], list[dict]], speeds: dict[str, flo
     ax.set_ylabel("forward distance walked [m]")
     ax.set_title(title, fontsize=10)
     ax.legend(fontsize=8)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
