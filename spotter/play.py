@@ -22,6 +22,7 @@ from spotter.errors import SpotterError
 from spotter.evaluate import walk_metrics
 from spotter.gait import GaitRecorder, mjdata_episode
 from spotter.robots import Robot, load_robot
+from spotter.robots.robot import home_data
 from spotter.robots.source import RobotSource
 from spotter.sim.policy_io import servo_slew
 
@@ -132,9 +133,7 @@ def _episode(
     seed: int,
 ) -> dict:
     m = robot.model
-    d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, 0)
-    mujoco.mj_forward(m, d)
+    d = home_data(m)
     runner.reset()
     sens = {
         name: robot.sensor(name)

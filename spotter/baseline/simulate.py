@@ -23,6 +23,7 @@ from spotter.baseline.walker import CapturePointWalker, WalkerConfig
 from spotter.gait import GaitRecorder, mjdata_episode
 from spotter.play import robot_fallen, write_video
 from spotter.robots import Robot
+from spotter.robots.robot import home_data
 
 
 @dataclass(frozen=True)
@@ -94,9 +95,7 @@ def walk(
     from spotter.robustness import with_params
 
     m = with_params(robot, sim_params) if sim_params else robot.model
-    d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, 0)
-    mujoco.mj_forward(m, d)
+    d = home_data(m)
     walker = CapturePointWalker(robot, config)
     walker.reset(d)
     substeps, dt = robot.config.substeps, robot.control_dt

@@ -17,6 +17,7 @@ import numpy as np
 
 from spotter.calibrate.joint_log import JointLog
 from spotter.robots import Robot
+from spotter.robots.robot import home_data
 from spotter.robustness import with_params
 
 MODES = ("controller", "replay")
@@ -69,9 +70,7 @@ def simulate(problem: Problem, params: dict[str, float]) -> np.ndarray:
 def replay(robot: Robot, targets: np.ndarray, params: dict[str, float], latency: int) -> np.ndarray:
     """Open loop: target row k goes to the servos `latency` control steps after step k."""
     m = with_params(robot, params)
-    d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, 0)
-    mujoco.mj_forward(m, d)
+    d = home_data(m)
     pending = deque([d.ctrl.copy()] * latency)
     q = np.empty((len(targets), robot.nu))
     for k, target in enumerate(targets):

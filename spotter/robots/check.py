@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from spotter.errors import SpotterError
-from spotter.robots.robot import Robot, ours
+from spotter.robots.robot import Robot, home_data, ours
 
 STAND_SECONDS = 5.0
 FALL_HEIGHT = 0.6  # as the skills' episodes: torso below this share of its home height
@@ -82,8 +82,7 @@ def _floor_toucher(robot: Robot, data: mujoco.MjData) -> str | None:
 
 def stand_test(robot: Robot, seconds: float = STAND_SECONDS) -> StandResult:
     """Hold the home pose with the robot's PD servos, unassisted, and say whether and why not it stands."""
-    m, d = robot.model, mujoco.MjData(robot.model)
-    mujoco.mj_resetDataKeyframe(m, d, 0)
+    m, d = robot.model, home_data(robot.model, forward=False)
     d.ctrl[:] = robot.home_joint_pos
     mujoco.mj_forward(m, d)
     torso = robot.torso_body
@@ -141,8 +140,7 @@ def _diverged(robot: Robot, d: mujoco.MjData) -> bool:
 def _diverges_moving(robot: Robot, seconds: float = MOVE_SECONDS) -> float | None:
     """When (s) the simulation diverges under random joint targets about home, slewed at the servo speed; None if
     it does not."""
-    m, d = robot.model, mujoco.MjData(robot.model)
-    mujoco.mj_resetDataKeyframe(m, d, 0)
+    m, d = robot.model, home_data(robot.model, forward=False)
     rng = np.random.default_rng(0)
     lo, hi = robot.joint_range[:, 0], robot.joint_range[:, 1]
     target = robot.home_joint_pos.copy()

@@ -520,3 +520,16 @@ def root_id(model: mujoco.MjModel) -> int:
     """Body id of the floating root: the body of the free joint."""
     free = np.flatnonzero(model.jnt_type == mujoco.mjtJoint.mjJNT_FREE)
     return int(model.jnt_bodyid[free[0]]) if len(free) else 1
+
+
+HOME_KEY = 0  # the keyframe `assemble` adds: joints at home, soles on the floor, the servos holding home
+
+
+def home_data(model: mujoco.MjModel, forward: bool = True) -> mujoco.MjData:
+    """A new MjData of `model` at the robot's home keyframe; with `forward`, its positions, contacts and sensors
+    computed (as a step would see them)."""
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, HOME_KEY)
+    if forward:
+        mujoco.mj_forward(model, data)
+    return data

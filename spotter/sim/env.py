@@ -21,6 +21,7 @@ from tensordict import TensorDict
 
 from spotter.assist import ASSISTANTS, AssistConfig
 from spotter.robots import Robot
+from spotter.robots.robot import home_data, root_id
 from spotter.robustness import Robustness, RobustnessConfig
 from spotter.sim.physics import BatchSim
 from spotter.sim.policy_io import (
@@ -382,20 +383,9 @@ def _action_index(robot: Robot, patterns: tuple[str, ...] | None) -> np.ndarray:
     return np.array(index) if index else np.arange(robot.nu)
 
 
-def _home_data(robot: Robot):
-    import mujoco
-
-    data = mujoco.MjData(robot.model)
-    mujoco.mj_resetDataKeyframe(robot.model, data, 0)
-    mujoco.mj_forward(robot.model, data)
-    return data
-
-
 def _torso_height_at_home(robot: Robot) -> float:
-    return float(_home_data(robot).xpos[robot.torso_body][2])
+    return float(home_data(robot.model).xpos[robot.torso_body][2])
 
 
 def _com_height_at_home(robot: Robot) -> float:
-    from spotter.robots.robot import root_id
-
-    return float(_home_data(robot).subtree_com[root_id(robot.model)][2])
+    return float(home_data(robot.model).subtree_com[root_id(robot.model)][2])

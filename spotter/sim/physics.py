@@ -13,6 +13,7 @@ import numpy as np
 from mujoco import batch as mjbatch
 
 from spotter.robots import Robot
+from spotter.robots.robot import HOME_KEY
 
 
 def available_cores() -> int:
@@ -33,7 +34,7 @@ class BatchSim:
         self.actuator_force = b.bind("actuator_force")
         self.site_xpos = b.bind("site_xpos")  # for forces applied at points
         self.xipos = b.bind("xipos")  # body centres of mass
-        b.reset(keyframe=np.zeros(num_envs, dtype=np.int32))
+        b.reset(keyframe=np.full(num_envs, HOME_KEY, dtype=np.int32))
         # a reset is a copy of this row (mj_resetData clears the whole MjData arena: far slower)
         self.home_state = b.state[0].copy()
         self.time = b.time  # (N,) simulated time since each simulation's reset [s]
