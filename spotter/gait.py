@@ -14,6 +14,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from spotter.sim.policy_io import quat_yaw
+
 if TYPE_CHECKING:
     import mujoco
 
@@ -57,11 +59,9 @@ def mjdata_episode(
 ) -> dict[str, float]:
     """One MjData's walk episode as `spotter eval` records each of its own (`spotter play`, the capture-point
     baseline): root displacement, path, heading and the gait figures."""
-    from spotter.sim.policy_io import quat_to_euler
-
     dx, dy = (float(v) for v in d.qpos[:2] - start_xy)
     figures = {k: float(v[0]) for k, v in gait.metrics(np.array([dx / time_s]), robot.weight).items()}
-    yaw = float(quat_to_euler(d.qpos[None, 3:7])[0, 2])
+    yaw = float(quat_yaw(d.qpos[3:7]))
     return figures | {"survived": survived, "time": time_s, "dx": dx, "dy": dy, "path": path, "yaw": yaw}
 
 

@@ -19,6 +19,7 @@ import torch
 from spotter.errors import SpotterError
 from spotter.experiments.common import ExperimentResult, policy_for
 from spotter.robot_args import add_robot_args, load_from_args
+from spotter.sim.policy_io import quat_yaw
 
 DIRECTIONS = ("backward", "swing side", "support side")
 JAXON_PUSH_N = 500.0  # the seed's push on JAXON
@@ -101,7 +102,7 @@ def baseline_trials(args: argparse.Namespace) -> tuple[list[dict], dict]:
     out = []
     for t0 in push_times(args.start, cycle, args.trials):
         k = int(np.searchsorted(times, t0))
-        yaw = _yaw(quat[k])
+        yaw = float(quat_yaw(quat[k]))
         swing = swing_side(cl, cr, k)
         for direction in DIRECTIONS:
             d = push_direction(direction, yaw, swing)
@@ -126,11 +127,6 @@ def baseline_trials(args: argparse.Namespace) -> tuple[list[dict], dict]:
                 }
             )
     return out, {"force_n": force, "gait_cycle_s": cycle, "robot": robot}
-
-
-def _yaw(q: np.ndarray) -> float:
-    w, x, y, z = q
-    return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
 
 
 def baseline_paths(robot, table: np.ndarray) -> dict[str, np.ndarray]:

@@ -93,13 +93,18 @@ class HeadingTracker:
         self.last_yaw = np.array(yaw, dtype=float)
 
 
+def quat_yaw(q: np.ndarray) -> np.ndarray:
+    """Yaw [rad] (the heading, about world z) of (..., 4) w-x-y-z quaternions: (...) angles."""
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
 def quat_to_euler(q: np.ndarray) -> np.ndarray:
     """(N, 4) w-x-y-z quaternions to (N, 3) roll, pitch, yaw [rad]."""
     w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
     roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return np.stack([roll, pitch, yaw], axis=1)
+    return np.stack([roll, pitch, quat_yaw(q)], axis=1)
 
 
 def joint_targets(
