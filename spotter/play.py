@@ -24,6 +24,7 @@ from spotter.gait import GaitRecorder, mjdata_episode
 from spotter.robots import Robot, load_robot
 from spotter.robots.robot import home_data
 from spotter.robots.source import RobotSource
+from spotter.sim.falls import mjdata_fallen
 from spotter.sim.policy_io import servo_slew
 
 
@@ -186,7 +187,7 @@ def _episode(
             xy = d.qpos[:2]
             path += float(np.linalg.norm(xy - last_xy))
             last_xy = xy.copy()
-            if robot_fallen(robot, d, home_torso_z, sens):
+            if mjdata_fallen(robot, d, home_torso_z):
                 fell_at = (k + 1) * control_dt
                 break
             if renderer is not None and k % 2 == 0:
@@ -206,18 +207,6 @@ def _episode(
         write_video(frames, video, fps=int(round(0.5 / control_dt)))
     t = fell_at if fell_at is not None else duration_s
     return mjdata_episode(gait, robot, d, start, path, t, fell_at is None)
-
-
-def robot_fallen(
-    robot: Robot, d: mujoco.MjData, home_torso_z: float, sensors: dict, fall_height: float = 0.6, fall_up_z: float = 0.5
-) -> bool:
-    """The training env's fall test for one simulation: torso under `fall_height` of its home height, its z axis
-    under `fall_up_z` of world z, or a body other than the feet on the floor. `sensors` maps the contact sensor
-    names (foot_left_contacts, foot_right_contacts, robot_contacts) to their sensordata slices."""
-    feet = d.sensordata[sensors["foot_left_contacts"]][0] + d.sensordata[sensors["foot_right_contacts"]][0]
-    nonfoot = d.sensordata[sensors["robot_contacts"]][0] > feet
-    torso_z, up_z = d.xpos[robot.torso_body, 2], d.xmat[robot.torso_body, 8]
-    return bool(torso_z < fall_height * home_torso_z or up_z < fall_up_z or nonfoot)
 
 
 def write_video(frames: list[np.ndarray], path: str, fps: int) -> Path:

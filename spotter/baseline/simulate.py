@@ -21,9 +21,10 @@ import numpy as np
 from spotter.baseline.footsteps import LEFT
 from spotter.baseline.walker import CapturePointWalker, WalkerConfig
 from spotter.gait import GaitRecorder, mjdata_episode
-from spotter.play import robot_fallen, write_video
+from spotter.play import write_video
 from spotter.robots import Robot
 from spotter.robots.robot import home_data
+from spotter.sim.falls import mjdata_fallen
 
 
 @dataclass(frozen=True)
@@ -145,7 +146,7 @@ def walk(
                 from spotter.render import render_frame
 
                 frames.append(render_frame(m, d, robot.height, renderer=renderer))
-            if fall_time is None and robot_fallen(robot, d, home_z, sensors):
+            if fall_time is None and mjdata_fallen(robot, d, home_z):
                 fall_time = t + dt
                 if stop_on_fall:
                     break

@@ -23,6 +23,7 @@ from spotter.assist import ASSISTANTS, AssistConfig
 from spotter.robots import Robot
 from spotter.robots.robot import home_data, root_id
 from spotter.robustness import Robustness, RobustnessConfig
+from spotter.sim.falls import fallen
 from spotter.sim.physics import BatchSim
 from spotter.sim.policy_io import (
     OBS_SCALES,
@@ -195,14 +196,14 @@ class SpotterEnv(VecEnv):
         return self.reader.read(self.sim.sensordata, self.sim.qpos, self.sim.qvel, self.sim.actuator_force)
 
     def _fallen(self, s: SimState) -> np.ndarray:
-        low = s.torso_pos[:, 2] < self.task.fall_height * self.home_torso_z
-        tilted = s.up_z < self.task.fall_up_z
+        t = self.task
+        out = fallen(s.torso_pos[:, 2], s.up_z, s.nonfoot_contact, self.home_torso_z, t.fall_height, t.fall_up_z)
         release = self.assist_cfg.release_tilt_deg
         if release is not None:  # the spotter lets go of a held robot that leans past the release tilt
             st = self.assistant.state
             held = st.assisted & (st.level > 0.0)
-            tilted |= held & (s.up_z < np.cos(np.radians(release)))
-        return low | tilted | s.nonfoot_contact
+            out |= held & (s.up_z < np.cos(np.radians(release)))
+        return out
 
     def _rewards(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         ctx = RewardContext(
