@@ -20,11 +20,10 @@ import numpy as np
 from spotter.deploy import PolicyRunner
 from spotter.errors import SpotterError
 from spotter.evaluate import walk_metrics
-from spotter.gait import GaitRecorder, mjdata_episode
+from spotter.render import write_video
 from spotter.robots import Robot, load_robot
-from spotter.robots.robot import home_data
 from spotter.robots.source import RobotSource
-from spotter.sim.falls import mjdata_fallen
+from spotter.rollout import DelayLine, MjEpisode
 from spotter.sim.policy_io import servo_slew
 
 
@@ -133,91 +132,30 @@ def _episode(
     viewer: bool,
     seed: int,
 ) -> dict:
-    m = robot.model
-    d = home_data(m)
     runner.reset()
-    sens = {
-        name: robot.sensor(name)
-        for name in (
-            "torso_quat",
-            "torso_gyro",
-            "foot_left_contacts",
-            "foot_right_contacts",
-            "robot_contacts",
-        )
-    }
-    control_dt = substeps * m.opt.timestep
-    gait = GaitRecorder.for_mjdata(robot, d, control_dt)
-    max_step = robot.velocity_limit * control_dt
-    target = robot.home_joint_pos.copy()
-    pending = [target.copy() for _ in range(latency)]
-    start = d.qpos[:2].copy()
-    last_xy, path = start.copy(), 0.0
-    home_torso_z = float(d.xpos[robot.torso_body][2])
-    frames, renderer, handle = [], None, None
-    if video:
-        from spotter.render import open_renderer
-
-        renderer = open_renderer(m, 320, 240)
-    if viewer:
-        from mujoco import viewer as mj_viewer
-
-        try:
-            handle = mj_viewer.launch_passive(m, d)
-        except Exception as err:
-            raise SpotterError(f"cannot open MuJoCo's viewer (no display?): {str(err).splitlines()[0]}") from None
-    steps = int(round(duration_s / control_dt))
-    fell_at = None
-    try:
-        for k in range(steps):
+    gyro, quat = robot.sensor("torso_gyro"), robot.sensor("torso_quat")
+    with MjEpisode(robot, robot.model, substeps, forward=True, video_size=(320, 240) if video else None) as ep:
+        if viewer:
+            ep.open_viewer()
+        d, control_dt = ep.data, ep.control_dt
+        max_step = robot.velocity_limit * control_dt
+        target = robot.home_joint_pos.copy()
+        delay = DelayLine(latency, target)
+        fell_at = None
+        for k in range(int(round(duration_s / control_dt))):
             desired = runner.act(
-                d.sensordata[sens["torso_gyro"]],
-                d.sensordata[sens["torso_quat"]],
-                d.qpos[robot.qpos_adr],
-                d.qvel[robot.dof_adr],
-                command,
+                d.sensordata[gyro], d.sensordata[quat], d.qpos[robot.qpos_adr], d.qvel[robot.dof_adr], command
             )
-            pending.append(desired)
-            target = servo_slew(target, pending.pop(0), max_step)
-            d.ctrl[:] = target
-            for _ in range(substeps):
-                mujoco.mj_step(m, d)
-            mujoco.mj_forward(m, d)
-            gait.record_mjdata(robot, d, target)
-            xy = d.qpos[:2]
-            path += float(np.linalg.norm(xy - last_xy))
-            last_xy = xy.copy()
-            if mjdata_fallen(robot, d, home_torso_z):
+            target = servo_slew(target, delay(desired), max_step)
+            ep.step(target)
+            if ep.fallen():
                 fell_at = (k + 1) * control_dt
                 break
-            if renderer is not None and k % 2 == 0:
-                from spotter.render import render_frame
-
-                frames.append(render_frame(m, d, robot.height, renderer=renderer))
-            if handle is not None:
-                if not handle.is_running():
-                    break
-                handle.sync()
-    finally:
-        if renderer is not None:
-            renderer.close()
-        if handle is not None:
-            handle.close()
+            if k % 2 == 0:
+                ep.capture()
+            if not ep.sync_viewer():
+                break
     if video:
-        write_video(frames, video, fps=int(round(0.5 / control_dt)))
+        write_video(ep.frames, video, fps=int(round(0.5 / control_dt)))
     t = fell_at if fell_at is not None else duration_s
-    return mjdata_episode(gait, robot, d, start, path, t, fell_at is None)
-
-
-def write_video(frames: list[np.ndarray], path: str, fps: int) -> Path:
-    """MP4 (H.264) through imageio-ffmpeg's bundled ffmpeg, written atomically."""
-    import imageio.v2 as imageio
-
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(out.stem + ".tmp" + out.suffix)
-    with imageio.get_writer(tmp, fps=fps, codec="libx264", macro_block_size=16) as writer:
-        for frame in frames:
-            writer.append_data(frame)
-    tmp.replace(out)
-    return out
+    return ep.record(t, fell_at is None)

@@ -63,3 +63,17 @@ def save_png(image: np.ndarray, path: str | Path) -> Path:
     Image.fromarray(image).save(tmp, format="PNG")
     tmp.replace(path)
     return path
+
+
+def write_video(frames: list[np.ndarray], path: str, fps: int) -> Path:
+    """MP4 (H.264) through imageio-ffmpeg's bundled ffmpeg, written atomically."""
+    import imageio.v2 as imageio
+
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.stem + ".tmp" + out.suffix)
+    with imageio.get_writer(tmp, fps=fps, codec="libx264", macro_block_size=16) as writer:
+        for frame in frames:
+            writer.append_data(frame)
+    tmp.replace(out)
+    return out

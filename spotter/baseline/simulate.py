@@ -20,11 +20,9 @@ import numpy as np
 
 from spotter.baseline.footsteps import LEFT
 from spotter.baseline.walker import CapturePointWalker, WalkerConfig
-from spotter.gait import GaitRecorder, mjdata_episode
-from spotter.play import write_video
+from spotter.render import write_video
 from spotter.robots import Robot
-from spotter.robots.robot import home_data
-from spotter.sim.falls import mjdata_fallen
+from spotter.rollout import DelayLine, MjEpisode
 
 
 @dataclass(frozen=True)
@@ -91,68 +89,43 @@ def walk(
     `latency_steps` (control steps between a target and the servo) change the simulated robot only: the
     controller keeps its nominal model, as on a real robot. `record` keeps the log table in `result.table`;
     `log_noise_deg` adds N(0, std) encoder noise to the logged joint positions only (synthetic "real" logs)."""
-    from collections import deque
-
     from spotter.robustness import with_params
 
     m = with_params(robot, sim_params) if sim_params else robot.model
-    d = home_data(m)
-    walker = CapturePointWalker(robot, config)
-    walker.reset(d)
-    substeps, dt = robot.config.substeps, robot.control_dt
-    command = (speed, lateral, turn)
-    sensors = {k: robot.sensor(k) for k in ("foot_left_contacts", "foot_right_contacts", "robot_contacts")}
-    start_com = d.subtree_com[1].copy()
-    start_xy, last_xy, path = d.qpos[:2].copy(), d.qpos[:2].copy(), 0.0
-    gait = GaitRecorder.for_mjdata(robot, d, robot.control_dt)
-    home_z = float(d.xpos[robot.torso_body, 2])
-    push_bodies = {"torso": robot.torso_body, "pelvis": robot.pelvis_body}
-    rows: list[np.ndarray] = []
-    frames: list[np.ndarray] = []
-    pending = deque([d.ctrl.copy()] * latency_steps)  # targets on their way to the servos
-    renderer = None
-    if video:
-        from spotter.render import open_renderer
-
-        renderer = open_renderer(m, *video_size)
-    fall_time = None
-    push_dirs: dict[int, np.ndarray] = {}  # each push's world direction, fixed at its onset
-    steps = int(round(duration_s / dt))
-    physics = 0.0
-    wall0 = time.perf_counter()
-    try:
-        for k in range(steps):
+    with MjEpisode(robot, m, video_size=video_size if video else None) as ep:
+        d, dt = ep.data, ep.control_dt
+        walker = CapturePointWalker(robot, config)
+        walker.reset(d)
+        command = (speed, lateral, turn)
+        sensors = {k: robot.sensor(k) for k in ("foot_left_contacts", "foot_right_contacts")}
+        start_com = d.subtree_com[1].copy()
+        push_bodies = {"torso": robot.torso_body, "pelvis": robot.pelvis_body}
+        rows: list[np.ndarray] = []
+        delay = DelayLine(latency_steps, d.ctrl)  # targets on their way to the servos
+        fall_time = None
+        push_dirs: dict[int, np.ndarray] = {}  # each push's world direction, fixed at its onset
+        frame_every = max(1, int(round(1 / (30 * dt))))
+        wall0 = time.perf_counter()
+        for k in range(int(round(duration_s / dt))):
             t = k * dt
             if commands is not None:
                 command = tuple(commands[min(k, len(commands) - 1)])
             target = walker.control(d, command)
-            pending.append(target)
-            d.ctrl[:] = pending.popleft()
             d.xfrc_applied[:] = 0.0
             for i, p in enumerate(pushes):
                 if p.start_s <= t < p.start_s + p.duration_s:
                     if i not in push_dirs:
                         push_dirs[i] = _push_direction(p, walker)
                     d.xfrc_applied[push_bodies[p.body], :3] += p.force * push_dirs[i]
-            p0 = time.perf_counter()
-            mujoco.mj_step(m, d, nstep=substeps)
-            physics += time.perf_counter() - p0
-            gait.record_mjdata(robot, d, target)
-            path += float(np.linalg.norm(d.qpos[:2] - last_xy))
-            last_xy = d.qpos[:2].copy()
+            ep.step(delay(target), target)
             if log or record:
                 rows.append(_log_row(robot, d, t + dt, target, sensors, command))
-            if renderer is not None and k % max(1, int(round(1 / (30 * dt)))) == 0:
-                from spotter.render import render_frame
-
-                frames.append(render_frame(m, d, robot.height, renderer=renderer))
-            if fall_time is None and mjdata_fallen(robot, d, home_z):
+            if k % frame_every == 0:
+                ep.capture()
+            if fall_time is None and ep.fallen():
                 fall_time = t + dt
                 if stop_on_fall:
                     break
-    finally:
-        if renderer is not None:
-            renderer.close()
     wall = time.perf_counter() - wall0
     simulated = (k + 1) * dt
     moved = d.subtree_com[1] - start_com
@@ -183,8 +156,8 @@ def walk(
             }
             for i, p in enumerate(pushes)
         ],
-        physics_s=physics,
-        gait=_gait_figures(gait, robot, d, start_xy, path, simulated, fall_time, command),
+        physics_s=ep.physics_s,
+        gait=_gait_figures(ep, simulated, fall_time, command),
     )
     table = np.asarray(rows)
     if log_noise_deg > 0 and len(rows):
@@ -194,27 +167,17 @@ def walk(
         result.table = table
     if log:
         write_log(log, robot, table)
-    if video and frames:
-        write_video(frames, video, fps=30)
+    if video and ep.frames:
+        write_video(ep.frames, video, fps=30)
     return result
 
 
-def _gait_figures(
-    gait: GaitRecorder,
-    robot: Robot,
-    d: mujoco.MjData,
-    start_xy: np.ndarray,
-    path: float,
-    simulated: float,
-    fall_time: float | None,
-    command: tuple[float, ...],
-) -> dict:
+def _gait_figures(ep: MjEpisode, simulated: float, fall_time: float | None, command: tuple[float, ...]) -> dict:
     """The walk as `spotter eval` scores an episode of a learned policy (root displacement, gait figures)."""
     from spotter.evaluate import walk_metrics
 
-    t = fall_time if fall_time is not None else simulated
-    episode = mjdata_episode(gait, robot, d, start_xy, path, t, fall_time is None)
-    return walk_metrics({k: np.array([v]) for k, v in episode.items()}, command, robot.base_height)
+    episode = ep.record(fall_time if fall_time is not None else simulated, fall_time is None)
+    return walk_metrics({k: np.array([v]) for k, v in episode.items()}, command, ep.robot.base_height)
 
 
 def _push_direction(push: Push, walker: CapturePointWalker) -> np.ndarray:
