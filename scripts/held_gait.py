@@ -17,10 +17,10 @@ import json
 from dataclasses import replace
 
 import numpy as np
-import torch
 
 
 def rollout(policy, cfg, robot, held: bool, command: tuple[float, ...], seconds: float, envs: int) -> dict:
+    from spotter.rollout import policy_steps
     from spotter.train.trainer import build_env
 
     mode = cfg.curriculum.mode if held else "none"
@@ -32,14 +32,12 @@ def rollout(policy, cfg, robot, held: bool, command: tuple[float, ...], seconds:
         env.apply_curriculum(level=1.0, unassisted_share=0.0, penalty=0.0)
     up = np.ones(envs, dtype=bool)
     rows: dict[str, list[np.ndarray]] = {k: [] for k in ("tilt", "pitch", "lift", "push", "speed", "height")}
-    obs = env.get_observations()
-    for _ in range(int(round(seconds / env.dt))):
+
+    def hold_command(k: int) -> None:
         env.command[:] = command
-        with torch.no_grad():
-            actions = policy(obs)
-        if not held:
-            actions = actions[:, : env.num_joint_actions]  # the assist outputs go nowhere
-        obs, _, _, extras = env.step(actions)
+
+    # unheld, the env takes the joint actions only (policy_steps passes its num_actions): the assist outputs go nowhere
+    for _, _, extras in policy_steps(policy, env, int(round(seconds / env.dt)), before_step=hold_command):
         up &= ~extras["fallen"]
         s, w = env.state, env.scale.weight
         rows["tilt"].append(np.degrees(np.arccos(np.clip(s.up_z[up], -1.0, 1.0))))

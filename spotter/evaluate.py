@@ -20,6 +20,7 @@ from spotter.assist import AssistConfig
 from spotter.gait import GaitRecorder, cadence_band, walk_criteria
 from spotter.robots import Robot
 from spotter.robustness import NoiseConfig, RobustnessConfig
+from spotter.rollout import policy_steps
 from spotter.sim.env import EnvConfig, SpotterEnv
 from spotter.skills import TaskConfig
 
@@ -137,29 +138,25 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
     yaw = np.zeros(n)
     flights, apex, yaw_air = np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n)
     since_landing = np.full(n, np.inf)
-    obs = env.get_observations()
-    with torch.inference_mode():
-        for k in range(steps):
-            actions = policy(obs)[:, : env.num_actions]
-            obs, _, done, extras = env.step(actions)
-            s = env.state  # note: for an env that just ended, this is already its reset state
-            ended = done.numpy().astype(bool) & alive
-            fall_time[ended & extras["fallen"]] = (k + 1) * dt
-            fell_or_diverged = ended & (extras["fallen"] | extras["diverged"])
-            live = alive & ~ended
-            xy = env.sim.qpos[:, :2]
-            path[live] += np.linalg.norm(xy[live] - last_xy[live], axis=1)
-            last_xy[live] = xy[live]
-            end_xy[live] = xy[live]
-            gait.record(live, s.foot_contact, s.foot_pos, s.foot_linvel, s.torque, s.joint_vel, env.target)
-            yaw[live] = s.euler[live, 2]
-            f = env.flight
-            flights[live] = f.flights[live]
-            apex[live] = np.maximum(apex[live], np.where(f.airborne, f.rise, 0.0)[live])
-            yaw_air[live] = f.yaw_in_air[live]
-            since_landing[live] = f.since_landing[live]
-            alive &= ~fell_or_diverged
-            alive &= ~ended
+    for k, done, extras in policy_steps(policy, env, steps):
+        s = env.state  # note: for an env that just ended, this is already its reset state
+        ended = done & alive
+        fall_time[ended & extras["fallen"]] = (k + 1) * dt
+        fell_or_diverged = ended & (extras["fallen"] | extras["diverged"])
+        live = alive & ~ended
+        xy = env.sim.qpos[:, :2]
+        path[live] += np.linalg.norm(xy[live] - last_xy[live], axis=1)
+        last_xy[live] = xy[live]
+        end_xy[live] = xy[live]
+        gait.record(live, s.foot_contact, s.foot_pos, s.foot_linvel, s.torque, s.joint_vel, env.target)
+        yaw[live] = s.euler[live, 2]
+        f = env.flight
+        flights[live] = f.flights[live]
+        apex[live] = np.maximum(apex[live], np.where(f.airborne, f.rise, 0.0)[live])
+        yaw_air[live] = f.yaw_in_air[live]
+        since_landing[live] = f.since_landing[live]
+        alive &= ~fell_or_diverged
+        alive &= ~ended
     survived = fall_time >= duration_s
     time_up = np.where(survived, duration_s, fall_time)
     dx = end_xy[:, 0] - start_xy[:, 0]

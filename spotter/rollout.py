@@ -1,15 +1,18 @@
 """Rolling a controller out: one loop per kind of simulation, shared by every caller.
 
-`MjEpisode` is one MjData from the robot's home pose, stepped one control step at a time, with what `spotter eval`
-records of an episode (the gait figures, the path walked, the fall test) and the video frames: `spotter play`
-(the exported policy through the deployment runner) and the capture-point baseline step it.
+`policy_steps` steps N simulations of the batched `SpotterEnv` under a trained policy: `spotter eval`, the push
+and terrain experiments, the torque record, scripts/held_gait.py. `MjEpisode` is one MjData from the robot's home
+pose, stepped one control step at a time, with what `spotter eval` records of an episode (the gait figures, the
+path walked, the fall test) and the video frames: `spotter play` (the exported policy through the deployment
+runner) and the capture-point baseline step it. The two kinds stay apart: the env resets, reads and judges its N
+simulations itself, where a MjData loop does each by hand around a controller that is not a batched policy.
 """
 
 from __future__ import annotations
 
 import time
 from collections import deque
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable, Iterator
 
 import mujoco
 import numpy as np
@@ -21,6 +24,25 @@ from spotter.sim.falls import mjdata_fallen
 
 if TYPE_CHECKING:
     from spotter.robots import Robot
+    from spotter.sim.env import SpotterEnv
+
+
+def policy_steps(
+    policy: Callable, env: SpotterEnv, steps: int, before_step: Callable[[int], None] | None = None
+) -> Iterator[tuple[int, np.ndarray, dict]]:
+    """Step `env` `steps` control steps under `policy` (its first `env.num_actions` outputs, no autograd) and
+    yield (k, done, extras) after step k, `done` (N,) bool. `before_step(k)`, where given, runs before step k's
+    actions are chosen (a command, scripted pushes). An environment that just ended has been reset already:
+    `env.state` is its new episode's first state."""
+    import torch
+
+    obs = env.get_observations()
+    for k in range(steps):
+        if before_step is not None:
+            before_step(k)
+        with torch.inference_mode():
+            obs, _, done, extras = env.step(policy(obs)[:, : env.num_actions])
+        yield k, done.numpy().astype(bool), extras
 
 
 class DelayLine:

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import torch
 
 
 @dataclass
@@ -56,21 +55,19 @@ def record_policy_torques(
 ) -> TorqueLog:
     """One unassisted episode of a trained policy at a fixed command in the training environment."""
     from spotter.evaluate import unassisted_env
+    from spotter.rollout import policy_steps
 
     env = unassisted_env(robot, task, command, duration_s, seed=seed)
     steps = int(round(duration_s / env.dt))
     times, torques, airborne, fell_at = [], [], [], None
-    obs = env.get_observations()
-    with torch.inference_mode():
-        for k in range(steps):
-            obs, _, done, extras = env.step(policy(obs)[:, : env.num_actions])
-            if bool(done[0]):  # the state is already the reset one: stop before it
-                if bool(extras["fallen"][0]) or bool(extras["diverged"][0]):
-                    fell_at = (k + 1) * env.dt
-                break
-            times.append((k + 1) * env.dt)
-            torques.append(env.state.torque[0].copy())
-            airborne.append(bool(env.flight.airborne[0]))
+    for k, done, extras in policy_steps(policy, env, steps):
+        if done[0]:  # the state is already the reset one: stop before it
+            if bool(extras["fallen"][0]) or bool(extras["diverged"][0]):
+                fell_at = (k + 1) * env.dt
+            break
+        times.append((k + 1) * env.dt)
+        torques.append(env.state.torque[0].copy())
+        airborne.append(bool(env.flight.airborne[0]))
     return TorqueLog(
         np.array(times),
         np.array(torques).reshape(len(times), robot.model.nu),

@@ -14,11 +14,11 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-import torch
 
 from spotter.errors import SpotterError
 from spotter.experiments.common import ExperimentResult, policy_for
 from spotter.robot_args import add_robot_args, load_from_args
+from spotter.rollout import policy_steps
 from spotter.sim.policy_io import quat_yaw
 
 DIRECTIONS = ("backward", "swing side", "support side")
@@ -164,15 +164,12 @@ def learned_trials(args: argparse.Namespace, ckpt: Path) -> tuple[list[dict], di
     # pass 1, no push: the gait cycle
     env = make_env(1)
     times, cl, cr = [], [], []
-    obs = env.get_observations()
-    with torch.inference_mode():
-        for k in range(int(round(args.start / env.dt))):
-            obs, _, done, _ = env.step(policy(obs)[:, : env.num_actions])
-            if bool(done[0]):
-                raise SpotterError(f"the learned policy fell without a push at {(k + 1) * env.dt:.1f} s")
-            times.append((k + 1) * env.dt)
-            cl.append(env.state.foot_contact[0, 0])
-            cr.append(env.state.foot_contact[0, 1])
+    for k, done, _ in policy_steps(policy, env, int(round(args.start / env.dt))):
+        if done[0]:
+            raise SpotterError(f"the learned policy fell without a push at {(k + 1) * env.dt:.1f} s")
+        times.append((k + 1) * env.dt)
+        cl.append(env.state.foot_contact[0, 0])
+        cr.append(env.state.foot_contact[0, 1])
     cycle = gait_cycle_s(np.array(times), np.array(cl, dtype=float), args.start - 2.0, np.array(cr, dtype=float))
     # pass 2: every trial at once, one environment each
     trials = [Trial(d, float(t)) for t in push_times(args.start, cycle, args.trials) for d in DIRECTIONS]
@@ -185,29 +182,30 @@ def learned_trials(args: argparse.Namespace, ckpt: Path) -> tuple[list[dict], di
     swing = np.full(n, -1)
     stood = np.zeros((n, 2), dtype=np.int64)  # control steps each foot has been on the floor
     paths = {"time": [], "torso": [], "feet": []}
-    obs = env.get_observations()
+
+    def push(k: int) -> None:
+        """Each trial's push, from its start for 0.1 s, its direction fixed at the onset."""
+        t = k * env.dt
+        s = env.state
+        c = s.foot_contact
+        stood[:] = np.where(c, stood + 1, 0)
+        begin = (swing < 0) & (t >= start)
+        for i in np.flatnonzero(begin):
+            left, right = bool(c[i, 0]), bool(c[i, 1])
+            swing[i] = (0 if not left else 1) if left != right else int(np.argmax(stood[i]))
+            d = push_direction(trials[i].direction, float(s.euler[i, 2]), int(swing[i]))
+            env.external_force[i, robot.torso_body, :2] = force * d
+        pushing = (t >= start) & (t < start + 0.1)
+        env.external_force[~pushing] = 0.0
+
     steps = int(round((start.max() + args.after) / env.dt))
-    with torch.inference_mode():
-        for k in range(steps):
-            t = k * env.dt
-            s = env.state
-            c = s.foot_contact
-            stood = np.where(c, stood + 1, 0)
-            begin = (swing < 0) & (t >= start)
-            for i in np.flatnonzero(begin):
-                left, right = bool(c[i, 0]), bool(c[i, 1])
-                swing[i] = (0 if not left else 1) if left != right else int(np.argmax(stood[i]))
-                d = push_direction(trials[i].direction, float(s.euler[i, 2]), int(swing[i]))
-                env.external_force[i, robot.torso_body, :2] = force * d
-            pushing = (t >= start) & (t < start + 0.1)
-            env.external_force[~pushing] = 0.0
-            obs, _, done, extras = env.step(policy(obs)[:, : env.num_actions])
-            ended = done.numpy().astype(bool) & alive
-            fall_time[ended] = (k + 1) * env.dt
-            alive &= ~ended
-            paths["time"].append((k + 1) * env.dt)
-            paths["torso"].append(env.state.torso_pos[:, :2].copy())
-            paths["feet"].append(env.state.foot_pos[:, :, :2].copy())
+    for k, done, _ in policy_steps(policy, env, steps, before_step=push):
+        ended = done & alive
+        fall_time[ended] = (k + 1) * env.dt
+        alive &= ~ended
+        paths["time"].append((k + 1) * env.dt)
+        paths["torso"].append(env.state.torso_pos[:, :2].copy())
+        paths["feet"].append(env.state.foot_pos[:, :, :2].copy())
     survived = alive | (fall_time >= start + args.after)
     out = [
         {

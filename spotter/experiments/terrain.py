@@ -13,8 +13,6 @@ import argparse
 from dataclasses import replace
 from pathlib import Path
 
-import torch
-
 from spotter.experiments.common import ExperimentResult, policy_for
 from spotter.robot_args import add_robot_args, load_from_args
 from spotter.sim.terrain import pipe_field_for, with_terrain
@@ -23,20 +21,20 @@ from spotter.sim.terrain import pipe_field_for, with_terrain
 def learned_walk(policy, robot, speed: float, duration_s: float) -> dict:
     """One unassisted walk of a trained policy on `robot` (with its terrain) until the end or the first fall."""
     from spotter.evaluate import unassisted_env
+    from spotter.rollout import policy_steps
 
     env = unassisted_env(robot, policy.task, (speed, 0.0, 0.0), duration_s)
     x0 = float(env.sim.qpos[0, 0])
     x, steps, fell = x0, 0, None
-    obs = env.get_observations()
-    with torch.inference_mode():
-        for k in range(int(round(duration_s / env.dt))):
-            before = env.state.foot_contact[0].copy()
-            obs, _, done, extras = env.step(policy(obs)[:, : env.num_actions])
-            if bool(done[0]):
-                fell = (k + 1) * env.dt if bool(extras["fallen"][0] | extras["diverged"][0]) else None
-                break
-            steps += int((env.state.foot_contact[0] & ~before).sum())
-            x = float(env.sim.qpos[0, 0])
+    before = env.state.foot_contact[0].copy()
+    for k, done, extras in policy_steps(policy, env, int(round(duration_s / env.dt))):
+        if done[0]:
+            fell = (k + 1) * env.dt if bool(extras["fallen"][0] | extras["diverged"][0]) else None
+            break
+        contact = env.state.foot_contact[0]
+        steps += int((contact & ~before).sum())
+        before = contact.copy()
+        x = float(env.sim.qpos[0, 0])
     return {"fell": fell is not None, "fall_time_s": fell, "distance_m": x - x0, "steps": steps}
 
 
