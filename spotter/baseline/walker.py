@@ -40,6 +40,7 @@ from spotter.baseline.lipm import (
     zmp_from_dcm_feedback,
 )
 from spotter.robots import Robot
+from spotter.robots.robot import home_data
 
 
 @dataclass
@@ -151,10 +152,7 @@ class CapturePointWalker:
     def __init__(self, robot: Robot, config: WalkerConfig | None = None):
         self.robot, self.model = robot, robot.model
         self.dt = robot.control_dt
-        home = mujoco.MjData(self.model)
-        home.qpos[:] = robot.qpos_home
-        mujoco.mj_kinematics(self.model, home)
-        mujoco.mj_comPos(self.model, home)
+        home = home_data(self.model)
         self.feet = robot.foot_bodies
         self.com_height = float(home.subtree_com[1, 2])
         self.omega = natural_frequency(self.com_height)
