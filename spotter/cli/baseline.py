@@ -138,7 +138,7 @@ def cmd_baseline_bench(args: argparse.Namespace) -> int:
 
 
 def register(sub) -> None:
-    from spotter.cli.args import positive as _positive
+    from spotter.cli.args import positive
     from spotter.robot_args import add_robot_args
 
     base = sub.add_parser("baseline", help="the model-based baseline: capture-point walking with footstep changes")
@@ -148,7 +148,7 @@ def register(sub) -> None:
     p.add_argument("--speed", type=float, default=0.2, help="forward speed command [m/s] (default 0.2)")
     p.add_argument("--lateral", type=float, default=0.0, help="sideways speed command [m/s]")
     p.add_argument("--turn", type=float, default=0.0, help="yaw rate command [rad/s]")
-    p.add_argument("--duration", type=_positive(float), default=20.0, help="simulated seconds (default 20)")
+    p.add_argument("--duration", type=positive(float), default=20.0, help="simulated seconds (default 20)")
     p.add_argument("--push", type=_push, action="append", default=[], metavar="N@S", help="push of N newtons at S s")
     p.add_argument(
         "--push-dir",
@@ -157,7 +157,7 @@ def register(sub) -> None:
         help="backward (default), forward, left, right, X,Y (world), or swing / support: sideways towards the "
         "swing or the support foot's side at the push's onset",
     )
-    p.add_argument("--push-duration", type=_positive(float), default=0.1, help="seconds each push lasts (0.1)")
+    p.add_argument("--push-duration", type=positive(float), default=0.1, help="seconds each push lasts (0.1)")
     p.add_argument("--push-body", choices=("torso", "pelvis"), default="torso")
     p.add_argument("--log", metavar="PATH", help="joint log, CSV or NPZ by the extension (columns: see the docs)")
     p.add_argument("--video", metavar="MP4", help="render the walk offscreen to this MP4")
@@ -171,6 +171,6 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_baseline_walk)
     p = bsub.add_parser("bench", help="real-time factor of the controller and simulation on one core")
     add_robot_args(p)  # no --robot: every built-in
-    p.add_argument("--duration", type=_positive(float), default=10.0, help="simulated seconds per robot")
+    p.add_argument("--duration", type=positive(float), default=10.0, help="simulated seconds per robot")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_baseline_bench)

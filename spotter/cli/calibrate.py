@@ -113,7 +113,7 @@ def register(sub) -> None:
     from spotter.calibrate.parameters import DEFAULT_PARAMS, PARAMETERS
     from spotter.calibrate.rollout import MODES
     from spotter.calibrate.search import METHODS
-    from spotter.cli.args import positive as _positive
+    from spotter.cli.args import positive
     from spotter.robot_args import add_robot_args
 
     p = sub.add_parser(
@@ -132,7 +132,7 @@ def register(sub) -> None:
     )
     p.add_argument("--range", action="append", default=[], metavar="NAME=LOW:HIGH", help="replace a search range")
     p.add_argument("--method", choices=METHODS, default="cma", help="search method (default cma, pycma)")
-    p.add_argument("--budget", type=_positive(int), default=64, help="simulations in the search (default 64)")
+    p.add_argument("--budget", type=positive(int), default=64, help="simulations in the search (default 64)")
     p.add_argument("--mode", choices=MODES, default="controller", help="closed-loop controller or open-loop replay")
     p.add_argument("--window", type=_window, default=(None, None), metavar="START:END", help="loss window [s]")
     p.add_argument("--workers", type=int, default=0, help="parallel simulations (0: one per core)")

@@ -53,15 +53,12 @@ def cmd_robots_show(args: argparse.Namespace) -> int:
 
 
 def cmd_robots_render(args: argparse.Namespace) -> int:
-    import mujoco
-
     from spotter.render import render_frame, save_png
+    from spotter.robots.robot import home_data
 
     robot = _load(args)
     out = Path(args.out or f"{robot.name}.png")
-    data = mujoco.MjData(robot.model)
-    mujoco.mj_resetDataKeyframe(robot.model, data, 0)
-    mujoco.mj_forward(robot.model, data)
+    data = home_data(robot.model)
     image = render_frame(robot.model, data, robot.height, args.width, args.height)
     save_png(image, out)
     print(f"wrote {out} ({args.width}x{args.height})")

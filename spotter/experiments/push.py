@@ -14,11 +14,12 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-import torch
 
 from spotter.errors import SpotterError
 from spotter.experiments.common import ExperimentResult, policy_for
 from spotter.robot_args import add_robot_args, load_from_args
+from spotter.rollout import policy_steps
+from spotter.sim.policy_io import quat_yaw
 
 DIRECTIONS = ("backward", "swing side", "support side")
 JAXON_PUSH_N = 500.0  # the seed's push on JAXON
@@ -101,7 +102,7 @@ def baseline_trials(args: argparse.Namespace) -> tuple[list[dict], dict]:
     out = []
     for t0 in push_times(args.start, cycle, args.trials):
         k = int(np.searchsorted(times, t0))
-        yaw = _yaw(quat[k])
+        yaw = float(quat_yaw(quat[k]))
         swing = swing_side(cl, cr, k)
         for direction in DIRECTIONS:
             d = push_direction(direction, yaw, swing)
@@ -126,11 +127,6 @@ def baseline_trials(args: argparse.Namespace) -> tuple[list[dict], dict]:
                 }
             )
     return out, {"force_n": force, "gait_cycle_s": cycle, "robot": robot}
-
-
-def _yaw(q: np.ndarray) -> float:
-    w, x, y, z = q
-    return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
 
 
 def baseline_paths(robot, table: np.ndarray) -> dict[str, np.ndarray]:
@@ -168,15 +164,12 @@ def learned_trials(args: argparse.Namespace, ckpt: Path) -> tuple[list[dict], di
     # pass 1, no push: the gait cycle
     env = make_env(1)
     times, cl, cr = [], [], []
-    obs = env.get_observations()
-    with torch.inference_mode():
-        for k in range(int(round(args.start / env.dt))):
-            obs, _, done, _ = env.step(policy(obs)[:, : env.num_actions])
-            if bool(done[0]):
-                raise SpotterError(f"the learned policy fell without a push at {(k + 1) * env.dt:.1f} s")
-            times.append((k + 1) * env.dt)
-            cl.append(env.state.foot_contact[0, 0])
-            cr.append(env.state.foot_contact[0, 1])
+    for k, done, _ in policy_steps(policy, env, int(round(args.start / env.dt))):
+        if done[0]:
+            raise SpotterError(f"the learned policy fell without a push at {(k + 1) * env.dt:.1f} s")
+        times.append((k + 1) * env.dt)
+        cl.append(env.state.foot_contact[0, 0])
+        cr.append(env.state.foot_contact[0, 1])
     cycle = gait_cycle_s(np.array(times), np.array(cl, dtype=float), args.start - 2.0, np.array(cr, dtype=float))
     # pass 2: every trial at once, one environment each
     trials = [Trial(d, float(t)) for t in push_times(args.start, cycle, args.trials) for d in DIRECTIONS]
@@ -189,29 +182,30 @@ def learned_trials(args: argparse.Namespace, ckpt: Path) -> tuple[list[dict], di
     swing = np.full(n, -1)
     stood = np.zeros((n, 2), dtype=np.int64)  # control steps each foot has been on the floor
     paths = {"time": [], "torso": [], "feet": []}
-    obs = env.get_observations()
+
+    def push(k: int) -> None:
+        """Each trial's push, from its start for 0.1 s, its direction fixed at the onset."""
+        t = k * env.dt
+        s = env.state
+        c = s.foot_contact
+        stood[:] = np.where(c, stood + 1, 0)
+        begin = (swing < 0) & (t >= start)
+        for i in np.flatnonzero(begin):
+            left, right = bool(c[i, 0]), bool(c[i, 1])
+            swing[i] = (0 if not left else 1) if left != right else int(np.argmax(stood[i]))
+            d = push_direction(trials[i].direction, float(s.euler[i, 2]), int(swing[i]))
+            env.external_force[i, robot.torso_body, :2] = force * d
+        pushing = (t >= start) & (t < start + 0.1)
+        env.external_force[~pushing] = 0.0
+
     steps = int(round((start.max() + args.after) / env.dt))
-    with torch.inference_mode():
-        for k in range(steps):
-            t = k * env.dt
-            s = env.state
-            c = s.foot_contact
-            stood = np.where(c, stood + 1, 0)
-            begin = (swing < 0) & (t >= start)
-            for i in np.flatnonzero(begin):
-                left, right = bool(c[i, 0]), bool(c[i, 1])
-                swing[i] = (0 if not left else 1) if left != right else int(np.argmax(stood[i]))
-                d = push_direction(trials[i].direction, float(s.euler[i, 2]), int(swing[i]))
-                env.external_force[i, robot.torso_body, :2] = force * d
-            pushing = (t >= start) & (t < start + 0.1)
-            env.external_force[~pushing] = 0.0
-            obs, _, done, extras = env.step(policy(obs)[:, : env.num_actions])
-            ended = done.numpy().astype(bool) & alive
-            fall_time[ended] = (k + 1) * env.dt
-            alive &= ~ended
-            paths["time"].append((k + 1) * env.dt)
-            paths["torso"].append(env.state.torso_pos[:, :2].copy())
-            paths["feet"].append(env.state.foot_pos[:, :, :2].copy())
+    for k, done, _ in policy_steps(policy, env, steps, before_step=push):
+        ended = done & alive
+        fall_time[ended] = (k + 1) * env.dt
+        alive &= ~ended
+        paths["time"].append((k + 1) * env.dt)
+        paths["torso"].append(env.state.torso_pos[:, :2].copy())
+        paths["feet"].append(env.state.foot_pos[:, :, :2].copy())
     survived = alive | (fall_time >= start + args.after)
     out = [
         {
@@ -236,7 +230,7 @@ def plot_paths(typical: dict[str, dict[str, dict]], out: Path, title: str) -> Pa
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from spotter.plot import _save
+    from spotter.files import save_figure
 
     controllers = list(typical)
     fig, axes = plt.subplots(len(controllers), len(DIRECTIONS), figsize=(4.2 * len(DIRECTIONS), 3.6 * len(controllers)))
@@ -272,7 +266,7 @@ def plot_paths(typical: dict[str, dict[str, dict]], out: Path, title: str) -> Pa
     axes[0, 0].legend(fontsize=7)
     fig.suptitle(title)
     fig.tight_layout()
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def plot_survival(rows: list[list], out: Path, title: str) -> Path:
@@ -281,7 +275,7 @@ def plot_survival(rows: list[list], out: Path, title: str) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from spotter.plot import _save
+    from spotter.files import save_figure
 
     controllers = sorted({r[0] for r in rows})
     fig, ax = plt.subplots(figsize=(6.5, 3.5))
@@ -294,7 +288,7 @@ def plot_survival(rows: list[list], out: Path, title: str) -> Path:
     ax.set_ylabel("survival rate")
     ax.set_title(title, fontsize=10)
     ax.legend(fontsize=8)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def run(args: argparse.Namespace, out: Path) -> ExperimentResult:

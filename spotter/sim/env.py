@@ -22,7 +22,9 @@ from tensordict import TensorDict
 from spotter.assist import ASSISTANTS, AssistConfig
 from spotter.robots import Robot
 from spotter.config.tree import checked
+from spotter.robots.robot import home_data, root_id
 from spotter.robustness import Robustness, RobustnessConfig
+from spotter.sim.falls import fallen
 from spotter.sim.physics import BatchSim
 from spotter.sim.policy_io import (
     OBS_SCALES,
@@ -186,9 +188,8 @@ class SpotterEnv(VecEnv):
         return self.reader.read(self.sim.sensordata, self.sim.qpos, self.sim.qvel, self.sim.actuator_force)
 
     def _fallen(self, s: SimState) -> np.ndarray:
-        low = s.torso_pos[:, 2] < self.task.fall_height * self.home_torso_z
-        tilted = s.up_z < self.task.fall_up_z
-        return low | tilted | s.nonfoot_contact
+        t = self.task
+        return fallen(s.torso_pos[:, 2], s.up_z, s.nonfoot_contact, self.home_torso_z, t.fall_height, t.fall_up_z)
 
     def _rewards(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         ctx = RewardContext(
@@ -366,20 +367,9 @@ def _action_index(robot: Robot, patterns: tuple[str, ...] | None) -> np.ndarray:
     return np.array(index) if index else np.arange(robot.nu)
 
 
-def _home_data(robot: Robot):
-    import mujoco
-
-    data = mujoco.MjData(robot.model)
-    mujoco.mj_resetDataKeyframe(robot.model, data, 0)
-    mujoco.mj_forward(robot.model, data)
-    return data
-
-
 def _torso_height_at_home(robot: Robot) -> float:
-    return float(_home_data(robot).xpos[robot.torso_body][2])
+    return float(home_data(robot.model).xpos[robot.torso_body][2])
 
 
 def _com_height_at_home(robot: Robot) -> float:
-    from spotter.robots.robot import root_id
-
-    return float(_home_data(robot).subtree_com[root_id(robot.model)][2])
+    return float(home_data(robot.model).subtree_com[root_id(robot.model)][2])
