@@ -52,8 +52,10 @@ def test_bad_values_exit_2(capsys):
     assert main(["train", "--set", "curriculum.stage1_max_iterations=2.5", "--iterations", "1"]) == 2
     assert main(["train", "--set", "ppo.assist_init_support=0.5", "--iterations", "1"]) == 2  # not below beta 0.5
     assert main(["train", "walk/kxr", "-c", "no_such.toml"]) == 2
+    assert main(["baseline", "walk", "--robot", "kxr", "--speed", "99"]) == 2  # past its footstep limits
     err = capsys.readouterr().err
-    assert err.count("spotter: error:") == 8 and "Traceback" not in err
+    assert err.count("spotter: error:") == 9 and "Traceback" not in err
+    assert "past what this robot's footstep limits allow" in err
     assert "curriculum.no_such_setting: unknown key; keys: stage1_penalty" in err and "whole number" in err
     assert "skill.rewards.no_such_term.func: a value is needed" in err
     assert main(["train", "--set", "alive"]) == 2 and "KEY=VALUE" in capsys.readouterr().err

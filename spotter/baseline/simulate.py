@@ -95,6 +95,8 @@ def walk(
     with MjEpisode(robot, m, video_size=video_size if video else None) as ep:
         d, dt = ep.data, ep.control_dt
         walker = CapturePointWalker(robot, config)
+        if commands is None:
+            walker.config.check_command(speed, lateral)
         walker.reset(d)
         command = (speed, lateral, turn)
         sensors = {k: robot.sensor(k) for k in ("foot_left_contacts", "foot_right_contacts")}

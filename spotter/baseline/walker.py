@@ -77,6 +77,27 @@ class WalkerConfig:
     swing_measured_position: bool = True  # ... its position too (else only its tilt)
     frame_blend_time: float = 0.1  # [s] time constant of each leg's IK base frame (see `_leg_frames`)
 
+    def top_speeds(self) -> dict[str, float]:
+        """The largest commands [m/s] the footstep limits allow: one longest step per step time (sideways, one
+        widest step per two, since every other step closes the stance back to the nominal width)."""
+        return {
+            "forward": self.limits.max_forward / self.step_time,
+            "backward": self.limits.max_backward / self.step_time,
+            "sideways": (self.limits.max_width - self.width) / (2.0 * self.step_time),
+        }
+
+    def check_command(self, speed: float, lateral: float) -> None:
+        """A ValueError for a command past `top_speeds` (the controller would clamp every step and fall behind)."""
+        top = self.top_speeds()
+        limit = top["forward"] if speed >= 0 else top["backward"]
+        if abs(speed) > limit:
+            raise ValueError(
+                f"speed {speed:g} m/s is past what this robot's footstep limits allow "
+                f"({-top['backward']:.3f} to {top['forward']:.3f} m/s)"
+            )
+        if abs(lateral) > top["sideways"]:
+            raise ValueError(f"lateral {lateral:g} m/s is past the footstep limits (at most {top['sideways']:.3f} m/s)")
+
     @staticmethod
     def for_robot(com_height: float, width: float) -> "WalkerConfig":
         """Step timing from the pendulum's frequency, lengths from the CoM height (standing in for leg length)."""

@@ -23,6 +23,7 @@ import numpy as np
 import torch
 
 from spotter.assist.curriculum import Curriculum, IterationStats
+from spotter.train.stats import StatsCollector, StatsSmoother
 from spotter.config.run import CONFIG_FILE, RunConfig
 from spotter.errors import SpotterError
 from spotter.evaluate import evaluate, summary_line
@@ -54,85 +55,6 @@ def make_runner(env: SpotterEnv, cfg: RunConfig):
 def build_env(cfg: RunConfig, robot: Robot | None = None) -> SpotterEnv:
     robot = robot or cfg.load_robot()
     return SpotterEnv(robot, cfg.skill, replace(cfg.env, seed=cfg.seed), assist=cfg.assist)
-
-
-class StatsCollector:
-    """Per-iteration statistics for the curriculum: assist usage, falls per group, tracking."""
-
-    def __init__(self, env: SpotterEnv):
-        self.env = env
-        self.force_samples: list[np.ndarray] = []
-        self.steps = {True: 0, False: 0}
-        self.falls = {True: 0, False: 0}
-        self.tracking = {True: [], False: []}  # per step, by group
-
-    def add(self, extras: dict, assisted: np.ndarray) -> None:
-        env = self.env
-        if assisted.any():
-            mag = np.linalg.norm(env.assist_force[assisted], axis=2) / env.robot.weight  # (n, 2)
-            self.force_samples.append(mag)
-        fallen = extras["fallen"]
-        for group in (True, False):
-            mask = assisted == group
-            self.steps[group] += int(mask.sum())
-            self.falls[group] += int((fallen & mask).sum())
-        name = env.task.tracking_term
-        term = env.last_terms.get(name)
-        weight = env.reward_terms[name].weight if name in env.reward_terms else 0.0
-        if term is not None and weight:
-            for group in (True, False):
-                mask = assisted == group
-                if mask.any():
-                    self.tracking[group].append(float(term[mask].mean() / (weight * env.dt)))
-
-    def survival(self, group: bool) -> float | None:
-        steps = self.steps[group]
-        if steps == 0:
-            return None
-        episodes = steps * self.env.dt / self.env.task.episode_length_s  # episode-equivalents of time
-        return max(0.0, 1.0 - self.falls[group] / episodes)
-
-    def result(self, statistic: str) -> IterationStats:
-        if self.force_samples:
-            mags = np.concatenate(self.force_samples)
-            stat = mags.mean(axis=0) if statistic == "mean" else np.percentile(mags, 90, axis=0)
-            assist = (float(stat[0]), float(stat[1]))
-        else:
-            assist = (0.0, 0.0)
-        tracking = self.tracking[True] or self.tracking[False]  # no assisted group (plain PPO): all envs
-        return IterationStats(
-            assist=assist,
-            assisted_survival=self.survival(True) if self.steps[True] else 1.0,
-            unassisted_survival=self.survival(False),
-            tracking=float(np.mean(tracking)) if tracking else 0.0,
-            unassisted_tracking=float(np.mean(self.tracking[False])) if self.tracking[False] else None,
-        )
-
-
-class StatsSmoother:
-    """Exponential averages of the survival and tracking statistics (one iteration holds only a few
-    episode-lengths of experience, so raw values jump between 0 and 1). The forces stay per iteration: the
-    Stage-3 switch uses the last iteration's batch statistic, as the seed does."""
-
-    def __init__(self, alpha: float = 0.1):
-        self.alpha = alpha
-        self.values: dict[str, float] = {}
-
-    def _ema(self, key: str, value: float | None) -> float | None:
-        if value is None:
-            return self.values.get(key)
-        old = self.values.get(key)
-        self.values[key] = value if old is None else old + self.alpha * (value - old)
-        return self.values[key]
-
-    def smooth(self, st: IterationStats) -> IterationStats:
-        return IterationStats(
-            assist=st.assist,
-            assisted_survival=self._ema("assisted", st.assisted_survival),
-            unassisted_survival=self._ema("unassisted", st.unassisted_survival),
-            tracking=self._ema("tracking", st.tracking),
-            unassisted_tracking=self._ema("unassisted_tracking", st.unassisted_tracking),
-        )
 
 
 def _atomic_torch_save(obj: dict, path: Path) -> None:
