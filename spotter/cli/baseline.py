@@ -57,7 +57,7 @@ def gait_line(g: dict) -> str:
 
 def cmd_baseline_walk(args: argparse.Namespace) -> int:
     from spotter.baseline.simulate import Push, walk
-    from spotter.robot_args import load_from_args
+    from spotter.cli.robot_args import load_from_args
     from spotter.robustness import load_physical_params
 
     for path, suffixes in ((args.log, (".csv", ".npz")), (args.video, (".mp4",))):
@@ -114,7 +114,7 @@ def cmd_baseline_walk(args: argparse.Namespace) -> int:
 def cmd_baseline_bench(args: argparse.Namespace) -> int:
     """Real-time factor on one core (simulated seconds per wall second), per robot."""
     from spotter.baseline.simulate import walk
-    from spotter.robot_args import load_from_args
+    from spotter.cli.robot_args import load_from_args
     from spotter.robots import BUILTIN
 
     robots = [args.robot] if args.robot else list(BUILTIN)
@@ -139,7 +139,7 @@ def cmd_baseline_bench(args: argparse.Namespace) -> int:
 
 def register(sub) -> None:
     from spotter.cli.args import positive
-    from spotter.robot_args import add_robot_args
+    from spotter.cli.robot_args import add_robot_args
 
     base = sub.add_parser("baseline", help="the model-based baseline: capture-point walking with footstep changes")
     bsub = base.add_subparsers(dest="baseline_command", required=True)

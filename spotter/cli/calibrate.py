@@ -28,7 +28,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from spotter.calibrate.joint_log import read_log
     from spotter.calibrate.parameters import parse_params, parse_range
     from spotter.calibrate.rollout import Problem
-    from spotter.robot_args import load_from_args
+    from spotter.cli.robot_args import load_from_args
     from spotter.robustness import identity_params
 
     # every input is checked before anything is written
@@ -114,7 +114,7 @@ def register(sub) -> None:
     from spotter.calibrate.rollout import MODES
     from spotter.calibrate.search import METHODS
     from spotter.cli.args import positive
-    from spotter.robot_args import add_robot_args
+    from spotter.cli.robot_args import add_robot_args
 
     p = sub.add_parser(
         "calibrate",

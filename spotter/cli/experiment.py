@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
+import typing
 from pathlib import Path
 
+from spotter.cli.args import finite
 from spotter.errors import SpotterError
 
 
@@ -17,18 +20,17 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     exp = EXPERIMENTS[args.experiment]
     root = Path(args.out)
     out = root / args.experiment
+    settings = settings_from_args(exp.module.Settings, args, policies=str(root / "policies"))
     out.mkdir(parents=True, exist_ok=True)
-    args.policies = root / "policies"
-    args.minutes = args.minutes if args.minutes is not None else exp.train_minutes
     t0 = time.perf_counter()
     try:
-        result = exp.module.run(args, out)
+        result = exp.module.run(settings, out)
     except ValueError as err:
         raise SpotterError(str(err)) from None
     meta = machine_meta() | {
         "wall_s": round(time.perf_counter() - t0, 1),
-        "policy_given": getattr(args, "policy", None) or getattr(args, "run", None),
-        "train_minutes_budget": args.minutes,
+        "policy_given": getattr(settings, "policy", None) or getattr(settings, "run", None),
+        "train_minutes_budget": settings.minutes,
     }
     path = write_result(result, out, meta)
     if args.json:
@@ -51,6 +53,33 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def add_settings_args(p: argparse.ArgumentParser, cls: type, skip: tuple[str, ...] = ()) -> None:
+    """One flag per field of a settings dataclass (`--pipe-scale` for pipe_scale), its help and default from the
+    field; the values are checked when the settings are built (`settings_from_args`)."""
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        if f.name in skip or f.metadata.get("help") == "":
+            continue
+        flag, tp, text = "--" + f.name.replace("_", "-"), hints[f.name], f.metadata.get("help")
+        inner = [a for a in typing.get_args(tp) if a is not type(None)] if typing.get_origin(tp) is not tuple else []
+        base = inner[0] if len(inner) == 1 else tp
+        if base is bool:
+            p.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=text)
+        elif typing.get_origin(base) is tuple:
+            p.add_argument(flag, action="append", default=None, metavar="NAME", help=text)
+        else:
+            kind = {int: int, float: finite}.get(base, str)
+            p.add_argument(flag, type=kind, default=None, metavar=f.name.upper(), help=text)
+
+
+def settings_from_args(cls: type, args: argparse.Namespace, **given):
+    """The settings dataclass from the flags given (the others keep the field's default), every value checked."""
+    from spotter.config.tree import from_dict
+
+    values = {f.name: getattr(args, f.name) for f in dataclasses.fields(cls) if getattr(args, f.name, None) is not None}
+    return from_dict(cls, values | given)
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     from spotter.experiments import EXPERIMENTS
 
@@ -58,20 +87,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     esub = p.add_subparsers(dest="experiment", required=True, metavar="NAME")
     for name, exp in EXPERIMENTS.items():
         e = esub.add_parser(name, help=exp.help, description=(exp.module.__doc__ or "").strip())
-        exp.module.add_args(e)
+        add_settings_args(e, exp.module.Settings, skip=("policy",) if name == "assist-trend" else ())
         e.add_argument("--out", default="experiments", help="results root; this one writes OUT/%s/" % name)
-        if name != "assist-trend":
-            e.add_argument(
-                "--policy",
-                help="a checkpoint, or a run folder (its best evaluated checkpoint); default: train one, or reuse",
-            )
-        else:
-            e.set_defaults(policy=None)
-        e.add_argument(
-            "--minutes",
-            type=float,
-            help=f"training budget when no policy is given (default {exp.train_minutes:g}; reused once trained)",
-        )
         e.add_argument("--json", action="store_true", help="print the result as JSON")
         e.set_defaults(func=cmd_experiment)
     p = sub.add_parser("report", help="one Markdown report of every experiment's table and figures")

@@ -8,8 +8,8 @@ import sys
 from pathlib import Path
 
 from spotter.errors import SpotterError
-from spotter.robot_args import add_robot_args
-from spotter.robot_args import load_from_args as _load
+from spotter.cli.robot_args import add_robot_args
+from spotter.cli.robot_args import load_from_args as _load
 
 
 def cmd_robots_list(args: argparse.Namespace) -> int:

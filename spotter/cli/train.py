@@ -131,7 +131,7 @@ def cmd_presets(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from spotter.robot_args import ROBOT_HELP
+    from spotter.cli.robot_args import ROBOT_HELP
 
     p = sub.add_parser(
         "train",

@@ -23,9 +23,12 @@ class ConfigError(SpotterError):
     """A bad configuration key or value; the message names the key."""
 
 
-def checked(default: Any = dataclasses.MISSING, *, factory: Callable | None = None, **checks: float) -> Any:
-    """A dataclass field with value checks: gt, ge, lt, le (bounds on a number or on each item of a tuple)."""
-    kwargs: dict[str, Any] = {"metadata": {"checks": checks}}
+def checked(
+    default: Any = dataclasses.MISSING, *, factory: Callable | None = None, help: str | None = None, **checks: float
+) -> Any:
+    """A dataclass field with value checks: gt, ge, lt, le (bounds on a number or on each item of a tuple); `help`
+    is its command-line help where a command's flags are made from the fields (`spotter experiment`)."""
+    kwargs: dict[str, Any] = {"metadata": {"checks": checks, "help": help}}
     if factory is not None:
         kwargs["default_factory"] = factory
     else:

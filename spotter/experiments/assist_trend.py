@@ -4,12 +4,22 @@ start and end and where each force first fell under the threshold."""
 
 from __future__ import annotations
 
-import argparse
+from dataclasses import dataclass
 from pathlib import Path
 
 from spotter.errors import SpotterError
-from spotter.experiments.common import ExperimentResult, policy_for
-from spotter.robot_args import add_robot_args
+from spotter.config.tree import checked
+from spotter.experiments.common import ExperimentResult, ExperimentSetup, policy_for
+
+
+@dataclass
+class Settings(ExperimentSetup):
+    run: str | None = checked(
+        None, help="a curriculum run folder (default: train --robot's --skill with the curriculum)"
+    )
+    robot: str = checked("jaxon", help="the robot to train when no --run is given (default jaxon)")
+    skill: str = checked("walk", help="skill to train when no --run is given (default walk)")
+
 
 FIELDS = (
     "iteration",
@@ -61,13 +71,13 @@ def stage_table(rows: list[dict], threshold: float) -> list[list]:
     return out
 
 
-def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
+def run(settings: Settings, out: Path) -> ExperimentResult:
     from spotter.plot import plot_assist_trend
 
-    if args.run:
-        run_dir = Path(args.run)
+    if settings.run:
+        run_dir = Path(settings.run)
     else:
-        run_dir = policy_for(args, skill=args.skill, policy=None).parent.parent
+        run_dir = policy_for(settings, skill=settings.skill, policy=None).parent.parent
     rows = curriculum_rows(run_dir)
     from spotter.config.run import recorded_tree
 
@@ -89,9 +99,3 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
         figures=[figure.name],
         data={"run": str(run_dir), "threshold": threshold},
     )
-
-
-def add_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--run", help="a curriculum run folder (default: train --robot's --skill with the curriculum)")
-    add_robot_args(p, default="jaxon")  # the robot to train when no --run is given
-    p.add_argument("--skill", default="walk", help="skill to train when no --run is given (default walk)")

@@ -3,34 +3,44 @@
 
 from __future__ import annotations
 
-import argparse
+from dataclasses import dataclass
 from pathlib import Path
 
-from spotter.experiments.common import ExperimentResult, policy_for
-from spotter.robot_args import add_robot_args
+from spotter.config.tree import checked
+from spotter.experiments.common import ExperimentResult, ExperimentSetup, policy_for
 
 
-def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
+@dataclass
+class Settings(ExperimentSetup):
+    robot: str = checked("kxr", help="built-in robot (kxr, jaxon, atlas) or an MJCF/URDF file (default kxr)")
+    lock: tuple[str, ...] = checked(("l_knee",), help="joint to lock (repeatable; default l_knee)")
+    speed: float = checked(0.15, gt=0, help="forward speed of the evaluation [m/s] (default 0.15)")
+    episodes: int = checked(32, gt=0, help="evaluation episodes (default 32)")
+    video: bool = checked(True, help="write the MP4 of one episode")
+    seed: int = checked(0, help="evaluation seed")
+
+
+def run(settings: Settings, out: Path) -> ExperimentResult:
     from spotter.evaluate import evaluate
     from spotter.export import export_onnx
     from spotter.play import play
     from spotter.train.checkpoint import load_policy
     from spotter.train.trainer import meets_target
 
-    lock = tuple(args.lock or ["l_knee"])
-    ckpt = policy_for(args, lock_joints=lock)
+    lock = tuple(settings.lock) + tuple(j for j in settings.lock_joint if j not in settings.lock)
+    ckpt = policy_for(settings, lock_joints=lock)
     policy = load_policy(str(ckpt))
-    command = (args.speed, 0.0, 0.0)
-    result = evaluate(policy, policy.robot, policy.task, command, episodes=args.episodes, seed=args.seed)
+    command = (settings.speed, 0.0, 0.0)
+    result = evaluate(policy, policy.robot, policy.task, command, episodes=settings.episodes, seed=settings.seed)
     result["meets_target"] = meets_target(result)
     figures = []
-    if args.video:
+    if settings.video:
         onnx = export_onnx(str(ckpt), str(out / "policy.onnx"))
-        play(str(onnx), episodes=1, command=command, video=str(out / "walk.mp4"), seed=args.seed)
+        play(str(onnx), episodes=1, command=command, video=str(out / "walk.mp4"), seed=settings.seed)
         figures.append("walk.mp4")
     locked = ", ".join(policy.config.robot.lock_joints) or "none"
     row = [
-        args.robot,
+        settings.robot,
         ", ".join(lock),
         result["episodes"],
         result["fall_rate"],
@@ -42,7 +52,7 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
     ]
     return ExperimentResult(
         name="asymmetric",
-        title=f"{args.robot} with a locked {', '.join(lock)}: unassisted walking",
+        title=f"{settings.robot} with a locked {', '.join(lock)}: unassisted walking",
         columns=[
             "robot",
             "locked",
@@ -56,7 +66,7 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
         ],
         rows=[row],
         notes=[
-            f"{result['episodes']} unassisted episodes of {result['duration_s']:g} s at {args.speed} m/s; the issue's bar: "
+            f"{result['episodes']} unassisted episodes of {result['duration_s']:g} s at {settings.speed} m/s; the issue's bar: "
             "at most 20 % falls.",
             f"welded joints (locked and held still by the skill): {locked}",
             f"policy: {ckpt}",
@@ -64,12 +74,3 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
         figures=figures,
         data={"eval": result, "policy": str(ckpt)},
     )
-
-
-def add_args(p: argparse.ArgumentParser) -> None:
-    add_robot_args(p, default="kxr", lock=False)
-    p.add_argument("--lock", action="append", default=None, metavar="JOINT", help="joint to lock (default l_knee)")
-    p.add_argument("--speed", type=float, default=0.15, help="forward speed of the evaluation [m/s] (default 0.15)")
-    p.add_argument("--episodes", type=int, default=32)
-    p.add_argument("--no-video", dest="video", action="store_false", help="skip the MP4")
-    p.add_argument("--seed", type=int, default=0)

@@ -3,12 +3,12 @@ compares (given with --policy, reused from an earlier run of the experiment, or 
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from spotter.config.tree import checked
 from spotter.errors import SpotterError
 from spotter.files import atomic_write_text
 from spotter.robots import BUILTIN
@@ -107,8 +107,9 @@ def learned_policy(
     if resume:
         cfg = replace(load_run_config(run), budget=BudgetConfig(minutes=minutes))
     else:
-        cfg = resolve_run(skill, robot=robot, robot_config=robot_config, lock_joints=lock_joints,
-                          budget={"minutes": minutes})
+        cfg = resolve_run(
+            skill, robot=robot, robot_config=robot_config, lock_joints=lock_joints, budget={"minutes": minutes}
+        )
         if robust:
             from spotter.robustness import RobustnessConfig
 
@@ -120,16 +121,33 @@ def learned_policy(
     return _chosen(run)
 
 
-def policy_for(args: argparse.Namespace, skill: str = "walk", **overrides) -> Path:
-    """`learned_policy` for an experiment's arguments: its robot (file, config, locked joints), `--policy`,
-    `--policies` and `--minutes`; `overrides` replace any of learned_policy's keyword arguments."""
-    kwargs = {
-        "policy": getattr(args, "policy", None),
-        "lock_joints": tuple(getattr(args, "lock_joint", ())),
-        "robot_config": args.robot_config,
-    } | overrides
+@dataclass
+class ExperimentSetup:
+    """What every experiment's settings share: the robot, and the trained policy it compares (given, or trained here
+    into `policies` within `minutes`, or reused from an earlier run of the experiment)."""
+
+    robot: str = checked("jaxon", help="built-in robot (kxr, jaxon, atlas) or an MJCF/URDF file")
+    robot_config: str | None = checked(None, help="names, gains and home angles for a robot file (JSON)")
+    lock_joint: tuple[str, ...] = checked((), help="weld this joint at its home angle (repeatable)")
+    policy: str | None = checked(
+        None, help="a checkpoint, or a run folder (its best evaluated checkpoint); default: train one, or reuse"
+    )
+    minutes: float = checked(40.0, gt=0, help="training budget when no policy is given (reused once trained)")
+    policies: str = checked("experiments/policies", help="")  # set from --out by the command
+
+    def load_robot(self):
+        from spotter.robots import load_robot
+
+        return load_robot(self.robot, lock=list(self.lock_joint), config_path=self.robot_config)
+
+
+def policy_for(setup: ExperimentSetup, skill: str = "walk", **overrides) -> Path:
+    """`learned_policy` for an experiment's settings: its robot (file, config, locked joints), policy, policies
+    folder and minutes; `overrides` replace any of learned_policy's keyword arguments."""
+    kwargs = {"policy": setup.policy, "lock_joints": tuple(setup.lock_joint), "robot_config": setup.robot_config}
+    kwargs |= overrides
     policy = kwargs.pop("policy")
-    return learned_policy(args.policies, args.robot, skill, policy, args.minutes, **kwargs)
+    return learned_policy(Path(setup.policies), setup.robot, skill, policy, setup.minutes, **kwargs)
 
 
 def _chosen(run: Path) -> Path:

@@ -8,7 +8,6 @@ the robot has not fallen `--after` seconds after the push."""
 
 from __future__ import annotations
 
-import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,10 +15,21 @@ import mujoco
 import numpy as np
 
 from spotter.errors import SpotterError
-from spotter.experiments.common import ExperimentResult, policy_for
-from spotter.robot_args import add_robot_args, load_from_args
+from spotter.config.tree import checked
+from spotter.experiments.common import ExperimentResult, ExperimentSetup, policy_for
 from spotter.rollout import policy_steps
 from spotter.sim.policy_io import quat_yaw
+
+
+@dataclass
+class Settings(ExperimentSetup):
+    robot: str = checked("jaxon", help="built-in robot (kxr, jaxon, atlas) or an MJCF/URDF file (default jaxon)")
+    speed: float = checked(0.2, gt=0, help="forward speed [m/s] (default 0.2)")
+    trials: int = checked(20, gt=0, help="push times per direction and controller (default 20)")
+    start: float = checked(5.0, ge=0, help="first push time [s] (default 5)")
+    after: float = checked(3.0, gt=0, help="seconds standing after the push to survive (default 3)")
+    seed: int = checked(0, help="seed of the push times")
+
 
 DIRECTIONS = ("backward", "swing side", "support side")
 JAXON_PUSH_N = 500.0  # the seed's push on JAXON
@@ -85,22 +95,22 @@ def push_force(robot_mass: float) -> float:
 
 
 # ----- the capture-point controller -----
-def baseline_trials(args: argparse.Namespace) -> tuple[list[dict], dict]:
+def baseline_trials(settings: Settings) -> tuple[list[dict], dict]:
     from spotter.baseline.simulate import Push, log_columns, walk
 
-    robot = load_from_args(args)
+    robot = settings.load_robot()
     force = push_force(robot.mass)
-    horizon = args.start + 2.0 + args.after
-    ref = walk(robot, args.speed, horizon, record=True)
+    horizon = settings.start + 2.0 + settings.after
+    ref = walk(robot, settings.speed, horizon, record=True)
     if ref.falls:
         raise SpotterError(f"the capture-point controller fell without a push at {ref.fall_time_s:.1f} s")
     cols = log_columns(robot)
     tab = ref.table
     times, cl, cr = tab[:, 0], tab[:, cols.index("contact_left")], tab[:, cols.index("contact_right")]
     quat = tab[:, [cols.index(c) for c in ("base_qw", "base_qx", "base_qy", "base_qz")]]
-    cycle = gait_cycle_s(times, cl, args.start - 2.0, cr)
+    cycle = gait_cycle_s(times, cl, settings.start - 2.0, cr)
     out = []
-    for t0 in push_times(args.start, cycle, args.trials):
+    for t0 in push_times(settings.start, cycle, settings.trials):
         k = int(np.searchsorted(times, t0))
         yaw = float(quat_yaw(quat[k]))
         swing = swing_side(cl, cr, k)
@@ -108,8 +118,8 @@ def baseline_trials(args: argparse.Namespace) -> tuple[list[dict], dict]:
             d = push_direction(direction, yaw, swing)
             res = walk(
                 robot,
-                args.speed,
-                t0 + args.after,
+                settings.speed,
+                t0 + settings.after,
                 pushes=(Push(force, float(t0), 0.1, (float(d[0]), float(d[1]))),),
                 record=True,
             )
@@ -118,7 +128,7 @@ def baseline_trials(args: argparse.Namespace) -> tuple[list[dict], dict]:
                     "controller": "capture point",
                     "direction": direction,
                     "start_s": float(t0),
-                    "phase": float((t0 - args.start) / cycle),
+                    "phase": float((t0 - settings.start) / cycle),
                     "swing": "left" if swing == 0 else "right",
                     "survived": not res.falls,
                     "fall_time_s": res.fall_time_s,
@@ -149,30 +159,30 @@ def baseline_paths(robot, table: np.ndarray) -> dict[str, np.ndarray]:
 
 
 # ----- the learned policy -----
-def learned_trials(args: argparse.Namespace, ckpt: Path) -> tuple[list[dict], dict]:
+def learned_trials(settings: Settings, ckpt: Path) -> tuple[list[dict], dict]:
     from spotter.evaluate import unassisted_env
     from spotter.train.checkpoint import load_policy
 
     policy = load_policy(str(ckpt))
-    robot, command = policy.robot, (args.speed, 0.0, 0.0)
+    robot, command = policy.robot, (settings.speed, 0.0, 0.0)
     force = push_force(robot.mass)
-    horizon = args.start + 2.0 + args.after
+    horizon = settings.start + 2.0 + settings.after
 
     def make_env(n: int):
-        return unassisted_env(robot, policy.task, command, horizon, n, seed=args.seed)
+        return unassisted_env(robot, policy.task, command, horizon, n, seed=settings.seed)
 
     # pass 1, no push: the gait cycle
     env = make_env(1)
     times, cl, cr = [], [], []
-    for k, done, _ in policy_steps(policy, env, int(round(args.start / env.dt))):
+    for k, done, _ in policy_steps(policy, env, int(round(settings.start / env.dt))):
         if done[0]:
             raise SpotterError(f"the learned policy fell without a push at {(k + 1) * env.dt:.1f} s")
         times.append((k + 1) * env.dt)
         cl.append(env.state.foot_contact[0, 0])
         cr.append(env.state.foot_contact[0, 1])
-    cycle = gait_cycle_s(np.array(times), np.array(cl, dtype=float), args.start - 2.0, np.array(cr, dtype=float))
+    cycle = gait_cycle_s(np.array(times), np.array(cl, dtype=float), settings.start - 2.0, np.array(cr, dtype=float))
     # pass 2: every trial at once, one environment each
-    trials = [Trial(d, float(t)) for t in push_times(args.start, cycle, args.trials) for d in DIRECTIONS]
+    trials = [Trial(d, float(t)) for t in push_times(settings.start, cycle, settings.trials) for d in DIRECTIONS]
     n = len(trials)
     env = make_env(n)
     env.external_force = np.zeros_like(env.sim.xfrc_applied)
@@ -198,7 +208,7 @@ def learned_trials(args: argparse.Namespace, ckpt: Path) -> tuple[list[dict], di
         pushing = (t >= start) & (t < start + 0.1)
         env.external_force[~pushing] = 0.0
 
-    steps = int(round((start.max() + args.after) / env.dt))
+    steps = int(round((start.max() + settings.after) / env.dt))
     for k, done, _ in policy_steps(policy, env, steps, before_step=push):
         ended = done & alive
         fall_time[ended] = (k + 1) * env.dt
@@ -206,13 +216,13 @@ def learned_trials(args: argparse.Namespace, ckpt: Path) -> tuple[list[dict], di
         paths["time"].append((k + 1) * env.dt)
         paths["torso"].append(env.state.torso_pos[:, :2].copy())
         paths["feet"].append(env.state.foot_pos[:, :, :2].copy())
-    survived = alive | (fall_time >= start + args.after)
+    survived = alive | (fall_time >= start + settings.after)
     out = [
         {
             "controller": "learned",
             "direction": tr.direction,
             "start_s": tr.start_s,
-            "phase": float((tr.start_s - args.start) / cycle),
+            "phase": float((tr.start_s - settings.start) / cycle),
             "swing": "left" if swing[i] == 0 else "right",
             "survived": bool(survived[i]),
             "fall_time_s": None if np.isnan(fall_time[i]) else float(fall_time[i]),
@@ -291,10 +301,10 @@ def plot_survival(rows: list[list], out: Path, title: str) -> Path:
     return save_figure(fig, out)
 
 
-def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
-    base, base_info = baseline_trials(args)
-    ckpt = policy_for(args)
-    learned, learned_info = learned_trials(args, ckpt)
+def run(settings: Settings, out: Path) -> ExperimentResult:
+    base, base_info = baseline_trials(settings)
+    ckpt = policy_for(settings)
+    learned, learned_info = learned_trials(settings, ckpt)
     rows = []
     for ctrl, trials in (("capture point", base), ("learned", learned)):
         for direction in DIRECTIONS:
@@ -302,9 +312,9 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
             ok = sum(t["survived"] for t in sel)
             rows.append([ctrl, direction, len(sel), ok, ok / max(len(sel), 1)])
     # one typical trial per controller and direction: the middle push time of the cycle
-    middle = args.trials // 2
+    middle = settings.trials // 2
     typical: dict[str, dict[str, dict]] = {"capture point": {}, "learned": {}}
-    robot = load_from_args(args)
+    robot = settings.load_robot()
     for direction in DIRECTIONS:
         tr = [t for t in base if t["direction"] == direction][middle]
         path = baseline_paths(robot, tr["_table"])
@@ -327,7 +337,7 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
             "push_dir": push_direction(direction, 0.0, 0 if tr["swing"] == "left" else 1),
         }
     force = base_info["force_n"]
-    title = f"{args.robot} at {args.speed} m/s, {force:.0f} N for 0.1 s on the torso"
+    title = f"{settings.robot} at {settings.speed} m/s, {force:.0f} N for 0.1 s on the torso"
     figures = [
         plot_survival(rows, out / "push_survival.png", f"Push recovery: {title}").name,
         plot_paths(typical, out / "push_trajectories.png", f"Typical trials: {title}").name,
@@ -340,21 +350,12 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
         columns=["controller", "direction", "trials", "survived", "survival rate"],
         rows=rows,
         notes=[
-            f"{args.trials} push times per direction spread over one gait cycle from {args.start:g} s (capture point "
+            f"{settings.trials} push times per direction spread over one gait cycle from {settings.start:g} s (capture point "
             f"cycle {base_info['gait_cycle_s']:.2f} s, learned {learned_info['gait_cycle_s']:.2f} s); a trial "
-            f"survives when the robot stands {args.after:g} s after the push.",
+            f"survives when the robot stands {settings.after:g} s after the push.",
             "swing side: the foot off the floor at the push (in double support, the one that has stood longer).",
             f"learned policy: {ckpt}",
         ],
         figures=figures,
         data={"force_n": force, "trials": base + learned},
     )
-
-
-def add_args(p: argparse.ArgumentParser) -> None:
-    add_robot_args(p, default="jaxon")
-    p.add_argument("--speed", type=float, default=0.2, help="forward speed [m/s] (default 0.2)")
-    p.add_argument("--trials", type=int, default=20, help="push times per direction and controller (default 20)")
-    p.add_argument("--start", type=float, default=5.0, help="first push time [s] (default 5)")
-    p.add_argument("--after", type=float, default=3.0, help="seconds standing after the push to survive (default 3)")
-    p.add_argument("--seed", type=int, default=0)

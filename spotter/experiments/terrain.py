@@ -9,13 +9,26 @@ capture-point controller's completed steps; the learned policy's feet landing on
 
 from __future__ import annotations
 
-import argparse
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
-from spotter.experiments.common import ExperimentResult, policy_for
-from spotter.robot_args import add_robot_args, load_from_args
+from spotter.config.tree import checked
+from spotter.experiments.common import ExperimentResult, ExperimentSetup, policy_for
 from spotter.sim.terrain import pipe_field_for, with_terrain
+
+
+@dataclass
+class Settings(ExperimentSetup):
+    robot: str = checked("kxr", help="built-in robot (kxr, jaxon, atlas) or an MJCF/URDF file (default kxr)")
+    speed: float = checked(0.1, gt=0, help="capture-point controller's forward speed [m/s] (0.1)")
+    learned_speed: float | None = checked(
+        None, gt=0, help="learned policy's forward speed [m/s] (default: its evaluation command's)"
+    )
+    duration: float = checked(20.0, gt=0, help="seconds per walk (default 20)")
+    layouts: int = checked(8, gt=0, help="pipe layouts, one walk each per controller (default 8)")
+    pipe_scale: float = checked(1.0, gt=0, help="scale of the pipes' radius and length (default 1)")
+    sole_friction: float = checked(1.5, gt=0, help="sliding friction of the soles (default 1.5)")
+    seed: int = checked(0, help="seed of the first layout")
 
 
 def learned_walk(policy, robot, speed: float, duration_s: float) -> dict:
@@ -88,33 +101,33 @@ def plot_walks(results: dict[tuple[str, str], list[dict]], speeds: dict[str, flo
     return save_figure(fig, out)
 
 
-def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
+def run(settings: Settings, out: Path) -> ExperimentResult:
     from spotter.train.checkpoint import load_policy
 
-    ckpt = policy_for(args, robust=True, tag="robust")
+    ckpt = policy_for(settings, robust=True, tag="robust")
     policy = load_policy(str(ckpt))
     learned_speed = (
-        args.learned_speed
-        if args.learned_speed is not None
-        else float(policy.infos.get("eval_command", [args.speed])[0])
+        settings.learned_speed
+        if settings.learned_speed is not None
+        else float(policy.infos.get("eval_command", [settings.speed])[0])
     )
-    speeds = {"capture point": args.speed, "learned": learned_speed}
-    full = load_from_args(args)
-    path_m = max(speeds.values()) * args.duration + 0.5
+    speeds = {"capture point": settings.speed, "learned": learned_speed}
+    full = settings.load_robot()
+    path_m = max(speeds.values()) * settings.duration + 0.5
     results: dict[tuple[str, str], list[dict]] = {}
-    for layout in range(args.layouts):
-        field = pipe_field_for(full, path_m, seed=args.seed + layout)
-        field = replace(field, radius=field.radius * args.pipe_scale, length=field.length * args.pipe_scale)
+    for layout in range(settings.layouts):
+        field = pipe_field_for(full, path_m, seed=settings.seed + layout)
+        field = replace(field, radius=field.radius * settings.pipe_scale, length=field.length * settings.pipe_scale)
         for ground, fld in (("pipes", field), ("flat", None)):
             if ground == "flat" and layout > 0:
                 continue  # flat ground is the same every time
-            base_robot = with_terrain(full, fld, args.sole_friction)
+            base_robot = with_terrain(full, fld, settings.sole_friction)
             results.setdefault(("capture point", ground), []).append(
-                baseline_walk(base_robot, args.speed, args.duration)
+                baseline_walk(base_robot, settings.speed, settings.duration)
             )
-            learned_robot = with_terrain(policy.robot, fld, args.sole_friction)
+            learned_robot = with_terrain(policy.robot, fld, settings.sole_friction)
             results.setdefault(("learned", ground), []).append(
-                learned_walk(policy, learned_robot, learned_speed, args.duration)
+                learned_walk(policy, learned_robot, learned_speed, settings.duration)
             )
     rows, table = [], {}
     for (ctrl, ground), walks in sorted(results.items(), key=lambda kv: (kv[0][1] != "pipes", kv[0][0])):
@@ -135,18 +148,18 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
         )
     field = pipe_field_for(full, path_m)
     notes = [
-        f"{args.robot}: capture point at {args.speed} m/s, learned at {learned_speed} m/s, up to {args.duration:g} s "
-        f"per walk; {args.layouts} pipe layouts; "
-        f"pipes of radius {1000 * field.radius * args.pipe_scale:.1f} mm, length {100 * field.length * args.pipe_scale:.1f} cm, "
-        f"{field.mass * 1000:.0f} g, one per {100 * field.spacing:.0f} cm on average; sole friction {args.sole_friction}.",
+        f"{settings.robot}: capture point at {settings.speed} m/s, learned at {learned_speed} m/s, up to {settings.duration:g} s "
+        f"per walk; {settings.layouts} pipe layouts; "
+        f"pipes of radius {1000 * field.radius * settings.pipe_scale:.1f} mm, length {100 * field.length * settings.pipe_scale:.1f} cm, "
+        f"{field.mass * 1000:.0f} g, one per {100 * field.spacing:.0f} cm on average; sole friction {settings.sole_friction}.",
         "steps between falls and falls per metre: totals over the walks (None: no fall).",
         f"learned policy: {ckpt}",
     ]
-    figure = plot_walks(results, speeds, out / "terrain_walks.png", f"{args.robot} over free-rolling pipes")
+    figure = plot_walks(results, speeds, out / "terrain_walks.png", f"{settings.robot} over free-rolling pipes")
     return ExperimentResult(
         name="terrain",
         figures=[figure.name],
-        title=f"Free-rolling pipes with high-friction soles ({args.robot})",
+        title=f"Free-rolling pipes with high-friction soles ({settings.robot})",
         columns=[
             "controller",
             "ground",
@@ -162,16 +175,3 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
         notes=notes,
         data={"results": table, "speeds": speeds},
     )
-
-
-def add_args(p: argparse.ArgumentParser) -> None:
-    add_robot_args(p, default="kxr")
-    p.add_argument("--speed", type=float, default=0.1, help="capture-point controller's forward speed [m/s] (0.1)")
-    p.add_argument(
-        "--learned-speed", type=float, help="learned policy's forward speed [m/s] (default: its evaluation command's)"
-    )
-    p.add_argument("--duration", type=float, default=20.0, help="seconds per walk (default 20)")
-    p.add_argument("--layouts", type=int, default=8, help="pipe layouts, one walk each per controller (default 8)")
-    p.add_argument("--pipe-scale", type=float, default=1.0, help="scale of the pipes' radius and length (default 1)")
-    p.add_argument("--sole-friction", type=float, default=1.5, help="sliding friction of the soles (default 1.5)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the first layout")

@@ -6,16 +6,24 @@ weld joints it holds still, e.g. the wrists), from the first to the last second 
 
 from __future__ import annotations
 
-import argparse
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from spotter.errors import SpotterError
-from spotter.experiments.common import ExperimentResult, policy_for
-from spotter.robot_args import add_robot_args, load_from_args
+from spotter.config.tree import checked
+from spotter.experiments.common import ExperimentResult, ExperimentSetup, policy_for
 from spotter.robots import Robot
 from spotter.torques import TorqueLog, plot_torques, record_policy_torques, torque_averages
+
+
+@dataclass
+class Settings(ExperimentSetup):
+    robot: str = checked("jaxon", help="built-in robot (kxr, jaxon, atlas) or an MJCF/URDF file (default jaxon)")
+    speed: float = checked(0.2, gt=0, help="forward speed [m/s] (default 0.2, the seed's)")
+    duration: float = checked(10.0, gt=1, help="seconds of walking per controller (default 10)")
+
 
 SEED_JAXON = {  # the seed's Fig. 3 figures for JAXON [N m]: (total, legs)
     "model-based": (211.55, 207.88),
@@ -47,13 +55,15 @@ def common_joints(a: TorqueLog, b: TorqueLog, start_s: float) -> tuple[TorqueLog
     return cut(a), cut(b)
 
 
-def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
+def run(settings: Settings, out: Path) -> ExperimentResult:
     from spotter.train.checkpoint import load_policy
 
-    base_log, base_walk = baseline_torque_log(load_from_args(args), args.speed, args.duration)
-    ckpt = policy_for(args)
+    base_log, base_walk = baseline_torque_log(settings.load_robot(), settings.speed, settings.duration)
+    ckpt = policy_for(settings)
     policy = load_policy(str(ckpt))
-    learned_log = record_policy_torques(policy, policy.robot, policy.task, (args.speed, 0.0, 0.0), args.duration)
+    learned_log = record_policy_torques(
+        policy, policy.robot, policy.task, (settings.speed, 0.0, 0.0), settings.duration
+    )
     base_cut, learned_cut = common_joints(base_log, learned_log, start_s=1.0)
     if len(learned_cut.time) == 0 or len(base_cut.time) == 0:
         raise SpotterError("a controller fell within the first second: no torques to compare")
@@ -61,7 +71,7 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
     figure = plot_torques(
         {"capture point": base_cut, "learned": learned_cut},
         out / "torques.png",
-        f"{args.robot} walking at {args.speed} m/s: joint torques",
+        f"{settings.robot} walking at {settings.speed} m/s: joint torques",
     )
     falls = {"model-based (capture point)": base_log.fell_at, "learned policy": learned_log.fell_at}
     rows = [
@@ -91,20 +101,20 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
         ]
     )
     notes = [
-        f"{args.robot} walking at {args.speed} m/s for {args.duration:g} s; averages from 1 s on over the "
+        f"{settings.robot} walking at {settings.speed} m/s for {settings.duration:g} s; averages from 1 s on over the "
         f"{len(base_cut.joint_names)} joints both controllers simulate ({int(base_cut.leg_mask.sum())} leg joints).",
         "norm = time mean of the Euclidean norm of the joint torque vector; abs = time mean of the sum of absolute "
         "joint torques (N m).",
         f"learned policy: {ckpt}",
     ]
-    if args.robot == "jaxon":
+    if settings.robot == "jaxon":
         notes.append(
             "the seed's JAXON figures (norm, total / legs): model-based {:.2f} / {:.2f} N m, learned {:.2f} / "
             "{:.2f} N m.".format(*SEED_JAXON["model-based"], *SEED_JAXON["learned"])
         )
     return ExperimentResult(
         name="torque",
-        title=f"Joint torque: capture-point controller against the learned policy ({args.robot})",
+        title=f"Joint torque: capture-point controller against the learned policy ({settings.robot})",
         columns=[
             "controller",
             "norm total [N m]",
@@ -120,9 +130,3 @@ def run(args: argparse.Namespace, out: Path) -> ExperimentResult:
         figures=[figure.name],
         data={"averages": avg, "baseline_walk": base_walk, "policy": str(ckpt), "joints": base_cut.joint_names},
     )
-
-
-def add_args(p: argparse.ArgumentParser) -> None:
-    add_robot_args(p, default="jaxon")
-    p.add_argument("--speed", type=float, default=0.2, help="forward speed [m/s] (default 0.2, the seed's)")
-    p.add_argument("--duration", type=float, default=10.0, help="seconds of walking per controller (default 10)")
