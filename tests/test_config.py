@@ -59,6 +59,8 @@ def test_a_recorded_tree_round_trips_through_toml(tmp_path):
     again = RunConfig.from_record(tomllib.loads(cfg.to_toml()))
     assert again == cfg
     assert again.ppo.learning_rate == 3e-4 and again.eval.command == (0.2, 3.0)
+    walk = resolve_run("walk_clock/kxr")  # tuples in reward parameters, a gait period, the PD prior
+    assert RunConfig.from_record(tomllib.loads(walk.to_toml())) == walk
 
 
 def test_set_values_and_files_lay_over_the_preset(tmp_path):

@@ -19,6 +19,8 @@ class RewardTerm:
     def __post_init__(self) -> None:
         if self.func not in TERMS:
             raise ValueError(f"unknown reward term {self.func!r}; terms: {', '.join(TERMS)}")
+        # lists (as TOML reads them) as tuples, so a recorded task equals the one it was built as
+        self.params = {k: tuple(v) if isinstance(v, list) else v for k, v in self.params.items()}
 
 
 @dataclass
