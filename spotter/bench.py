@@ -5,6 +5,10 @@ over environments. ceiling_sps: the same model stepped by `mujoco.batch` alone o
 substeps, from the very states and joint targets the environment produced (recorded in an untimed pass and
 replayed), with no observation, reward or reset logic: the difference is the environment's own cost.
 standing_sps: the same N robots stepped alone in their home pose, for reference.
+
+backend="warp" (MuJoCo Warp, on `device`): the environment runs on `WarpSim`, and the ceiling is `WarpSim.step`
+alone (its divergence checks included, and on cuda its host copies) replaying the recorded state rows, since
+mujoco.batch is not what that environment steps; the JSON's "ceiling" key and the table say which was timed.
 """
 
 from __future__ import annotations
@@ -28,6 +32,15 @@ class BenchResult:
     ceiling_sps: float
     env_sps: float
     standing_sps: float
+    backend: str = "mujoco"
+    device: str = "cpu"
+
+    @property
+    def ceiling(self) -> str:
+        """What ceiling_sps timed."""
+        if self.backend == "warp":
+            return f"WarpSim.step on Warp's {self.device} device, replaying recorded state rows"
+        return "mujoco.batch replaying recorded state rows"
 
     @property
     def ratio(self) -> float:
@@ -41,6 +54,9 @@ class BenchResult:
             "env_sps": round(self.env_sps, 1),
             "ratio": round(self.ratio, 3),
             "standing_sps": round(self.standing_sps, 1),
+            "backend": self.backend,
+            "device": self.device,
+            "ceiling": self.ceiling,
         }
 
 
@@ -67,11 +83,15 @@ def bench_robot(
     seed: int = 0,
     replay_steps: int = 200,
     warmup_steps: int = 250,
+    backend: str = "mujoco",
+    device: str = "auto",
 ) -> BenchResult:
     if isinstance(robot, str):
         robot = load_robot(robot)
     substeps = robot.config.substeps
-    cfg = EnvConfig(num_envs=num_envs, nthread=nthread, seed=seed, **(env_cfg_overrides or {}))
+    cfg = EnvConfig(
+        num_envs=num_envs, nthread=nthread, seed=seed, backend=backend, device=device, **(env_cfg_overrides or {})
+    )
     from spotter.config.run import preset_task
 
     env = SpotterEnv(robot, preset_task(skill, robot), cfg)
@@ -85,11 +105,12 @@ def bench_robot(
     for _ in range(warmup_steps):  # past the synchronised first falls, into a steady mix of episodes
         env_step()
     # untimed pass: record the state rows (state, targets, applied forces) the physics starts each step from
-    recorded: list[np.ndarray] = []
+    recorded: list = []
     physics_step = env.sim.step
+    warp = backend == "warp"
 
     def recording_step(n: int) -> np.ndarray:
-        recorded.append(env.sim.batch.state.copy())
+        recorded.append(env.sim.get_state() if warp else env.sim.batch.state.copy())
         return physics_step(n)
 
     env.sim.step = recording_step  # type: ignore[method-assign]
@@ -98,6 +119,8 @@ def bench_robot(
     env.sim.step = physics_step  # type: ignore[method-assign]
     env_rate = _timed_loop(env_step, seconds) * num_envs
 
+    if warp:
+        return _bench_warp_ceiling(env, recorded, env_rate, seconds)
     replay = BatchSim(robot, num_envs, nthread=nthread)
     dr = env.robust.dr
     if dr is not None:  # the same per-simulation model parameters as the environment's
@@ -117,6 +140,25 @@ def bench_robot(
     return BenchResult(robot.name, num_envs, ceiling, env_rate, standing)
 
 
+def _bench_warp_ceiling(env: SpotterEnv, recorded: list, env_rate: float, seconds: float) -> BenchResult:
+    """The warp backend's ceiling: WarpSim.step alone from the recorded rows, then standing at home."""
+    from spotter.sim.warp_physics import WarpSim
+
+    robot, n, substeps = env.robot, env.num_envs, env.substeps
+    replay = WarpSim(robot, n, device=env.sim.device)
+    rows = iter(range(10**12))
+
+    def replay_step() -> None:
+        replay.set_state(recorded[next(rows) % len(recorded)])
+        replay.step(substeps)
+
+    ceiling = _timed_loop(replay_step, seconds) * n
+    replay.reset_home()
+    replay.ctrl[:] = robot.home_joint_pos
+    standing = _timed_loop(lambda: replay.step(substeps), seconds) * n
+    return BenchResult(robot.name, n, ceiling, env_rate, standing, backend="warp", device=replay.device)
+
+
 def format_table(results: list[BenchResult]) -> str:
     lines = [
         f"{'robot':<8} {'envs':>5} {'ceiling steps/s':>16} {'env steps/s':>12} {'ratio':>6} {'standing steps/s':>17}"
@@ -126,6 +168,7 @@ def format_table(results: list[BenchResult]) -> str:
             f"{r.robot:<8} {r.num_envs:>5} {r.ceiling_sps:>16,.0f} {r.env_sps:>12,.0f} {r.ratio:>6.2f} "
             f"{r.standing_sps:>17,.0f}"
         )
+    lines += sorted({f"ceiling ({r.backend}): {r.ceiling}" for r in results if r.backend != "mujoco"})
     return "\n".join(lines)
 
 

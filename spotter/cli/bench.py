@@ -29,7 +29,18 @@ def cmd_bench(args: argparse.Namespace) -> int:
         robot = load_robot(name, lock=args.lock_joint, config_path=args.robot_config if name in files else None)
         require_standing(robot, name)
         loaded.append(robot)
-    results = [bench_robot(r, args.num_envs, args.seconds, args.threads, env_cfg_overrides=overrides) for r in loaded]
+    results = [
+        bench_robot(
+            r,
+            args.num_envs,
+            args.seconds,
+            args.threads,
+            env_cfg_overrides=overrides,
+            backend=args.backend,
+            device=args.device,
+        )
+        for r in loaded
+    ]
     if args.json:
         print(json.dumps([r.as_dict() for r in results], indent=2))
     else:
@@ -55,6 +66,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--threads", type=int, default=0, help="simulation threads (0: every core this process may use)")
     p.add_argument(
         "--robust", action="store_true", help="with every robustness feature on (noise, pushes, domain randomisation)"
+    )
+    p.add_argument(
+        "--backend", choices=("mujoco", "warp"), default="mujoco", help="physics (warp: MuJoCo Warp, spotter[gpu])"
+    )
+    p.add_argument(
+        "--device", choices=("auto", "cpu", "cuda"), default="auto", help="Warp's device (auto: cuda when present)"
     )
     p.add_argument("--json", action="store_true", help="print one JSON object per robot")
     p.set_defaults(func=cmd_bench)

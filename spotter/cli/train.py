@@ -19,6 +19,19 @@ EPILOG = """examples:
 settings: spotter train walk/kxr --print-config shows every key; spotter presets lists the presets"""
 
 
+def add_backend_args(p: argparse.ArgumentParser) -> None:
+    """--backend and --device (the config tree's env.backend and env.device)."""
+    p.add_argument(
+        "--backend",
+        choices=("mujoco", "warp"),
+        help="physics: mujoco (mujoco.batch on the CPU cores, the default) or warp (MuJoCo Warp; pip install "
+        "'spotter[gpu]')",
+    )
+    p.add_argument(
+        "--device", choices=("auto", "cpu", "cuda"), help="Warp's device (default auto: cuda when present, else cpu)"
+    )
+
+
 def budget_from_args(args: argparse.Namespace) -> dict:
     budget = {"iterations": args.iterations, "env_steps": args.steps, "minutes": args.minutes}
     return {k: (int(v) if k == "env_steps" else v) for k, v in budget.items() if v is not None}
@@ -36,6 +49,10 @@ def run_config_from_args(args: argparse.Namespace):
         sets.append(f"env.num_envs={args.num_envs}")
     if args.threads is not None:
         sets.append(f"env.nthread={args.threads}")
+    if args.backend is not None:
+        sets.append(f"env.backend={args.backend}")
+    if args.device is not None:
+        sets.append(f"env.device={args.device}")
     cfg = resolve_run(
         args.preset,
         robot=args.robot,
@@ -62,7 +79,11 @@ def cmd_train(args: argparse.Namespace) -> int:
 
     if args.resume:
         run_dir = Path(args.resume)
-        given = [f for f in ("preset", "robot", "robot_config") if getattr(args, f) not in (None, "walk")]
+        given = [
+            f
+            for f in ("preset", "robot", "robot_config", "backend", "device")
+            if getattr(args, f) not in (None, "walk")
+        ]
         if args.config or args.set or args.lock_joint or given:
             raise SpotterError("--resume continues a run as it was configured; only a new budget may be given")
         cfg = load_run_config(run_dir)
@@ -155,6 +176,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int)
     p.add_argument("--num-envs", type=positive(int), help="parallel environments (default 128)")
     p.add_argument("--threads", type=positive(int, allow_zero=True), help="simulation threads (0: every core)")
+    add_backend_args(p)
     p.add_argument("--robust", action="store_true", help="train with noise, pushes and domain randomisation")
     add_params_arg(p)
     p.add_argument("--runs", default="runs", help="parent folder of run folders (default runs/)")

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import re
 from dataclasses import asdict, dataclass, field, replace
+from typing import Literal
+
 import numpy as np
 import torch
 from rsl_rl.env import VecEnv
@@ -52,6 +54,8 @@ class EnvConfig:
     obs_scales: dict[str, float] = field(default_factory=lambda: dict(OBS_SCALES))
     robustness: RobustnessConfig = field(default_factory=RobustnessConfig)  # noise, pushes, randomisation
     velocity_filter_s: float = checked(0.2, gt=0)  # [s] time constant of the base velocity filter tracking reads
+    backend: Literal["mujoco", "warp"] = "mujoco"  # physics: mujoco.batch on the CPU cores, or MuJoCo Warp
+    device: Literal["auto", "cpu", "cuda"] = "auto"  # Warp's device (auto: cuda when present); unused by mujoco
 
 
 class SpotterEnv(VecEnv):
@@ -78,7 +82,13 @@ class SpotterEnv(VecEnv):
         self.dt = robot.control_dt
         self.substeps = robot.config.substeps
         self.max_episode_length = int(round(task.episode_length_s / self.dt))
-        self.sim = BatchSim(robot, self.num_envs, nthread=self.env_cfg.nthread)
+        if cfg.backend == "warp":
+            from spotter.sim.warp_physics import WarpSim, require_supported
+
+            require_supported(cfg)
+            self.sim = WarpSim(robot, self.num_envs, device=cfg.device)
+        else:
+            self.sim = BatchSim(robot, self.num_envs, nthread=self.env_cfg.nthread)
         self.home_torso_z = _torso_height_at_home(robot)
         self.assistant = assistant_class(self.assist_cfg, self)
         self.reader = StateReader(robot)

@@ -1,0 +1,130 @@
+"""The warp backend (WarpSim on Warp's cpu device) against BatchSim, and PPO end to end on it.
+
+Skipped where mujoco-warp is not installed (pip install 'spotter[gpu]'). The first run compiles Warp's cpu
+kernels (about 50 s for the three robots on one core; cached under Warp's kernel cache afterwards).
+"""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco_warp")
+
+from spotter.sim.physics import BatchSim
+from spotter.sim.warp_physics import WarpSim
+
+# Warp computes in float32, BatchSim in float64. Measured in this test (10 control steps, 40 substeps, all three
+# robots): at most 2.4e-5 apart (qvel), 7e-6 in sensordata, 5e-7 in qpos and site positions. Other seeds of
+# such targets part them by up to 2.5e-4 (kxr's qvel, when a contact starts a substep apart). 1e-3 (relative,
+# and absolute for values near zero) leaves a margin of 4x over that and still catches a real disagreement (a
+# wrong force, frame or sensor is off by 1e-2 or more within a step). Large or rapidly changing targets that make
+# the feet strike each other part the two by up to 1e-1 in qvel: both solvers stop at their tolerance at
+# different iterations on that stiff new contact (float32 here), so such motion is not compared.
+RTOL = ATOL = 1e-3
+STEPS = 10
+N = 3  # world 0 stands at home; worlds 1 and 2 get random joint targets and a force at a point
+
+
+def _drive(sim, robot, targets, force, body, site):
+    sim.ctrl[:] = targets
+    sim.xfrc_applied[:] = 0.0
+    arm = sim.site_xpos[:, site] - sim.xipos[:, body]  # the force acts at the site: add its moment
+    sim.xfrc_applied[:, body, :3] = force
+    sim.xfrc_applied[:, body, 3:] = np.cross(arm, force)
+
+
+def _compare(w, b, worlds, what):
+    for name in ("qpos", "qvel", "sensordata", "site_xpos"):
+        np.testing.assert_allclose(
+            getattr(w, name)[worlds], getattr(b, name)[worlds], rtol=RTOL, atol=ATOL, err_msg=f"{what}: {name}"
+        )
+
+
+@pytest.mark.parametrize("name", ["kxr", "jaxon", "atlas"])
+def test_warp_cpu_reproduces_batchsim(robots, name):
+    robot = robots[name]
+    m = robot.model
+    b = BatchSim(robot, N, nthread=1)
+    b.forward()
+    w = WarpSim(robot, N, device="cpu")
+    assert w.qpos.dtype == np.float32 and w.qpos.shape == b.qpos.shape
+    assert w.xfrc_applied.shape == b.xfrc_applied.shape and w.site_xpos.shape == b.site_xpos.shape
+    _compare(w, b, slice(None), "home")
+    rng = np.random.default_rng(0)
+    lo, hi = robot.joint_range[:, 0], robot.joint_range[:, 1]
+    targets = np.tile(robot.home_joint_pos, (N, 1))
+    targets[1:] = np.clip(targets[1:] + 0.05 * rng.standard_normal((N - 1, robot.nu)), lo, hi)
+    force = np.zeros((N, 3))
+    force[1:] = 0.1 * robot.weight * rng.standard_normal((N - 1, 3))
+    site = 0
+    body = int(m.site_bodyid[site])
+    for k in range(STEPS):
+        for sim in (b, w):
+            _drive(sim, robot, targets, force, body, site)
+        assert not b.step(robot.config.substeps).any()
+        assert not w.step(robot.config.substeps).any()
+        _compare(w, b, slice(None), f"{name} step {k}")
+    np.testing.assert_allclose(w.time, b.time, rtol=1e-6)
+    assert np.abs(w.qpos[1:] - w.qpos[0]).max() > 1e-3  # the driven worlds did move away from standing
+
+    # a diverging world is flagged and put back at home; the others go on as before
+    for sim in (b, w):
+        sim.qvel[1] = np.nan
+        _drive(sim, robot, targets, force, body, site)
+    diverged_b = b.step(robot.config.substeps)
+    diverged_w = w.step(robot.config.substeps)
+    assert diverged_b.tolist() == diverged_w.tolist() == [False, True, False]
+    _compare(w, b, [0, 2], f"{name} beside a diverged world")
+    np.testing.assert_array_equal(w.qpos[1], w.home_state["qpos"])
+    assert w.time[1] == 0.0 and np.isfinite(w.sensordata[1]).all()
+
+    w.reset_home()
+    b.reset_home()
+    w.forward()
+    b.forward()
+    _compare(w, b, slice(None), f"{name} after reset_home")
+
+
+def test_forward_refreshes_only_what_was_written(robots):
+    robot = robots["kxr"]
+    w = WarpSim(robot, 2, device="cpu")
+    w.qpos[1, 2] += 0.05  # lift world 1's base
+    w.forward(np.array([1]))
+    z = robot.torso_body
+    assert abs((w.xipos[1, z, 2] - w.xipos[0, z, 2]) - 0.05) < 1e-5
+
+
+@pytest.mark.parametrize("skill", ["walk", "jump"])
+def test_ppo_iterations_on_warp_cpu(tmp_path, skill, capsys):
+    from spotter.cli import main
+
+    argv = [
+        "train", f"{skill}/kxr", "--backend", "warp", "--device", "cpu", "--iterations", "2", "--num-envs", "4",
+        "--set", "eval.every=0", "--runs", str(tmp_path), "--name", "w",
+    ]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "finished: 2 iterations" in out
+    config = (tmp_path / "w" / "config.toml").read_text()
+    assert 'backend = "warp"' in config and 'device = "cpu"' in config
+
+
+def test_bench_warp_rows(robots):
+    from spotter.bench import bench_robot, format_table
+
+    r = bench_robot(robots["kxr"], 2, 0.2, backend="warp", device="cpu", replay_steps=3, warmup_steps=3)
+    row = r.as_dict()
+    assert row["backend"] == "warp" and row["device"] == "cpu" and "WarpSim.step" in row["ceiling"]
+    assert row["env_sps"] > 0 and row["ceiling_sps"] > 0 and row["standing_sps"] > 0
+    assert "WarpSim.step" in format_table([r])
+
+
+def test_warp_refuses_domain_randomisation(robots):
+    from spotter.config.run import preset_task
+    from spotter.errors import SpotterError
+    from spotter.robustness import RobustnessConfig
+    from spotter.sim.env import EnvConfig, SpotterEnv
+
+    robot = robots["kxr"]
+    cfg = EnvConfig(num_envs=2, backend="warp", device="cpu", robustness=RobustnessConfig.seed_defaults())
+    with pytest.raises(SpotterError, match="domain randomisation"):
+        SpotterEnv(robot, preset_task("walk", robot), cfg)
