@@ -128,3 +128,18 @@ def test_warp_refuses_domain_randomisation(robots):
     cfg = EnvConfig(num_envs=2, backend="warp", device="cpu", robustness=RobustnessConfig.seed_defaults())
     with pytest.raises(SpotterError, match="domain randomisation"):
         SpotterEnv(robot, preset_task("walk", robot), cfg)
+
+
+def test_an_unsupported_model_option_is_named(robots):
+    import copy
+
+    import mujoco
+
+    from spotter.errors import SpotterError
+
+    robot = robots["kxr"]
+    model = copy.copy(robot.model)
+    model.opt.solver = mujoco.mjtSolver.mjSOL_PGS  # mujoco_warp runs CG and Newton only
+    with pytest.raises(SpotterError, match="mjSOL_PGS") as err:
+        WarpSim(robot, 2, device="cpu", model=model)
+    assert "\n" not in str(err.value)
