@@ -11,10 +11,11 @@ from pathlib import Path
 from typing import Callable
 
 from spotter.errors import SpotterError
+from spotter.robots.assembly import assemble
 from spotter.robots.builtin import atlas, jaxon, kxr
 from spotter.robots.description import RobotDescription
 from spotter.robots.mjcf import build_spec
-from spotter.robots.robot import ActuatorParams, Robot, RobotConfig, assemble
+from spotter.robots.robot import ActuatorParams, Robot, RobotConfig
 
 BUILTIN: dict[str, Callable[[], RobotDescription]] = {
     "kxr": kxr.description,

@@ -33,8 +33,9 @@ import numpy as np
 
 from spotter.errors import SpotterError
 from spotter.files import read_json
+from spotter.robots.assembly import assemble
 from spotter.robots.infer import BodyTree, Parts, infer_parts, word_rank
-from spotter.robots.robot import ActuatorParams, Robot, RobotConfig, assemble
+from spotter.robots.robot import ActuatorParams, Robot, RobotConfig
 from spotter.robots.urdf import clean_urdf, mimic_joints, urdf_limits
 
 DEFAULT_VELOCITY = 10.0  # [rad/s]
