@@ -1,4 +1,4 @@
-"""Assembly of a Spotter robot from a bare kinematic spec: floor, collision filtering, servos, sites, sensors, home key."""
+"""`assemble`: a bare kinematic spec made a Spotter robot (floor, collisions, servos, sites, sensors, home key)."""
 
 from __future__ import annotations
 

@@ -211,7 +211,10 @@ def check_robot(
         missing: list[str] = []
         notes = list(robot.notes)
     else:
-        from spotter.robots.importer import build_robot, infer_parts, load_user_config, read_robot_file
+        from spotter.robots.import_config import load_user_config
+        from spotter.robots.importer import build_robot
+        from spotter.robots.infer import infer_parts
+        from spotter.robots.robot_file import read_robot_file
 
         user = load_user_config(config_path)
         fm = read_robot_file(Path(name_or_path))

@@ -1,0 +1,193 @@
+"""The JSON config of an imported robot: checked on loading, then resolved with what was inferred into a RobotConfig."""
+
+from __future__ import annotations
+
+import re
+
+import mujoco
+import numpy as np
+
+from spotter.errors import SpotterError
+from spotter.files import read_json
+from spotter.robots.infer import BodyTree, Parts
+from spotter.robots.robot import ActuatorParams, RobotConfig
+from spotter.robots.robot_file import FileModel, few_names, hinge_ranges
+
+DEFAULT_VELOCITY = 10.0  # [rad/s]
+FULL_TORQUE_ERROR = 0.25  # [rad] position error at which the default kp reaches the torque limit
+DEFAULT_TORQUE_SHARE = 0.25  # the default torque limit is this share of m g h
+CONFIG_KEYS = {
+    "name": str,
+    "torso": str,
+    "pelvis": str,
+    "feet": list,
+    "hands": list,
+    "left_foot": str,
+    "right_foot": str,
+    "left_hand": str,
+    "right_hand": str,
+    "leg_joints": list,
+    "assist_points": list,
+    "actuators": dict,
+    "sole": list,
+    "timestep": (int, float),
+    "substeps": int,
+    "foot_friction": (int, float),
+}
+ACTUATOR_KEYS = ("kp", "kd", "torque", "velocity", "home", "armature", "damping")
+JOINT_KEYS = ("armature", "damping")  # set on the joint itself (a URDF has no armature)
+
+
+def load_user_config(config_path: str | None) -> dict:
+    """The JSON config, checked key by key (a typo is an error, not a silently ignored key)."""
+    if config_path is None:
+        return {}
+    data = read_json(config_path, "robot config")
+    if not isinstance(data, dict):
+        raise SpotterError(f"robot config {config_path} must be a JSON object")
+    for key, value in data.items():
+        if key not in CONFIG_KEYS:
+            raise SpotterError(f"robot config {config_path}: unknown key {key!r}; keys: {', '.join(CONFIG_KEYS)}")
+        kind = CONFIG_KEYS[key]
+        if not isinstance(value, kind) or isinstance(value, bool):
+            raise SpotterError(f"robot config {config_path}: {key!r} has the wrong type ({type(value).__name__})")
+    for key in ("feet", "hands"):
+        if key in data and (len(data[key]) != 2 or not all(isinstance(v, str) for v in data[key])):
+            raise SpotterError(f"robot config {config_path}: {key!r} must be two body names, left then right")
+    if "sole" in data:
+        sole = data["sole"]
+        if (
+            len(sole) not in (2, 3)
+            or not all(isinstance(v, (int, float)) and v >= 0 for v in sole)
+            or min(sole[:2]) <= 0
+        ):
+            raise SpotterError(
+                f"robot config {config_path}: 'sole' must be [length, width] or [length, width, drop] in m"
+            )
+    for pattern, values in data.get("actuators", {}).items():
+        try:
+            re.compile(pattern)
+        except re.error as err:
+            raise SpotterError(f"robot config {config_path}: actuator pattern {pattern!r} is no regex: {err}") from None
+        if not isinstance(values, dict) or any(
+            k not in ACTUATOR_KEYS or not isinstance(v, (int, float)) for k, v in values.items()
+        ):
+            raise SpotterError(
+                f"robot config {config_path}: actuators[{pattern!r}] must map {', '.join(ACTUATOR_KEYS)} to numbers"
+            )
+    return data
+
+
+def _default_torque(fm: FileModel) -> float:
+    """m g h / 4: a torque scale for joints the file gives no limit (h: the model's height in its zero pose)."""
+    tree = BodyTree(fm.model, fm.root)
+    m, d = fm.model, tree.data
+    geoms = np.flatnonzero(m.geom_bodyid > 0)
+    top = max(d.geom_xpos[g][2] + m.geom_rbound[g] for g in geoms)
+    bottom = min(d.geom_xpos[g][2] - m.geom_rbound[g] for g in geoms)
+    mass = float(m.body_subtreemass[fm.root])
+    return DEFAULT_TORQUE_SHARE * mass * 9.81 * max(float(top - bottom), 0.05)
+
+
+def _actuator_params(fm: FileModel, user: dict, notes: list[str]) -> dict[str, ActuatorParams]:
+    ranges = hinge_ranges(fm.model)
+    actuated = [j for j in fm.hinges() if j not in fm.passive]
+    if not actuated:
+        raise SpotterError(f"{fm.path}: the model has no hinge joints to actuate")
+    rules = [(re.compile(k), v) for k, v in user.get("actuators", {}).items()]
+    fallback = _default_torque(fm)
+    defaulted, clamped = [], []
+    out = {}
+    for j in actuated:
+        params: dict = {}
+        for pattern, values in rules:
+            if pattern.search(j):
+                params.update(values)
+        servo = fm.servos.get(j)
+        effort, velocity = fm.limits.get(j, (0.0, 0.0))
+        torque = params.get("torque") or (servo.torque if servo else 0.0) or effort
+        if not torque:
+            torque = fallback
+            defaulted.append(j)
+        kp = params.get("kp", servo.kp if servo else torque / FULL_TORQUE_ERROR)
+        kd = params.get("kd", servo.kd if servo else kp / 50.0)
+        home = float(params.get("home", fm.home.get(j, 0.0)))
+        lo, hi = ranges[j] or (-np.pi, np.pi)
+        if not lo <= home <= hi:
+            clamped.append(j)
+            home = float(np.clip(home, lo, hi))
+        out[j] = ActuatorParams(
+            kp=float(kp),
+            kd=float(kd),
+            torque=float(torque),
+            velocity=float(params.get("velocity", velocity or DEFAULT_VELOCITY)),
+            home=home,
+            ctrlrange=servo.ctrlrange if servo else None,
+        )
+    if defaulted:
+        notes.append(f"no torque limit in the file for {few_names(defaulted)}: m g h / 4 = {fallback:.3g} N m")
+    if clamped:
+        notes.append(f"home angles outside the joint range moved to the nearest limit: {few_names(clamped)}")
+    return out
+
+
+def _check_names(fm: FileModel, parts: Parts, leg_joints: tuple[str, ...]) -> None:
+    bodies = [mujoco.mj_id2name(fm.model, mujoco.mjtObj.mjOBJ_BODY, b) for b in range(1, fm.model.nbody)]
+    roles = [("left foot", parts.feet[0]), ("right foot", parts.feet[1])] if parts.feet else []
+    roles += [("left hand", parts.hands[0]), ("right hand", parts.hands[1])] if parts.hands else []
+    roles += [("torso", parts.torso), ("pelvis", parts.pelvis)]
+    for role, body in roles:
+        if body not in bodies:
+            raise SpotterError(f"unknown body {body!r} for the {role}; bodies in the file: {few_names(bodies, 40)}")
+    hinges = fm.hinges()
+    for j in leg_joints:
+        if j not in hinges:
+            raise SpotterError(f"unknown leg joint {j!r}; hinge joints in the file: {few_names(hinges, 40)}")
+
+
+def _assist_points(fm: FileModel, parts: Parts, user: dict, notes: list[str]) -> tuple:
+    if "assist_points" in user:
+        try:
+            (b0, o0), (b1, o1) = user["assist_points"]
+            return (b0, tuple(float(x) for x in o0)), (b1, tuple(float(x) for x in o1))
+        except (TypeError, ValueError):
+            raise SpotterError('"assist_points" must be [[body, [x, y, z]], [body, [x, y, z]]]') from None
+    # as far apart as the feet: beside the torso for any size of robot
+    tree = BodyTree(fm.model, fm.root)
+    assert parts.feet is not None
+    half = max(abs(tree.lateral(tree.id(parts.feet[0])) - tree.lateral(tree.id(parts.feet[1]))) / 2, 0.02)
+    notes.append(f"assist points default to {half:.3g} m left and right of the torso body {parts.torso!r}")
+    return (parts.torso, (0.0, half, 0.0)), (parts.torso, (0.0, -half, 0.0))
+
+
+def resolve_config(fm: FileModel, parts: Parts, user: dict, notes: list[str]) -> RobotConfig:
+    """The RobotConfig of a file: the config's names and gains, the rest inferred; an error names what is missing."""
+    if parts.feet is None:
+        missing = ", ".join(m for m in parts.missing if "foot" in m or m == "feet")
+        raise SpotterError(
+            f'cannot infer the feet ({missing}) from the names in the file; give "feet": [left, right] in the config'
+        )
+    hands = parts.hands
+    if hands is None:
+        hands = (parts.torso, parts.torso)
+        notes.append(f"no hand bodies found: hand pushes and --assist-points hands act on the torso {parts.torso!r}")
+    _check_names(fm, parts, parts.leg_joints)
+    named = parts.named()
+    for role, how in parts.how.items():
+        if how != "config" and named.get(role) is not None:
+            value = named[role] if role != "leg_joints" else f"{len(parts.leg_joints)} joints"
+            notes.append(f"inferred {role.replace('_', ' ')}: {value!r} ({how})")
+    actuators = _actuator_params(fm, user, notes)
+    return RobotConfig(
+        name=user.get("name", fm.path.stem),
+        torso=parts.torso,
+        pelvis=parts.pelvis,
+        feet=parts.feet,
+        hands=hands,
+        assist_points=_assist_points(fm, parts, user, notes),
+        actuators=actuators,
+        leg_joints=tuple(j for j in parts.leg_joints if j in actuators),
+        timestep=float(user.get("timestep", 0.005)),
+        substeps=int(user.get("substeps", 4)),
+        foot_friction=float(user.get("foot_friction", 0.8)),
+    )
