@@ -8,6 +8,8 @@ anchors after one `mj_kinematics` per iteration (no `mj_comPos` / `mj_jacBody`),
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -47,6 +49,17 @@ def quat_mat(q: np.ndarray) -> np.ndarray:
     out = np.empty(9)
     mujoco.mju_quat2Mat(out, q)
     return out.reshape(3, 3)
+
+
+def frame_tilt(rot: np.ndarray) -> np.ndarray:
+    """Roll and pitch [rad] of a rotation matrix (world z axis seen in the body frame)."""
+    x, y, z = (float(v) for v in rot[2])  # world z in body coordinates is the third row
+    return np.array([math.atan2(y, z), math.atan2(-x, math.hypot(y, z))])
+
+
+def frame_yaw(rot: np.ndarray) -> float:
+    """Yaw [rad] of a rotation matrix (its x axis in the world's xy plane)."""
+    return math.atan2(float(rot[1, 0]), float(rot[0, 0]))
 
 
 class LegIK:

@@ -19,7 +19,8 @@ import mujoco
 import numpy as np
 
 from spotter.baseline.footsteps import LEFT
-from spotter.baseline.walker import CapturePointWalker, WalkerConfig
+from spotter.baseline.walker import CapturePointWalker
+from spotter.baseline.walker_config import WalkerConfig
 from spotter.render import write_video
 from spotter.robots import Robot
 from spotter.rollout import DelayLine, MjEpisode

@@ -24,13 +24,13 @@ It writes the same position targets a learned policy writes, so the torques of t
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
-from spotter.baseline.footsteps import LEFT, RIGHT, Footstep, StepLimits, plan_footsteps
-from spotter.baseline.ik import LegIK, quat_mul, yaw_quat
+from spotter.baseline.footsteps import LEFT, RIGHT, Footstep, plan_footsteps
+from spotter.baseline.ik import LegIK, frame_tilt, frame_yaw, quat_mul, yaw_quat
+from spotter.baseline.landing import LandingReach, choose_touchdown, predict_dcms, touchdown_candidates
 from spotter.baseline.lipm import (
     capture_point,
     dcm_after,
@@ -39,132 +39,11 @@ from spotter.baseline.lipm import (
     natural_frequency,
     zmp_from_dcm_feedback,
 )
+from spotter.baseline.support import clamp_to_both_soles, clamp_to_sole, rot2, sole_rect
+from spotter.baseline.swing import min_jerk, swing_foot_step
+from spotter.baseline.walker_config import StepEvent, WalkerConfig
 from spotter.robots import Robot
 from spotter.robots.robot import home_data
-
-
-@dataclass
-class WalkerConfig:
-    step_time: float  # [s] single support per step
-    step_height: float  # [m] swing apex over the floor
-    width: float  # [m] foot centre to centre
-    limits: StepLimits
-    dcm_gain: float = 3.0  # [1/s] DCM error decay rate of the ZMP feedback
-    com_pull: float = 0.02  # share of the gap from the CoM reference to the measured CoM closed per control step
-    com_feedback: float = 0.5  # CoM command offset per unit DCM error (negative feedback through the legs)
-    sole_margin: float = 0.1  # share of the sole's half size kept free when clamping the ZMP
-    deadband: float = 0.3  # share of the step width the predicted landing may miss before the footstep moves
-    adjust_tolerance: float = 0.25  # footstep moves above this share of the step width count as adjustments
-    min_step_time: float = 0.5  # share of step_time: the earliest touchdown of a shortened step
-    apex_radius: float = 0.25  # share of the step width: a swing foot farther from its target stays up
-    ik_iterations: int = 2  # Newton steps per control step (warm-started from the last motion continued)
-    ik_tolerance: float = 3e-4  # foot position error the IK stops at, per metre of robot height
-    track_band: float = 1.0  # share of the deadband: unclamped DCM errors below it skip the footstep test
-    swing_speed: float = 1.0  # [CoM heights / s] how fast a swing foot can be redirected
-    predict_step: float = 0.1  # [s] substep of the DCM prediction
-    timing_candidates: int = 7  # touchdown times tried when a footstep moves
-    timing_weight: float = 1.0  # cost of a timing change (per step time, squared) against a footstep move
-    start_time: float = 0.0  # [s] initial shift of the weight onto the first stance foot (0: 3 / omega)
-    horizon: int = 4  # planned footsteps ahead
-    predict_with_feedback: bool = True  # DCM at touchdown under the clamped feedback ZMP (else: ZMP at the centre)
-    measured_landing: bool = True  # plan from where the stance foot landed, not where it was sent
-    max_accel: float = 0.2  # [m/s^2, rad/s^2] the followed command ramps towards the given one
-    attitude_gain: float = 1.0  # base roll/pitch command opposite to the measured tilt, per unit tilt
-    early_touchdown: bool = True  # the swing foot's contact in its second half ends the step
-    touchdown_radius: float = 0.5  # ... when it is sent within this share of the step width of its target
-    modify_footsteps: bool = True  # off: the plain DCM tracker on fixed footsteps (an ablation)
-    swing_from_measured: bool = True  # swing leg joints from the measured base pose (else the commanded one)
-    swing_measured_position: bool = True  # ... its position too (else only its tilt)
-    frame_blend_time: float = 0.1  # [s] time constant of each leg's IK base frame (see `_leg_frames`)
-
-    def top_speeds(self) -> dict[str, float]:
-        """The largest commands [m/s] the footstep limits allow: one longest step per step time (sideways, one
-        widest step per two, since every other step closes the stance back to the nominal width)."""
-        return {
-            "forward": self.limits.max_forward / self.step_time,
-            "backward": self.limits.max_backward / self.step_time,
-            "sideways": (self.limits.max_width - self.width) / (2.0 * self.step_time),
-        }
-
-    def check_command(self, speed: float, lateral: float) -> None:
-        """A ValueError for a command past `top_speeds` (the controller would clamp every step and fall behind)."""
-        top = self.top_speeds()
-        limit = top["forward"] if speed >= 0 else top["backward"]
-        if abs(speed) > limit:
-            raise ValueError(
-                f"speed {speed:g} m/s is past what this robot's footstep limits allow "
-                f"({-top['backward']:.3f} to {top['forward']:.3f} m/s)"
-            )
-        if abs(lateral) > top["sideways"]:
-            raise ValueError(f"lateral {lateral:g} m/s is past the footstep limits (at most {top['sideways']:.3f} m/s)")
-
-    @staticmethod
-    def for_robot(com_height: float, width: float) -> "WalkerConfig":
-        """Step timing from the pendulum's frequency, lengths from the CoM height (standing in for leg length)."""
-        omega, leg = natural_frequency(com_height), com_height
-        return WalkerConfig(
-            step_time=float(np.clip(2.2 / omega, 0.25, 0.8)),
-            step_height=0.06 * leg,
-            width=width,
-            limits=StepLimits(
-                max_forward=0.5 * leg, max_backward=0.35 * leg, min_width=0.8 * width, max_width=width + 0.4 * leg
-            ),
-        )
-
-
-@dataclass
-class StepEvent:
-    time: float
-    kind: str  # "adjust" (footstep moved), "shorten" (earlier touchdown), "falling"
-    detail: dict = field(default_factory=dict)
-
-
-def sole_rect(model: mujoco.MjModel, foot_body: int) -> tuple[np.ndarray, np.ndarray]:
-    """Centre (2,) and half size (2,) of the foot's collision geoms in the foot frame (x forward)."""
-    lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
-    for g in range(model.ngeom):
-        if model.geom_bodyid[g] != foot_body or model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0:
-            continue
-        center, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
-        rot = np.zeros(9)
-        mujoco.mju_quat2Mat(rot, model.geom_quat[g])
-        rot = rot.reshape(3, 3)
-        for corner in np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).T.reshape(-1, 3):
-            p = model.geom_pos[g] + rot @ (center + corner * half)
-            lo, hi = np.minimum(lo, p[:2]), np.maximum(hi, p[:2])
-    if not np.all(np.isfinite(lo)):
-        raise ValueError(f"foot body {model.body(foot_body).name!r} has no collision geoms")
-    return (lo + hi) / 2, (hi - lo) / 2
-
-
-def _rot2(yaw: float) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s], [s, c]])
-
-
-def _tilt(rot: np.ndarray) -> np.ndarray:
-    """Roll and pitch [rad] of a rotation matrix (world z axis seen in the body frame)."""
-    x, y, z = (float(v) for v in rot[2])  # world z in body coordinates is the third row
-    return np.array([math.atan2(y, z), math.atan2(-x, math.hypot(y, z))])
-
-
-def _yaw(rot: np.ndarray) -> float:
-    return math.atan2(float(rot[1, 0]), float(rot[0, 0]))
-
-
-def _hermite(p: np.ndarray, v: np.ndarray, goal: np.ndarray, duration: float, dt: float):
-    """Position and velocity `dt` along the cubic from (p, v) to (goal, 0) in `duration` seconds."""
-    if duration <= dt:
-        return goal.copy(), np.zeros_like(p)
-    s = dt / duration
-    h00, h10, h01 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2
-    d00, d10, d01 = (6 * s**2 - 6 * s) / duration, 3 * s**2 - 4 * s + 1, (-6 * s**2 + 6 * s) / duration
-    return h00 * p + h10 * duration * v + h01 * goal, d00 * p + d10 * v + d01 * goal
-
-
-def _min_jerk(phase: float) -> float:
-    p = min(max(phase, 0.0), 1.0)
-    return p * p * p * (10 - 15 * p + 6 * p * p)
 
 
 class CapturePointWalker:
@@ -182,8 +61,8 @@ class CapturePointWalker:
         self.com_to_base = home.qpos[:3] - home.subtree_com[1]  # base position relative to the CoM
         self.foot_home_quat = [home.xquat[f].copy() for f in self.feet]
         self.foot_height = [float(home.xpos[f, 2]) for f in self.feet]  # foot origin over the floor, standing
-        self.base_home_tilt = _tilt(home.xmat[1].reshape(3, 3))
-        self.foot_home_yaw = [_yaw(home.xmat[f].reshape(3, 3)) for f in self.feet]
+        self.base_home_tilt = frame_tilt(home.xmat[1].reshape(3, 3))
+        self.foot_home_yaw = [frame_yaw(home.xmat[f].reshape(3, 3)) for f in self.feet]
         self.contact_sensors = [robot.sensor("foot_left_contacts"), robot.sensor("foot_right_contacts")]
         self.soles = [sole_rect(self.model, f) for f in self.feet]
         width = float(abs(home.xpos[self.feet[0], 1] - home.xpos[self.feet[1], 1]))
@@ -232,7 +111,7 @@ class CapturePointWalker:
     def sole_center(self, side: int, xy: np.ndarray | None = None, yaw: float | None = None) -> np.ndarray:
         xy = self.foot_xy[side] if xy is None else xy
         yaw = self.foot_yaw[side] if yaw is None else yaw
-        return xy + _rot2(yaw) @ self.soles[side][0]
+        return xy + rot2(yaw) @ self.soles[side][0]
 
     # ----- planning -----
     def _plan(self, command: tuple[float, float, float]) -> list[Footstep]:
@@ -250,7 +129,7 @@ class CapturePointWalker:
         mujoco.mj_subtreeVel(self.model, data)
         com, com_vel = data.subtree_com[1, :2].copy(), data.subtree_linvel[1, :2].copy()
         self.dcm = capture_point(com, com_vel, w)
-        self.tilt = _tilt(data.xmat[1].reshape(3, 3)) - self.base_home_tilt
+        self.tilt = frame_tilt(data.xmat[1].reshape(3, 3)) - self.base_home_tilt
         self.swing_actual = data.xpos[self.feet[1 - self.stance], :2].copy()  # the real swing foot
         self._touchdown_from(data)
 
@@ -301,7 +180,7 @@ class CapturePointWalker:
         foot = self.feet[self.stance]
         if data.sensordata[self.contact_sensors[self.stance]][0] > 0:
             self.foot_xy[self.stance] = data.xpos[foot, :2].copy()
-            self.foot_yaw[self.stance] = _yaw(data.xmat[foot].reshape(3, 3)) - self.foot_home_yaw[self.stance]
+            self.foot_yaw[self.stance] = frame_yaw(data.xmat[foot].reshape(3, 3)) - self.foot_home_yaw[self.stance]
             self._stance_latched = True
 
     def _track(self, zmps: np.ndarray, eos: np.ndarray) -> None:
@@ -337,25 +216,10 @@ class CapturePointWalker:
         return zmps, dcm_end_of_steps(zmps, np.asarray(durations), self.omega)
 
     def _clamp_to_support(self, zmp: np.ndarray) -> np.ndarray:
-        m = 1.0 - self.config.sole_margin
         if self.starting:
-            pts = []
-            for side in (LEFT, RIGHT):
-                center, half = self.soles[side]
-                for sx in (-1, 1):
-                    for sy in (-1, 1):
-                        local = center + m * half * np.array([sx, sy])
-                        pts.append(self.foot_xy[side] + _rot2(self.foot_yaw[side]) @ local)
-            pts = np.asarray(pts)
-            return np.clip(zmp, pts.min(axis=0), pts.max(axis=0))
+            return clamp_to_both_soles(zmp, self.soles, self.foot_xy, self.foot_yaw, self.config.sole_margin)
         side = self.stance
-        center, half = self.soles[side]
-        yaw, (fx, fy) = self.foot_yaw[side], self.foot_xy[side]
-        c, s = math.cos(yaw), math.sin(yaw)
-        dx, dy = float(zmp[0]) - fx, float(zmp[1]) - fy
-        lx = min(max(c * dx + s * dy, center[0] - m * half[0]), center[0] + m * half[0])
-        ly = min(max(-s * dx + c * dy, center[1] - m * half[1]), center[1] + m * half[1])
-        return np.array([fx + c * lx - s * ly, fy + s * lx + c * ly])
+        return clamp_to_sole(zmp, self.soles[side], self.foot_xy[side], self.foot_yaw[side], self.config.sole_margin)
 
     def _modify_footstep(self, zmps: np.ndarray, eos: np.ndarray, nominal: Footstep) -> bool:
         """Move the next footstep and choose its touchdown time so that the DCM predicted at touchdown is held.
@@ -364,65 +228,22 @@ class CapturePointWalker:
         predicted DCM is clamped to the stride limits; the time chosen minimises the landing's distance from the
         nominal footstep, the change of timing and (heavily) what the stride limits leave uncaptured: a push is
         answered by an earlier, moderate step rather than a late, huge one. Returns whether anything changed."""
-        c, w = self.config, self.omega
+        c = self.config
         time_left = max(self.step_duration - self.step_elapsed, 0.0)
         changed = False
         target = self.swing_target
-        offset = eos[0] - zmps[1]  # the nominal DCM offset from the next ZMP at touchdown
-        sole_offset = _rot2(target.yaw) @ self.soles[target.side][0]
-        stance_xy, stance_yaw = self.foot_xy[self.stance], self.foot_yaw[self.stance]
-
-        earliest = max(c.min_step_time * c.step_time - self.step_elapsed, self.dt)
-        latest = max(time_left, c.step_time - self.step_elapsed)
-        candidates = np.linspace(earliest, latest, c.timing_candidates) if latest > earliest else np.array([])
-        # one predicted DCM path serves every candidate touchdown time
-        times = np.unique(np.append(candidates, time_left))
-        path = dict(zip(times.tolist(), self._predict_dcms(zmps[0], eos[0], times))) if c.predict_with_feedback else {}
-
-        def landing_for(seconds: float) -> tuple[np.ndarray, np.ndarray]:
-            if c.predict_with_feedback:
-                predicted = path[float(seconds)]
-            else:  # the ZMP held at the support foot's centre
-                predicted = dcm_after(self.dcm, zmps[0], seconds, w)
-            wanted = predicted - offset - sole_offset
-            reach = c.limits.clamp(stance_xy, stance_yaw, target.side, wanted)
-            # and where the swing foot can get to by then
-            move = reach - self.swing_actual
-            radius = c.swing_speed * self.com_height * seconds
-            if not self.starting and np.linalg.norm(move) > radius > 0:
-                reach = self.swing_actual + move * (radius / np.linalg.norm(move))
-            return wanted, reach
-
-        wanted, reachable = landing_for(time_left)
-        tolerance = 0.05 * c.width
+        candidates = touchdown_candidates(c, self.step_elapsed, time_left, self.dt)
+        reach = self._landing_reach(zmps, eos, np.unique(np.append(candidates, time_left)))
+        wanted, reachable = reach.at(time_left)
         if np.linalg.norm(wanted - target.xy) <= c.deadband * c.width:
             return False  # on track: the planned footstep holds the DCM
-        best, chosen = np.inf, time_left
-        for seconds in candidates if len(candidates) else [time_left]:
-            want, reach = landing_for(seconds)
-            cost = (
-                (np.linalg.norm(reach - nominal.xy) / c.width) ** 2
-                + c.timing_weight * ((seconds - time_left) / c.step_time) ** 2
-                + 100.0 * (np.linalg.norm(want - reach) / c.width) ** 2
-            )
-            if cost < best:
-                best, chosen, wanted, reachable = cost, float(seconds), want, reach
+        chosen, wanted, reachable = choose_touchdown(reach, candidates, time_left, nominal.xy, c, (wanted, reachable))
         if abs(chosen - time_left) > 0.5 * self.dt:
             if chosen < time_left:
                 self.events.append(StepEvent(self.time, "shorten", {"time_left": round(chosen, 3)}))
             self.step_duration = self.step_elapsed + chosen
             changed = True
-        # capturable: what the landing misses, the next support's ZMP can still take (inside its sole)
-        miss_local = _rot2(target.yaw).T @ (wanted - reachable)
-        half = (1.0 - c.sole_margin) * self.soles[target.side][1]
-        capturable = bool(np.all(np.abs(miss_local) <= np.maximum(half, 2 * tolerance)))
-        if not capturable and not self.falling:
-            self.falling = True
-            direction = self.dcm - self.sole_center(self.stance)
-            self.falling_direction = direction / max(np.linalg.norm(direction), 1e-9)
-            miss = round(float(np.linalg.norm(wanted - reachable)), 3)
-            detail = {"direction": self.falling_direction.round(3).tolist(), "miss_m": miss}
-            self.events.append(StepEvent(self.time, "falling", detail))
+        self._detect_falling(target, wanted, reachable)
         moved = float(np.linalg.norm(reachable - target.xy))
         if moved > 1e-4:
             if moved > c.adjust_tolerance * c.width and not self._adjusted_this_step:
@@ -433,21 +254,52 @@ class CapturePointWalker:
             changed = True
         return changed
 
-    def _predict_dcms(self, zmp_ref: np.ndarray, dcm_eos: np.ndarray, times: np.ndarray) -> list[np.ndarray]:
-        """The DCM at each of the ascending `times` ahead under the same feedback ZMP, clamped to the support as it
-        goes (integrated exactly for the ZMP held over substeps of at most `predict_step`)."""
+    def _landing_reach(self, zmps: np.ndarray, eos: np.ndarray, times: np.ndarray) -> LandingReach:
+        """Where the next foot should land and can land for a touchdown some seconds ahead: the DCM predicted under
+        the clamped feedback ZMP (one path over `times`, the candidate touchdown times) or, without
+        `predict_with_feedback`, under the ZMP held at the support foot's centre."""
         c, w = self.config, self.omega
-        dcm, t, out = self.dcm.copy(), 0.0, []
-        remaining = self.step_duration - self.step_elapsed
-        for until in times:
-            while t < until - 1e-9:
-                h = min(c.predict_step, until - t)
-                ref = dcm_in_step(zmp_ref, dcm_eos, max(remaining - t, 0.0), w)
-                zmp = self._clamp_to_support(zmp_from_dcm_feedback(zmp_ref, dcm, ref, w, c.dcm_gain))
-                dcm = dcm_after(dcm, zmp, h, w)
-                t += h
-            out.append(dcm.copy())
-        return out
+        target = self.swing_target
+        if c.predict_with_feedback:
+            remaining = self.step_duration - self.step_elapsed
+            dcms = predict_dcms(self.dcm, zmps[0], eos[0], times, remaining, w, c, self._clamp_to_support)
+            path = dict(zip(times.tolist(), dcms))
+
+            def predicted(seconds: float) -> np.ndarray:
+                return path[float(seconds)]
+
+        else:
+
+            def predicted(seconds: float) -> np.ndarray:
+                return dcm_after(self.dcm, zmps[0], seconds, w)
+
+        return LandingReach(
+            predicted_dcm=predicted,
+            dcm_offset=eos[0] - zmps[1],  # the nominal DCM offset from the next ZMP at touchdown
+            sole_offset=rot2(target.yaw) @ self.soles[target.side][0],
+            limits=c.limits,
+            stance_xy=self.foot_xy[self.stance],
+            stance_yaw=self.foot_yaw[self.stance],
+            side=target.side,
+            swing_xy=self.swing_actual,
+            swing_speed=c.swing_speed * self.com_height,
+            free=self.starting,
+        )
+
+    def _detect_falling(self, target: Footstep, wanted: np.ndarray, reachable: np.ndarray) -> None:
+        """Falling, once: what the landing misses, the next support's ZMP cannot take (it is outside the sole)."""
+        c = self.config
+        tolerance = 0.05 * c.width
+        miss_local = rot2(target.yaw).T @ (wanted - reachable)
+        half = (1.0 - c.sole_margin) * self.soles[target.side][1]
+        capturable = bool(np.all(np.abs(miss_local) <= np.maximum(half, 2 * tolerance)))
+        if not capturable and not self.falling:
+            self.falling = True
+            direction = self.dcm - self.sole_center(self.stance)
+            self.falling_direction = direction / max(np.linalg.norm(direction), 1e-9)
+            miss = round(float(np.linalg.norm(wanted - reachable)), 3)
+            detail = {"direction": self.falling_direction.round(3).tolist(), "miss_m": miss}
+            self.events.append(StepEvent(self.time, "falling", detail))
 
     def _advance(self, dt: float) -> None:
         self._move_swing_foot(dt)
@@ -484,37 +336,23 @@ class CapturePointWalker:
             pos.append(self.swing_pos.copy())
             phase = min(self.step_elapsed / max(self.step_duration, 1e-6), 1.0)
             start_yaw = self.swing_start[1]
-            yaw.append(start_yaw + _min_jerk(phase) * (self.swing_target.yaw - start_yaw))
+            yaw.append(start_yaw + min_jerk(phase) * (self.swing_target.yaw - start_yaw))
         return pos, yaw
 
     def _move_swing_foot(self, dt: float) -> None:
-        """Cubic (Hermite) segments from the foot's current position and velocity: up to the apex by mid-step,
-        then down onto the target at touchdown. A target or touchdown time that changes mid-swing bends the
-        path smoothly instead of making it jump."""
+        """The swing foot `dt` on (`swing_foot_step`): to the apex by mid-step, then down onto the target at
+        touchdown, staying up while a moved target is still far."""
         if self.starting or self.swing_target is None:
             return
+        c = self.config
         time_left = max(self.step_duration - self.step_elapsed, 0.0)
-        ground = self.foot_height[self.swing_target.side]
-        goal = np.array([*self.swing_target.xy, ground])
-        to_apex = 0.5 * self.config.step_time - self.step_elapsed
-        xy, vxy = _hermite(self.swing_pos[:2], self.swing_vel[:2], goal[:2], time_left, dt)
+        goal = np.array([*self.swing_target.xy, self.foot_height[self.swing_target.side]])
         # a moved target still farther than the nominal swing would have left: stay up until the foot is over it
-        nominal_left = (
-            2.0 * float(np.hypot(*self.command[:2])) * time_left + self.config.apex_radius * self.config.width
+        nominal_left = 2.0 * float(np.hypot(*self.command[:2])) * time_left + c.apex_radius * c.width
+        to_apex = 0.5 * c.step_time - self.step_elapsed
+        self.swing_pos, self.swing_vel = swing_foot_step(
+            self.swing_pos, self.swing_vel, goal, c.step_height, time_left, to_apex, nominal_left, dt
         )
-        far = np.linalg.norm(goal[:2] - self.swing_pos[:2]) > nominal_left
-        if far and time_left > 3 * dt:
-            z, vz = _hermite(
-                self.swing_pos[2:], self.swing_vel[2:], np.array([ground + self.config.step_height]), time_left, dt
-            )
-        elif to_apex > dt and to_apex < time_left:
-            z, vz = _hermite(
-                self.swing_pos[2:], self.swing_vel[2:], np.array([ground + self.config.step_height]), to_apex, dt
-            )
-        else:
-            z, vz = _hermite(self.swing_pos[2:], self.swing_vel[2:], goal[2:], time_left, dt)
-        self.swing_pos = np.concatenate([xy, z])
-        self.swing_vel = np.concatenate([vxy, vz])
 
     def _leg_frames(self, data: mujoco.MjData, base_pos: np.ndarray) -> None:
         """Each leg's base frame for the IK, as a tilt (roll, pitch) and a position offset from the commanded
@@ -543,7 +381,7 @@ class CapturePointWalker:
         foot_pos, foot_yaw = self._foot_poses()
         base_yaw = 0.5 * (foot_yaw[0] + foot_yaw[1])
         offset = np.zeros(3)
-        offset[:2] = _rot2(base_yaw) @ self.com_to_base[:2]
+        offset[:2] = rot2(base_yaw) @ self.com_to_base[:2]
         base_pos = np.array([*self.com_cmd, self.com_height]) + offset
         base_pos[2] = self.base_home_pos[2]
         self._leg_frames(data, base_pos)
