@@ -94,47 +94,114 @@ def walk(
 
     m = with_params(robot, sim_params) if sim_params else robot.model
     with MjEpisode(robot, m, video_size=video_size if video else None) as ep:
-        d, dt = ep.data, ep.control_dt
         walker = CapturePointWalker(robot, config)
         if commands is None:
             walker.config.check_command(speed, lateral)
-        walker.reset(d)
+        walker.reset(ep.data)
+        start_com = ep.data.subtree_com[1].copy()
+        keep_rows = bool(log or record)
         command = (speed, lateral, turn)
-        sensors = {k: robot.sensor(k) for k in ("foot_left_contacts", "foot_right_contacts")}
-        start_com = d.subtree_com[1].copy()
-        push_bodies = {"torso": robot.torso_body, "pelvis": robot.pelvis_body}
-        rows: list[np.ndarray] = []
-        delay = DelayLine(latency_steps, d.ctrl)  # targets on their way to the servos
-        fall_time = None
-        push_dirs: dict[int, np.ndarray] = {}  # each push's world direction, fixed at its onset
-        frame_every = max(1, int(round(1 / (30 * dt))))
         wall0 = time.perf_counter()
-        for k in range(int(round(duration_s / dt))):
-            t = k * dt
-            if commands is not None:
-                command = tuple(commands[min(k, len(commands) - 1)])
-            target = walker.control(d, command)
-            d.xfrc_applied[:] = 0.0
-            for i, p in enumerate(pushes):
-                if p.start_s <= t < p.start_s + p.duration_s:
-                    if i not in push_dirs:
-                        push_dirs[i] = _push_direction(p, walker)
-                    d.xfrc_applied[push_bodies[p.body], :3] += p.force * push_dirs[i]
-            ep.step(delay(target), target)
-            if log or record:
-                rows.append(_log_row(robot, d, t + dt, target, sensors, command))
-            if k % frame_every == 0:
-                ep.capture()
-            if fall_time is None and ep.fallen():
-                fall_time = t + dt
-                if stop_on_fall:
-                    break
+        run = _control_loop(ep, walker, command, commands, pushes, duration_s, latency_steps, keep_rows, stop_on_fall)
     wall = time.perf_counter() - wall0
-    simulated = (k + 1) * dt
-    moved = d.subtree_com[1] - start_com
+    result = _walk_result(ep, walker, speed, pushes, run, start_com, wall)
+    table = np.asarray(run.rows)
+    if log_noise_deg > 0 and len(run.rows):
+        noise = np.random.default_rng(seed).normal(0.0, np.radians(log_noise_deg), (len(run.rows), robot.nu))
+        table[:, 1 : 1 + robot.nu] += noise
+    if record:
+        result.table = table
+    if log:
+        write_log(log, robot, table)
+    if video and ep.frames:
+        write_video(ep.frames, video, fps=30)
+    return result
+
+
+@dataclass
+class _Run:
+    """What the control loop of `walk` leaves."""
+
+    steps: int  # control steps simulated
+    fall_time: float | None
+    rows: list[np.ndarray]  # the log rows, when kept
+    push_dirs: dict[int, np.ndarray]  # each push's world direction, fixed at its onset
+    command: tuple[float, ...]  # the last command given
+
+
+def _control_loop(
+    ep: MjEpisode,
+    walker: CapturePointWalker,
+    command: tuple[float, ...],
+    commands: np.ndarray | None,
+    pushes: tuple[Push, ...],
+    duration_s: float,
+    latency_steps: int,
+    keep_rows: bool,
+    stop_on_fall: bool,
+) -> _Run:
+    """Control steps until `duration_s` (or the fall, with `stop_on_fall`): the walker's targets through the
+    servo delay, the pushes, the log rows and the video frames."""
+    robot, d, dt = ep.robot, ep.data, ep.control_dt
+    sensors = {k: robot.sensor(k) for k in ("foot_left_contacts", "foot_right_contacts")}
+    push_bodies = {"torso": robot.torso_body, "pelvis": robot.pelvis_body}
+    rows: list[np.ndarray] = []
+    delay = DelayLine(latency_steps, d.ctrl)  # targets on their way to the servos
+    fall_time = None
+    push_dirs: dict[int, np.ndarray] = {}
+    frame_every = max(1, int(round(1 / (30 * dt))))
+    for k in range(int(round(duration_s / dt))):
+        t = k * dt
+        if commands is not None:
+            command = tuple(commands[min(k, len(commands) - 1)])
+        target = walker.control(d, command)
+        _apply_pushes(d, pushes, t, push_dirs, push_bodies, walker)
+        ep.step(delay(target), target)
+        if keep_rows:
+            rows.append(_log_row(robot, d, t + dt, target, sensors, command))
+        if k % frame_every == 0:
+            ep.capture()
+        if fall_time is None and ep.fallen():
+            fall_time = t + dt
+            if stop_on_fall:
+                break
+    return _Run(k + 1, fall_time, rows, push_dirs, command)
+
+
+def _apply_pushes(
+    d: mujoco.MjData,
+    pushes: tuple[Push, ...],
+    t: float,
+    push_dirs: dict[int, np.ndarray],
+    push_bodies: dict[str, int],
+    walker: CapturePointWalker,
+) -> None:
+    """The pushes acting at time `t`, as external forces on their bodies (a push's direction fixed at its onset)."""
+    d.xfrc_applied[:] = 0.0
+    for i, p in enumerate(pushes):
+        if p.start_s <= t < p.start_s + p.duration_s:
+            if i not in push_dirs:
+                push_dirs[i] = _push_direction(p, walker)
+            d.xfrc_applied[push_bodies[p.body], :3] += p.force * push_dirs[i]
+
+
+def _walk_result(
+    ep: MjEpisode,
+    walker: CapturePointWalker,
+    speed: float,
+    pushes: tuple[Push, ...],
+    run: _Run,
+    start_com: np.ndarray,
+    wall: float,
+) -> WalkResult:
+    """The walk's figures: distance and speed of the CoM, steps, footstep changes, falls, pushes, gait."""
+    robot = ep.robot
+    simulated = run.steps * ep.control_dt
+    moved = ep.data.subtree_com[1] - start_com
     heading = np.array([1.0, 0.0])
     events = walker.events
-    result = WalkResult(
+    fall_time = run.fall_time
+    return WalkResult(
         robot=robot.name,
         speed_cmd=speed,
         duration_s=round(simulated, 4),
@@ -154,25 +221,14 @@ def walk(
                 "force_n": p.force,
                 "start_s": p.start_s,
                 "duration_s": p.duration_s,
-                "direction": [round(float(v), 4) for v in push_dirs.get(i, _push_direction(p, walker))[:2]],
+                "direction": [round(float(v), 4) for v in run.push_dirs.get(i, _push_direction(p, walker))[:2]],
                 "towards": p.towards,
             }
             for i, p in enumerate(pushes)
         ],
         physics_s=ep.physics_s,
-        gait=_gait_figures(ep, simulated, fall_time, command),
+        gait=_gait_figures(ep, simulated, fall_time, run.command),
     )
-    table = np.asarray(rows)
-    if log_noise_deg > 0 and len(rows):
-        noise = np.random.default_rng(seed).normal(0.0, np.radians(log_noise_deg), (len(rows), robot.nu))
-        table[:, 1 : 1 + robot.nu] += noise
-    if record:
-        result.table = table
-    if log:
-        write_log(log, robot, table)
-    if video and ep.frames:
-        write_video(ep.frames, video, fps=30)
-    return result
 
 
 def _gait_figures(ep: MjEpisode, simulated: float, fall_time: float | None, command: tuple[float, ...]) -> dict:
