@@ -326,7 +326,7 @@ def test_jump_trains_with_its_preset_s_exploration_noise_and_set_overrides_it(tm
     assert recorded_std("set", ["--set", "ppo.init_std=0.05"]) == 0.05
     cfg = resolve_run("jump", sets=("env.num_envs=4",))
     trainer = Trainer(cfg, tmp_path / "direct", quiet=True)
-    joint_std = trainer.runner.alg.get_policy().distribution.std_param.data[: trainer.env.num_joint_actions]
+    joint_std = trainer.alg.get_policy().distribution.std_param.data[: trainer.env.num_joint_actions]
     torch.testing.assert_close(joint_std, torch.full_like(joint_std, 0.15))
 
 
@@ -348,11 +348,11 @@ def test_the_spotter_starts_with_the_presets_initial_support(tmp_path):
         run = tmp_path / preset.replace("/", "-")
         trainer = Trainer(cfg, run, quiet=True)
         assert _recorded(run)["ppo"]["assist_init_support"] == support
-        bias = trainer.runner.alg.get_policy().mlp[-1].bias.detach()  # the outputs' mean force at zero input
+        bias = trainer.alg.get_policy().mlp[-1].bias.detach()  # the outputs' mean force at zero input
         nj = trainer.env.num_joint_actions
         lift = torch.tanh(bias[[nj + 2, nj + 5]]) * 0.5  # over m g, beta 0.5
         torch.testing.assert_close(lift, torch.full_like(lift, support))
     cfg = resolve_run("walk/kxr", sets=("env.num_envs=2",))  # the PD prior is the initial support: no learned lift
     assert cfg.assist.prior == "pd"
-    bias = Trainer(cfg, tmp_path / "prior", quiet=True).runner.alg.get_policy().mlp[-1].bias.detach()
+    bias = Trainer(cfg, tmp_path / "prior", quiet=True).alg.get_policy().mlp[-1].bias.detach()
     assert torch.all(bias[[-4, -1]] == 0.0)  # the two vertical corrections

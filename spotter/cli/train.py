@@ -75,8 +75,11 @@ def run_config_from_args(args: argparse.Namespace):
 
 def cmd_train(args: argparse.Namespace) -> int:
     from spotter.config.run import CONFIG_FILE, load_run_config
+    from spotter.train.distributed import Processes
     from spotter.train.trainer import Trainer, run_trainer
 
+    procs = Processes.from_env()  # under torchrun: process 0 names the run, prints and writes
+    procs.start()
     if args.resume:
         run_dir = Path(args.resume)
         given = [
@@ -96,24 +99,27 @@ def cmd_train(args: argparse.Namespace) -> int:
             from spotter.files import atomic_write_text
 
             cfg.budget = BudgetConfig(**budget)
-            if (run_dir / CONFIG_FILE).is_file():
+            if (run_dir / CONFIG_FILE).is_file() and procs.is_main:
                 atomic_write_text(run_dir / CONFIG_FILE, cfg.to_toml())
         trainer = Trainer(cfg, run_dir, resume=True)
-        print(f"resuming {run_dir} at iteration {trainer.iteration}, stage {trainer.curriculum.stage}")
+        if procs.is_main:
+            print(f"resuming {run_dir} at iteration {trainer.iteration}, stage {trainer.curriculum.stage}")
     else:
         cfg = run_config_from_args(args)
         if args.print_config:
             print(cfg.to_toml(), end="")
             return 0
         stem = cfg.robot.source().stem  # a robot file's stem, not its path: the folder goes under --runs
-        name = args.name or f"{stem}-{cfg.skill.name}-{cfg.assist.mode}-{time.strftime('%Y%m%d-%H%M%S')}"
+        name = procs.share(args.name or f"{stem}-{cfg.skill.name}-{cfg.assist.mode}-{time.strftime('%Y%m%d-%H%M%S')}")
         run_dir = Path(args.runs) / name
-        if run_dir.exists() and any(run_dir.iterdir()):
+        if procs.agree(run_dir.exists() and any(run_dir.iterdir())):
             raise SpotterError(f"run folder {run_dir} exists; use --resume {run_dir} or another --name")
-        print(f"run folder: {run_dir} (preset {cfg.preset}; every setting in {run_dir / CONFIG_FILE})")
+        if procs.is_main:
+            print(f"run folder: {run_dir} (preset {cfg.preset}; every setting in {run_dir / CONFIG_FILE})")
         trainer = Trainer(cfg, run_dir)
     summary = run_trainer(trainer)
-    print(finished_lines(summary, run_dir))
+    if procs.is_main:
+        print(finished_lines(summary, run_dir))
     return 130 if summary["stopped_early"] else 0
 
 

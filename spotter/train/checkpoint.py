@@ -69,7 +69,8 @@ def load_policy(path_text: str) -> LoadedPolicy:
     inputs), with its robot, task and config."""
     import torch
 
-    from spotter.train.trainer import build_env, make_runner
+    from spotter.train.ppo import make_ppo
+    from spotter.train.trainer import build_env
 
     ckpt = checkpoint_path(path_text)
     try:
@@ -80,7 +81,8 @@ def load_policy(path_text: str) -> LoadedPolicy:
     cfg = checkpoint_config(infos)
     robot = cfg.load_robot()
     env = build_env(replace(cfg, env=replace(cfg.env, num_envs=1)), robot)
-    runner = make_runner(env, cfg)
-    runner.alg.load(data, {"actor": True}, True)
-    model = runner.get_inference_policy()
+    alg = make_ppo(env, cfg.ppo)
+    alg.load(data, {"actor": True}, True)
+    alg.eval_mode()
+    model = alg.get_policy()
     return LoadedPolicy(model, env, robot, env.task, cfg, data["infos"], ckpt)

@@ -67,9 +67,11 @@ def rsl_config(p: PPOConfig) -> dict:
     }
 
 
-def make_runner(env, ppo: PPOConfig):
-    """rsl-rl's OnPolicyRunner (PPO, models, storage), without its model printout on stdout."""
-    from rsl_rl.runners import OnPolicyRunner
+def make_ppo(env, ppo: PPOConfig, multi_gpu: dict | None = None, device: str = "cpu"):
+    """rsl-rl-lib's PPO (models, storage) for the environment, as its OnPolicyRunner builds it (without its model
+    printout on stdout); `multi_gpu`: its data-parallel configuration (`spotter.train.distributed`)."""
+    from rsl_rl.algorithms import PPO
 
+    cfg = rsl_config(ppo) | {"multi_gpu": multi_gpu}
     with contextlib.redirect_stdout(io.StringIO()):
-        return OnPolicyRunner(env, rsl_config(ppo), log_dir=None, device="cpu")
+        return PPO.construct_algorithm(env.get_observations(), env, cfg, device)

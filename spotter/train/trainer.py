@@ -32,7 +32,8 @@ from spotter.gait import MAX_FALL_RATE
 from spotter.robots import Robot
 from spotter.sim.env import SpotterEnv
 from spotter.skills.base import TaskConfig
-from spotter.train.ppo import make_runner as make_ppo_runner
+from spotter.train.distributed import Processes
+from spotter.train.ppo import make_ppo
 
 
 SEED_EVAL_SPEED = 0.2  # [m/s] the seed's walk evaluation command
@@ -47,14 +48,10 @@ def default_eval_command(task: TaskConfig) -> tuple[float, ...]:
     return tuple(0.5 * (lo + hi) for lo, hi in zip(task.command_low, task.command_high))
 
 
-def make_runner(env: SpotterEnv, cfg: RunConfig):
-    """rsl-rl's OnPolicyRunner for the run's PPO settings."""
-    return make_ppo_runner(env, cfg.ppo)
-
-
-def build_env(cfg: RunConfig, robot: Robot | None = None) -> SpotterEnv:
+def build_env(cfg: RunConfig, robot: Robot | None = None, rank: int = 0) -> SpotterEnv:
+    """The run's environments; process `rank` of a data-parallel run seeds its own (1000 apart)."""
     robot = robot or cfg.load_robot()
-    return SpotterEnv(robot, cfg.skill, replace(cfg.env, seed=cfg.seed), assist=cfg.assist)
+    return SpotterEnv(robot, cfg.skill, replace(cfg.env, seed=cfg.seed + 1000 * rank), assist=cfg.assist)
 
 
 def _atomic_torch_save(obj: dict, path: Path) -> None:
@@ -91,18 +88,20 @@ class Trainer:
     def __init__(self, cfg: RunConfig, run_dir: Path, resume: bool = False, quiet: bool = False):
         from torch.utils.tensorboard import SummaryWriter
 
-        self.cfg, self.run_dir, self.quiet = cfg, Path(run_dir), quiet
+        self.procs = Processes.from_env()  # one process, or torchrun's data-parallel group
+        self.procs.start()
+        self.cfg, self.run_dir, self.quiet = cfg, Path(run_dir), quiet or not self.procs.is_main
         self.stop_requested = False  # set by `request_stop` (Ctrl-C, SIGTERM): stop after the current iteration
         torch.manual_seed(cfg.seed)
         torch.set_num_threads(1)  # the simulation's threads have the cores; small MLPs gain nothing from more
         np.random.seed(cfg.seed)
         self.robot = cfg.load_robot()
-        self.env = build_env(cfg, self.robot)
+        self.env = build_env(cfg, self.robot, self.procs.rank)
         self.curriculum = Curriculum(cfg.curriculum, cfg.assist.mode)
         self.eval_command = cfg.eval.command or default_eval_command(cfg.skill)
         self.ckpt_dir = self.run_dir / "checkpoints"
         self.ckpt_dir.mkdir(parents=True, exist_ok=True)
-        self.runner = make_runner(self.env, cfg)
+        self.alg = make_ppo(self.env, cfg.ppo, self.procs.ppo_config())
         if self.env.num_actions > self.env.num_joint_actions and not resume:
             self._init_assist_outputs()
         self.iteration = 0
@@ -112,13 +111,15 @@ class Trainer:
         self.smoother = StatsSmoother()
         if resume:
             self._load(self.ckpt_dir / "latest.pt")
-        else:
+        elif self.procs.is_main:
             atomic_write_text(self.run_dir / CONFIG_FILE, cfg.to_toml())
-        self.writer = SummaryWriter(str(self.run_dir / "tb"))
+        if self.procs.distributed:
+            self.alg.broadcast_parameters()  # every process starts from process 0's networks
+        self.writer = SummaryWriter(str(self.run_dir / "tb")) if self.procs.is_main else None
         self._apply_curriculum()
 
     def _init_assist_outputs(self) -> None:
-        policy, nj, p = self.runner.alg.get_policy(), self.env.num_joint_actions, self.cfg.ppo
+        policy, nj, p = self.alg.get_policy(), self.env.num_joint_actions, self.cfg.ppo
         policy.distribution.std_param.data[nj:] = p.assist_init_std
         last = policy.mlp[-1]
         # tanh(bias) = share of the bound; with the PD prior the hold is the initial support and the correction is 0
@@ -130,7 +131,9 @@ class Trainer:
 
     # ----- checkpoints -----
     def save(self, tag: str | None = None) -> Path:
-        data = self.runner.alg.save()
+        if not self.procs.is_main:  # process 0 writes the run folder
+            return self.ckpt_dir / "latest.pt"
+        data = self.alg.save()
         data["iter"] = self.iteration
         data["infos"] = {
             "curriculum": self.curriculum.state_dict(),
@@ -154,7 +157,7 @@ class Trainer:
         if not path.is_file():
             raise SpotterError(f"no checkpoint to resume at {path}")
         data = torch.load(path, weights_only=False, map_location="cpu")
-        self.runner.alg.load(data, None, True)
+        self.alg.load(data, None, True)
         infos = data["infos"]
         self.iteration = int(data["iter"])
         for log in ("metrics.jsonl", "evals.jsonl"):
@@ -163,7 +166,8 @@ class Trainer:
         self.env_steps, self.wall_s = int(infos["env_steps"]), float(infos["wall_s"])
         self.first_success = infos.get("first_success")
         self.smoother.values = dict(infos.get("smoothed_stats", {}))
-        self.env.rng.bit_generator.state = infos["rng"]
+        if self.procs.is_main:  # the other processes keep their own environments' seeds
+            self.env.rng.bit_generator.state = infos["rng"]
 
     # ----- the loop -----
     def _apply_curriculum(self) -> None:
@@ -189,13 +193,13 @@ class Trainer:
         return max(fractions) if fractions else 0.0
 
     def train(self) -> dict:
-        alg, env, cfg = self.runner.alg, self.env, self.cfg
-        steps_per_iter = cfg.ppo.num_steps_per_env * env.num_envs
+        alg, env, cfg = self.alg, self.env, self.cfg
+        steps_per_iter = cfg.ppo.num_steps_per_env * env.num_envs * self.procs.world_size  # samples, all processes
         obs = env.get_observations()
         alg.train_mode()
-        metrics_file = open(self.run_dir / "metrics.jsonl", "a")
+        metrics_file = open(self.run_dir / "metrics.jsonl", "a") if self.procs.is_main else None
         try:
-            while not self._budget_done() and not self.stop_requested:
+            while not self.procs.agree(self._budget_done() or self.stop_requested):
                 t0 = time.perf_counter()
                 stats = StatsCollector(env)
                 logs: dict[str, list[float]] = {}
@@ -217,9 +221,11 @@ class Trainer:
                 self.iteration += 1
                 self.env_steps += steps_per_iter
                 self.wall_s += iter_s
-                it_stats = self.smoother.smooth(stats.result(cfg.curriculum.statistic))
+                it_stats = self.smoother.smooth(self.procs.mean_stats(stats.result(cfg.curriculum.statistic)))
                 events = self.curriculum.update(it_stats)
                 self._apply_curriculum()
+                if not self.procs.is_main:  # process 0 logs, evaluates and checkpoints
+                    continue
                 row = self._log_iteration(it_stats, logs, losses, rewards_sum, steps_per_iter, collect_s, iter_s)
                 if cfg.eval.every and self.iteration % cfg.eval.every == 0:
                     row["eval"] = self.periodic_eval()
@@ -233,12 +239,17 @@ class Trainer:
                 if evaluated or (cfg.checkpoint_every and self.iteration % cfg.checkpoint_every == 0):
                     self.save(tag=str(self.iteration))
         finally:
-            metrics_file.close()
+            if metrics_file is not None:
+                metrics_file.close()
+        self.stop_requested = self.procs.agree(self.stop_requested)
         self.save(tag=str(self.iteration))
         # a stopped run exits promptly: no final evaluation (`spotter eval` gives one, `--resume` continues)
-        final = self.periodic_eval() if cfg.eval.every and not self.stop_requested else None
+        evaluate_now = cfg.eval.every and not self.stop_requested and self.procs.is_main
+        final = self.periodic_eval() if evaluate_now else None
         self.save()
-        self.writer.close()
+        if self.writer is not None:
+            self.writer.close()
+        self.procs.finish()
         return {
             "stopped_early": self.stop_requested,
             "iterations": self.iteration,
@@ -255,12 +266,12 @@ class Trainer:
         self.stop_requested = True
 
     def policy_fn(self):
-        policy = self.runner.alg.get_policy()
+        policy = self.alg.get_policy()
         return lambda obs: policy(obs)
 
     def periodic_eval(self) -> dict:
         t0 = time.perf_counter()
-        self.runner.alg.eval_mode()
+        self.alg.eval_mode()
         result = evaluate(
             self.policy_fn(),
             self.robot,
@@ -270,7 +281,7 @@ class Trainer:
             duration_s=self.cfg.eval.duration_s,
             seed=10_000 + self.iteration,
         )
-        self.runner.alg.train_mode()
+        self.alg.train_mode()
         result["iteration"], result["env_steps"], result["wall_s"] = self.iteration, self.env_steps, self.wall_s
         result["eval_wall_s"] = time.perf_counter() - t0
         met = meets_target(result)
@@ -382,5 +393,6 @@ def run_trainer(trainer: Trainer) -> dict:
     """Train to the budget (Ctrl-C or SIGTERM: stop after the iteration, checkpointed) and write summary.json."""
     with stop_on_signals(trainer):
         summary = trainer.train()
-    atomic_write_text(trainer.run_dir / "summary.json", json.dumps(summary, indent=2, default=str))
+    if trainer.procs.is_main:
+        atomic_write_text(trainer.run_dir / "summary.json", json.dumps(summary, indent=2, default=str))
     return summary
