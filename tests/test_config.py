@@ -47,7 +47,9 @@ def test_presets_reproduce_the_defaults_of_c8590f0(key):
         cfg.skill.observe_heading,
         cfg.skill.target_filter_s,
     )
-    assert plain(asdict(cfg.env)) == env
+    new_env = plain(asdict(cfg.env))
+    assert (new_env.pop("backend"), new_env.pop("device")) == ("mujoco", "auto")  # added since: the physics engine
+    assert new_env == env
     assert cfg.robot.lock_joints == old_train["lock_joints"] and cfg.robot.name == old_train["robot"]
     assert cfg.budget.minutes == old_train["max_wall_s"] / 60 and cfg.eval.every == old_train["eval_every"]
 
