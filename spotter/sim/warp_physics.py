@@ -45,6 +45,7 @@ def import_warp():
         raise SpotterError(INSTALL_HINT) from err
     if warp.config.log_level == warp.LOG_INFO:  # Warp's default prints a line per kernel module loaded
         warp.config.log_level = warp.LOG_WARNING
+    warp.config.quiet = True  # no banner on stdout: `spotter bench --json` prints JSON alone
     return warp, mujoco_warp
 
 
