@@ -24,6 +24,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from spotter.config.run import recorded_tree  # noqa: E402
 from spotter.train.checkpoint import best_checkpoint  # noqa: E402
 
 
@@ -82,7 +83,7 @@ def rows(dirs: list[Path], episodes: int) -> list[dict]:
     out = []
     for run in dirs:
         summary = summaries[run]
-        config = json.loads((run / "config.json").read_text())
+        config = recorded_tree(run)
         switches = {s["stage"]: s["iteration"] for s in summary["switches"]}
         first = summary.get("first_success")
         ckpt, periodic = best[run]
@@ -90,7 +91,7 @@ def rows(dirs: list[Path], episodes: int) -> list[dict]:
             {
                 "run": run.name,
                 "skill": results[run]["skill"],
-                "assist": config["curriculum"]["mode"],
+                "assist": config["curriculum"].get("mode") or config["assist"]["mode"],  # older runs: the curriculum's
                 "wall_min": round(summary["wall_s"] / 60, 1),
                 "env_steps": summary["env_steps"],
                 "iterations": summary["iterations"],

@@ -82,7 +82,7 @@ def test_the_pd_lead_pulls_towards_the_commanded_velocity(robots):
 
 
 def test_the_pd_prior_holds_at_zero_outputs_and_learns_the_correction(robots):
-    """--assist-prior pd: zero assist outputs give exactly the scheduled hold; outputs add to it, clipped per axis."""
+    """assist.prior pd: zero assist outputs give exactly the scheduled hold; outputs add to it, clipped per axis."""
     robot = robots["kxr"]
     envs = [assisted_env(robot, mode=m, n=2, prior=p) for m, p in (("pd", "none"), ("learned", "pd"))]
     for env in envs:

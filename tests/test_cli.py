@@ -57,8 +57,11 @@ def test_bad_values_exit_2(capsys):
     assert err.count("spotter: error:") == 9 and "Traceback" not in err
     assert "past what this robot's footstep limits allow" in err
     assert "curriculum.no_such_setting: unknown key; keys: stage1_penalty" in err and "whole number" in err
-    assert "skill.rewards.no_such_term.func: a value is needed" in err
+    assert "skill.rewards.no_such_term: walk has no such term" in err
     assert main(["train", "--set", "alive"]) == 2 and "KEY=VALUE" in capsys.readouterr().err
+    assert main(["train", "--resume", "results/walk-kxr", "--seed", "3"]) == 2  # a resumed run keeps its settings
+    assert "not --seed" in capsys.readouterr().err
+    assert main(["train", "--steps", "0.5"]) == 2 and "budget.env_steps: must be > 0" in capsys.readouterr().err
     for argv in (["eval", "RUN", "--command", "nan,0,0"], ["train", "--seed", "x"], ["train", "--minutes", "inf"]):
         with pytest.raises(SystemExit) as bad:
             main(argv)

@@ -100,6 +100,14 @@ def test_presets_are_data_not_robot_names_in_code():
         (("eval.command=[0.1]",), "eval.command: walk takes 3 values"),
         (("ppo.assist_init_support=0.5",), "ppo.assist_init_support: must be below assist.beta"),
         (("seed=nan",), "seed: must be a finite number"),
+        (("seed=-5",), "seed: must be >= 0"),
+        (("skill=1",), "skill: must be a table"),
+        (("skill.params=1",), "skill.params: must be a table"),
+        (("skill.params.max_forward_speed=-1",), "skill.params: max_forward_speed must be positive"),
+        (("skill.rewards.nosuch.weight=1",), "skill.rewards.nosuch: walk has no such term"),
+        (("ppo.actor_hidden=[]",), "ppo.actor_hidden: needs at least one layer"),
+        (("skill.command_low=[1, 2]",), "skill.command_low: walk takes 3 values"),
+        (("env.seed=3",), "env.seed: the environments are seeded from the run's seed"),
     ],
 )
 def test_bad_keys_and_values_are_one_line_errors_naming_the_key(sets, message):
@@ -120,3 +128,31 @@ def test_unknown_presets_name_the_alternatives():
         resolve_run("wlak")
     with pytest.raises(ConfigError, match="presets of walk: walk, walk/atlas"):
         resolve_run("walk/fast")
+
+
+def test_a_value_of_none_against_a_default_round_trips(tmp_path):
+    """TOML has no null: a parameter file without friction (None: the robot's own) must not read back as the
+    default randomised range."""
+    import tomllib
+
+    from spotter.robustness import RandomizationConfig, RobustnessConfig
+
+    robustness = RobustnessConfig(randomization=RandomizationConfig(enabled=True, friction=None))
+    cfg = resolve_run("walk/kxr", robustness=robustness)
+    again = RunConfig.from_record(tomllib.loads(cfg.to_toml()))
+    assert again.env.robustness.randomization.friction is None and again == cfg
+
+
+def test_the_spotter_bound_is_checked_only_for_the_learned_spotter():
+    assert resolve_run("walk/kxr", sets=("assist.mode=none", "assist.beta=0.1")).assist.beta == 0.1
+    with pytest.raises(ConfigError, match="must be below assist.beta"):
+        resolve_run("walk/kxr", sets=("assist.beta=0.1",))
+
+
+def test_a_folder_or_a_broken_file_as_config_is_one_line(tmp_path):
+    with pytest.raises(ConfigError, match="cannot read it"):
+        resolve_run("walk/kxr", files=(str(tmp_path),))
+    broken = tmp_path / "broken.toml"
+    broken.write_text("[ppo\nlearning_rate = 1")
+    with pytest.raises(ConfigError, match="not TOML"):
+        resolve_run("walk/kxr", files=(str(broken),))

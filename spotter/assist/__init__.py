@@ -7,11 +7,11 @@ F_i = level * beta * m g * tanh(a_i), applied every physics substep of the contr
 that get help at all (the curriculum hands over by growing the unassisted share). In Stage 3 both are zero, so the
 forces are exactly zero.
 
-`PDAssistant` (the `--assist pd` ablation): no extra outputs; a scheduled, non-learned PD hold of torso height
+`PDAssistant` (the `assist.mode = "pd"` ablation): no extra outputs; a scheduled, non-learned PD hold of torso height
 and orientation whose gain `level` decays to zero.
 
-`prior="pd"` (`--assist-prior pd`): the learned force is a correction added to that PD hold, so zero assist outputs
-hold the robot the way `--assist pd` does from the first step, and letting go (cancelling the hold under the
+`prior="pd"` (`assist.prior`): the learned force is a correction added to that PD hold, so zero assist outputs
+hold the robot the way the PD ablation does from the first step, and letting go (cancelling the hold under the
 penalty) is what the policy learns; the force applied, penalised and switched on is the sum.
 """
 
@@ -162,7 +162,7 @@ class PDAssistant(_PointAssistant):
 
 
 class NoAssistant:
-    """`--assist none`: plain PPO with the same rewards; no extra outputs, no forces."""
+    """`assist.mode = "none"`: plain PPO with the same rewards; no extra outputs, no forces."""
 
     num_actions = 0
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import replace
 from pathlib import Path
 
 from spotter.cli.args import add_params_arg, positive
@@ -32,14 +31,19 @@ def add_backend_args(p: argparse.ArgumentParser) -> None:
     )
 
 
-def budget_from_args(args: argparse.Namespace) -> dict:
+def budget_from_args(args: argparse.Namespace):
+    """The command's budget (it replaces the files' whole budget), checked; None when no budget flag is given."""
+    from spotter.config.run import BudgetConfig
+    from spotter.config.tree import from_dict
+
     budget = {"iterations": args.iterations, "env_steps": args.steps, "minutes": args.minutes}
-    return {k: (int(v) if k == "env_steps" else v) for k, v in budget.items() if v is not None}
+    given = {k: (int(v) if k == "env_steps" else v) for k, v in budget.items() if v is not None}
+    return from_dict(BudgetConfig, given, "budget") if given else None
 
 
 def run_config_from_args(args: argparse.Namespace):
     """The resolved tree of `spotter train PRESET ...`, every value checked."""
-    from spotter.config.run import BudgetConfig, resolve_run
+    from spotter.config.run import resolve_run
     from spotter.robots.check import require_standing
 
     sets = list(args.set)
@@ -53,6 +57,11 @@ def run_config_from_args(args: argparse.Namespace):
         sets.append(f"env.backend={args.backend}")
     if args.device is not None:
         sets.append(f"env.device={args.device}")
+    robustness = None
+    if args.robust or args.params:
+        from spotter.cli.args import robustness_from_args
+
+        robustness = robustness_from_args(args)  # under the files and --set values, which may refine it
     cfg = resolve_run(
         args.preset,
         robot=args.robot,
@@ -60,17 +69,24 @@ def run_config_from_args(args: argparse.Namespace):
         lock_joints=tuple(args.lock_joint),
         files=tuple(args.config),
         sets=tuple(sets),
+        robustness=robustness,
     )
     budget = budget_from_args(args)
-    if budget:  # the command's budget replaces the files' whole budget
-        cfg.budget = BudgetConfig(**budget)
-    if args.robust or args.params:
-        from spotter.cli.args import robustness_from_args
-
-        cfg.env = replace(cfg.env, robustness=robustness_from_args(args))
+    if budget is not None:
+        cfg.budget = budget
     # a robot that cannot stand in its home pose would train on episodes that end at once: stop with the reason
     require_standing(cfg.load_robot(), cfg.robot.name)
     return cfg
+
+
+TRAIN_DEFAULTS: dict = {}  # the train parser's defaults (filled by `register`)
+
+# what a resumed run takes from the command line: a new budget (everything else is the run's own)
+RESUME_KEEPS = ("resume", "iterations", "steps", "minutes", "print_config", "func", "command")
+
+
+def _resume_conflicts(args: argparse.Namespace, parser_defaults: dict) -> list[str]:
+    return [k for k, v in vars(args).items() if k not in RESUME_KEEPS and v != parser_defaults.get(k)]
 
 
 def cmd_train(args: argparse.Namespace) -> int:
@@ -82,25 +98,26 @@ def cmd_train(args: argparse.Namespace) -> int:
     procs.start()
     if args.resume:
         run_dir = Path(args.resume)
-        given = [
-            f
-            for f in ("preset", "robot", "robot_config", "backend", "device")
-            if getattr(args, f) not in (None, "walk")
-        ]
-        if args.config or args.set or args.lock_joint or given:
-            raise SpotterError("--resume continues a run as it was configured; only a new budget may be given")
+        conflicts = _resume_conflicts(args, TRAIN_DEFAULTS)
+        if conflicts:
+            flag = "--" + conflicts[0].replace("_", "-") if conflicts[0] != "preset" else "PRESET"
+            raise SpotterError(
+                f"--resume continues a run as it was configured; only a new budget may be given, not {flag}"
+            )
         cfg = load_run_config(run_dir)
         from spotter.config.legacy import require_resumable
 
         require_resumable(cfg)
         budget = budget_from_args(args)
-        if budget:  # a resumed run may get a new budget
-            from spotter.config.run import BudgetConfig
+        if budget is not None:  # a resumed run may get a new budget
+            cfg.budget = budget
+        if args.print_config:
+            print(cfg.to_toml(), end="")
+            return 0
+        if procs.is_main and (budget is not None or not (run_dir / CONFIG_FILE).is_file()):
             from spotter.files import atomic_write_text
 
-            cfg.budget = BudgetConfig(**budget)
-            if (run_dir / CONFIG_FILE).is_file() and procs.is_main:
-                atomic_write_text(run_dir / CONFIG_FILE, cfg.to_toml())
+            atomic_write_text(run_dir / CONFIG_FILE, cfg.to_toml())  # a run from before the tree gets its tree
         trainer = Trainer(cfg, run_dir, resume=True)
         if procs.is_main:
             print(f"resuming {run_dir} at iteration {trainer.iteration}, stage {trainer.curriculum.stage}")
@@ -179,7 +196,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--minutes", type=positive(float), help="budget: wall time (default 30 when none is given)")
     p.add_argument("--iterations", type=positive(int), help="budget: PPO iterations")
     p.add_argument("--steps", type=positive(float), help="budget: environment steps (e.g. 2e7)")
-    p.add_argument("--seed", type=int)
+    p.add_argument("--seed", type=positive(int, allow_zero=True))
     p.add_argument("--num-envs", type=positive(int), help="parallel environments (default 128)")
     p.add_argument("--threads", type=positive(int, allow_zero=True), help="simulation threads (0: every core)")
     add_backend_args(p)
@@ -190,6 +207,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--resume", metavar="RUN", help="continue a run folder from its latest checkpoint and stage")
     p.add_argument("--print-config", action="store_true", help="print the resolved configuration and exit")
     p.set_defaults(func=cmd_train)
+    TRAIN_DEFAULTS.update({a.dest: a.default for a in p._actions if a.dest != "help"})
 
     p = sub.add_parser("presets", help="list the presets of `spotter train` (SKILL or SKILL/NAME)")
     p.add_argument("skill", nargs="?", help="only this skill's presets")

@@ -90,6 +90,8 @@ def from_legacy(d: dict) -> "RunConfig":  # noqa: F821 (spotter.config.run impor
         ),
     )
     cfg.legacy_dropped = {k: v for k, v in dropped.items() if DELETED_OFF.get(k, object()) != _plain(v)}
+    if not d.get("reward_weights"):  # older runs recorded only the changed weights: today's would be guessed
+        cfg.legacy_dropped["skill.rewards"] = "not recorded"
     return cfg
 
 

@@ -67,7 +67,7 @@ class EvalConfig:
 @dataclass
 class RunConfig:
     preset: str = "walk"  # what the run was resolved from (a record; the sections below are what it uses)
-    seed: int = 0
+    seed: int = checked(0, ge=0)
     checkpoint_every: int = checked(50, ge=0)  # iterations between kept checkpoints (every evaluated one is kept)
     robot: RobotConfig = field(default_factory=RobotConfig)
     skill: TaskConfig | None = None  # the task, resolved for the robot
@@ -110,13 +110,25 @@ def build_task(name: str, robot, params: dict) -> TaskConfig:
         raise ConfigError(
             f"skill.params.{unknown[0]}: unknown key; {name} takes {', '.join(sorted(accepted)) or 'no params'}"
         )
-    return builder(robot, **params)
+    try:
+        return builder(robot, **params)
+    except (TypeError, ValueError) as err:  # a value the builder refuses (a negative speed, a wrong type)
+        raise ConfigError(f"skill.params: {err}") from None
 
 
 def override_task(task: TaskConfig, values: dict) -> TaskConfig:
     """`task` with a file's `skill` values laid over it (reward terms merged term by term)."""
     if not values:
         return task
+    rewards = values.get("rewards", {})
+    if not isinstance(rewards, dict):
+        raise ConfigError(f"skill.rewards: must be a table of terms, got {rewards!r}")
+    for name, term in rewards.items():
+        if name not in task.rewards and not (isinstance(term, dict) and "func" in term):
+            raise ConfigError(
+                f"skill.rewards.{name}: {task.name} has no such term (terms: {', '.join(task.rewards)}); a new "
+                "term needs its func and weight"
+            )
     return coerce(merge(to_dict(task), values), TaskConfig, "skill")
 
 
@@ -137,11 +149,18 @@ def resolve_layers(layers: list[dict], robot_path_base: Path | None = None) -> R
         raw = merge(raw, layer)
     raw.pop("extends", None)
     robot_cfg = from_dict(RobotConfig, raw.pop("robot", {}), "robot")
-    skill_raw = dict(raw.pop("skill", {}))
+    skill_raw = raw.pop("skill", {})
+    if not isinstance(skill_raw, dict):
+        raise ConfigError(f"skill: must be a table, got {skill_raw!r}")
+    skill_raw = dict(skill_raw)
     name = skill_raw.pop("name", None)
     if name is None:
         raise ConfigError("skill.name: no skill given")
     params = skill_raw.pop("params", {}) or {}
+    if not isinstance(params, dict):
+        raise ConfigError(f"skill.params: must be a table, got {params!r}")
+    if isinstance(raw.get("env"), dict) and "seed" in raw["env"]:
+        raise ConfigError("env.seed: the environments are seeded from the run's seed (the top-level key `seed`)")
     source = RobotSource.of(robot_cfg.name, robot_cfg.config)  # paths made absolute, files hashed
     robot = source.load(lock=robot_cfg.lock_joints)  # fails early, one line, on a bad robot or joint
     task = override_task(replace(build_task(name, robot, params), params=dict(params)), skill_raw)
@@ -166,10 +185,20 @@ def check_run(cfg: RunConfig) -> None:
     if a.mode != "learned" and a.prior != "none":
         # the prior is the learned spotter's starting point; a preset's prior does not carry to another mode
         cfg.assist = replace(a, prior="none")
-    if cfg.ppo.assist_init_support >= a.beta:
+    if a.mode == "learned" and cfg.ppo.assist_init_support >= a.beta:
         raise ConfigError(
             f"ppo.assist_init_support: must be below assist.beta ({a.beta:g}), got {cfg.ppo.assist_init_support:g}"
         )
+    for key in ("actor_hidden", "critic_hidden"):
+        if not getattr(cfg.ppo, key):
+            raise ConfigError(f"ppo.{key}: needs at least one layer")
+    t = cfg.skill
+    for key in ("command_low", "command_high"):
+        if len(getattr(t, key)) != len(t.command_names):
+            raise ConfigError(
+                f"skill.{key}: {t.name} takes {len(t.command_names)} values ({', '.join(t.command_names)}), "
+                f"got {len(getattr(t, key))}"
+            )
     if cfg.eval.command is not None and len(cfg.eval.command) != len(cfg.skill.command_names):
         raise ConfigError(
             f"eval.command: {cfg.skill.name} takes {len(cfg.skill.command_names)} values "
@@ -184,10 +213,12 @@ def resolve_run(
     lock_joints: tuple[str, ...] = (),
     files: tuple[str, ...] = (),
     sets: tuple[str, ...] = (),
+    robustness=None,
     **top: dict,
 ) -> RunConfig:
-    """A new run's tree: the preset, then --robot/--robot-config/--lock-joint, then the files, then the --set values,
-    then `top` (whole sections from command flags, e.g. budget={"minutes": 10})."""
+    """A new run's tree: the preset, then --robot/--robot-config/--lock-joint and `robustness` (--robust, --params),
+    then the files, then the --set values, then `top` (whole sections from command flags, e.g.
+    budget={"minutes": 10})."""
     name = presets.pick(preset, robot)
     layers = presets.layers(name) + [{"preset": name}]
     robot_layer: dict = {}
@@ -199,6 +230,8 @@ def resolve_run(
         robot_layer["lock_joints"] = list(lock_joints)
     if robot_layer:
         layers.append({"robot": robot_layer})
+    if robustness is not None:
+        layers.append({"env": {"robustness": to_dict(robustness)}})
     layers += [read_toml(Path(f)) for f in files]
     layers += [parse_set(s) for s in sets]
     layers.append({k: v for k, v in top.items() if v})
@@ -216,7 +249,10 @@ def load_run_config(run_dir: Path) -> RunConfig:
 
         from spotter.config.legacy import from_legacy
 
-        return from_legacy(json.loads(json_path.read_text()))
+        try:
+            return from_legacy(json.loads(json_path.read_text()))
+        except (json.JSONDecodeError, KeyError, TypeError) as err:
+            raise ConfigError(f"{json_path}: not a run's config ({type(err).__name__}: {err})") from None
     raise ConfigError(f"not a run folder (no {CONFIG_FILE}): {run_dir}")
 
 

@@ -23,6 +23,11 @@ class ConfigError(SpotterError):
     """A bad configuration key or value; the message names the key."""
 
 
+# TOML has no null: a field that is None where its default is not (a parameter file without friction leaves the
+# robot's own) is written as this word, and read back as None
+NONE_WORD = "none"
+
+
 def checked(
     default: Any = dataclasses.MISSING, *, factory: Callable | None = None, help: str | None = None, **checks: float
 ) -> Any:
@@ -63,9 +68,9 @@ def coerce(value: Any, tp: Any, key: str) -> Any:
     """`value` as type `tp`, or a ConfigError naming `key`."""
     origin, args = get_origin(tp), get_args(tp)
     if origin in (typing.Union, types.UnionType):
-        if value is None and type(None) in args:
-            return None
         inner = [a for a in args if a is not type(None)]
+        if type(None) in args and (value is None or (value == NONE_WORD and str not in inner)):
+            return None
         if len(inner) == 1:
             return coerce(value, inner[0], key)
         raise ConfigError(f"{key}: unsupported type {tp}")  # not used by any section
@@ -159,6 +164,10 @@ def to_dict(obj: Any) -> Any:
         for f in dataclasses.fields(obj):
             value = getattr(obj, f.name)
             if value is None:
+                if f.default is not None and not (
+                    f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+                ):
+                    out[f.name] = NONE_WORD  # None against a default that is not: said, not left out
                 continue
             out[f.name] = to_dict(value)
         return out
@@ -202,8 +211,10 @@ def read_toml(path: Path) -> dict:
         return tomllib.loads(Path(path).read_text())
     except FileNotFoundError:
         raise ConfigError(f"no config file {path}") from None
-    except tomllib.TOMLDecodeError as err:
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
         raise ConfigError(f"{path}: not TOML: {err}") from None
+    except OSError as err:  # a folder, no permission
+        raise ConfigError(f"{path}: cannot read it ({err.strerror or err})") from None
 
 
 def toml_text(data: dict) -> str:

@@ -3,7 +3,9 @@ compares (given with --policy, reused from an earlier run of the experiment, or 
 
 from __future__ import annotations
 
+import contextlib
 import json
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -101,21 +103,32 @@ def learned_policy(
     name = f"{stem}-{skill}" + (f"-lock-{'-'.join(lock_joints)}" if lock_joints else "") + (f"-{tag}" if tag else "")
     run = policies / name
     if (run / "summary.json").is_file() and (run / "checkpoints" / "latest.pt").is_file():
-        print(f"using the trained policy in {run} (delete it to train again)", flush=True)
+        print(f"using the trained policy in {run} (delete it to train again)", file=sys.stderr, flush=True)
         return _chosen(run)
     resume = run.exists() and any(run.iterdir())
     if resume:
-        cfg = replace(load_run_config(run), budget=BudgetConfig(minutes=minutes))
-    else:
-        cfg = resolve_run(
-            skill, robot=robot, robot_config=robot_config, lock_joints=lock_joints, budget={"minutes": minutes}
-        )
-        if robust:
-            from spotter.robustness import RobustnessConfig
+        from spotter.config.legacy import require_resumable
 
-            cfg.env = replace(cfg.env, robustness=RobustnessConfig.seed_defaults())
-    print(f"no --policy given: training {robot} {skill} for {minutes:g} min (preset {cfg.preset}) in {run}", flush=True)
-    summary = run_trainer(Trainer(cfg, run, resume=resume))
+        cfg = replace(load_run_config(run), budget=BudgetConfig(minutes=minutes))
+        require_resumable(cfg)
+    else:
+        from spotter.robustness import RobustnessConfig
+
+        cfg = resolve_run(
+            skill,
+            robot=robot,
+            robot_config=robot_config,
+            lock_joints=lock_joints,
+            robustness=RobustnessConfig.seed_defaults() if robust else None,
+            budget={"minutes": minutes},
+        )
+    print(
+        f"no --policy given: training {robot} {skill} for {minutes:g} min (preset {cfg.preset}) in {run}",
+        file=sys.stderr,
+        flush=True,
+    )
+    with contextlib.redirect_stdout(sys.stderr):  # the training's progress: stdout is the experiment's table or JSON
+        summary = run_trainer(Trainer(cfg, run, resume=resume))
     if summary["stopped_early"]:
         raise SpotterError(f"training for the experiment was stopped; continue with: spotter train --resume {run}")
     return _chosen(run)
@@ -157,6 +170,7 @@ def _chosen(run: Path) -> Path:
         print(
             f"policy: {ckpt} (best periodic evaluation: iteration {result['iteration']}, "
             f"success {result['success_rate']:.0%}, falls {result['fall_rate']:.0%})",
+            file=sys.stderr,
             flush=True,
         )
     return ckpt

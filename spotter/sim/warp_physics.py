@@ -21,6 +21,8 @@ fields: domain randomisation, `spotter bench --robust`; `get_data` for rendering
 
 from __future__ import annotations
 
+import os
+
 import mujoco
 import numpy as np
 
@@ -90,6 +92,8 @@ class WarpSim:
             raise SpotterError("--device cuda: Warp finds no CUDA device here; use --device cpu")
         if device not in ("cpu", "cuda"):
             raise SpotterError(f"warp device must be cpu, cuda or auto, got {device!r}")
+        if device == "cuda" and "LOCAL_RANK" in os.environ:  # torchrun: each process on its own GPU
+            device = f"cuda:{int(os.environ['LOCAL_RANK']) % wp.get_cuda_device_count()}"
         self.device = device
         self.on_host = device == "cpu"
         m = self.model
@@ -190,7 +194,7 @@ class WarpSim:
         self._upload()
         if not hasattr(self, "_acc_snapshot"):
             self._acc_snapshot = wp.zeros_like(self.wdata.sensordata)
-        if self.device == "cuda":  # one CUDA graph per substep count: the launches replayed, not re-issued
+        if self.device.startswith("cuda"):  # one CUDA graph per substep count: the launches replayed, not re-issued
             if self._graph is None or self._graph[0] != substeps:
                 with wp.ScopedDevice(self.device), wp.ScopedCapture() as capture:
                     self._substeps(substeps)

@@ -62,7 +62,7 @@ class TaskConfig:
     params: dict = field(default_factory=dict)
 
     def with_weights(self, weights: dict[str, float]) -> "TaskConfig":
-        """A copy with some reward weights replaced (ablations: `spotter train --reward step_air_time=0`)."""
+        """A copy with some reward weights replaced (runs from before the config tree recorded weights only)."""
         from dataclasses import replace
 
         unknown = sorted(set(weights) - set(self.rewards))

@@ -3,7 +3,8 @@ steps its own environments (on its own GPU with the Warp backend), rsl-rl-lib's 
 them (its `multi_gpu` configuration), and the curriculum sees the statistics averaged over all processes, so every
 process takes the same stage decisions. Process 0 alone writes the run folder, evaluates and prints.
 
-The process group uses NCCL between GPUs and gloo otherwise (CPU processes: what the tests run).
+The process group is gloo: PPO's small networks and the collectives' tensors stay on the CPU (the physics of each
+process may run on its own GPU, `cuda:LOCAL_RANK`, with the Warp backend).
 """
 
 from __future__ import annotations
@@ -40,8 +41,8 @@ class Processes:
     def start(self) -> None:
         """Join the process group (once per process)."""
         if self.distributed and not torch.distributed.is_initialized():
-            backend = "nccl" if torch.cuda.is_available() else "gloo"
-            torch.distributed.init_process_group(backend=backend, rank=self.rank, world_size=self.world_size)
+            # gloo: the policy and every collective's tensors live on the CPU (the physics may be on a GPU)
+            torch.distributed.init_process_group(backend="gloo", rank=self.rank, world_size=self.world_size)
 
     def ppo_config(self) -> dict | None:
         """rsl-rl-lib's `multi_gpu` entry: its PPO all-reduces the gradients and the KL with it."""

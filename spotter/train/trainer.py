@@ -92,7 +92,7 @@ class Trainer:
         self.procs.start()
         self.cfg, self.run_dir, self.quiet = cfg, Path(run_dir), quiet or not self.procs.is_main
         self.stop_requested = False  # set by `request_stop` (Ctrl-C, SIGTERM): stop after the current iteration
-        torch.manual_seed(cfg.seed)
+        torch.manual_seed(cfg.seed + self.procs.rank)  # each process its own action noise (networks: broadcast)
         torch.set_num_threads(1)  # the simulation's threads have the cores; small MLPs gain nothing from more
         np.random.seed(cfg.seed)
         self.robot = cfg.load_robot()
@@ -160,8 +160,10 @@ class Trainer:
         self.alg.load(data, None, True)
         infos = data["infos"]
         self.iteration = int(data["iter"])
-        for log in ("metrics.jsonl", "evals.jsonl"):
-            _drop_rows_after(self.run_dir / log, self.iteration)
+        if self.procs.is_main:  # process 0 owns the logs
+            for log in ("metrics.jsonl", "evals.jsonl"):
+                _drop_rows_after(self.run_dir / log, self.iteration)
+        self.procs.agree(True)  # the others wait until they are trimmed
         self.curriculum.load_state_dict(infos["curriculum"])
         self.env_steps, self.wall_s = int(infos["env_steps"]), float(infos["wall_s"])
         self.first_success = infos.get("first_success")
