@@ -156,3 +156,9 @@ def test_a_folder_or_a_broken_file_as_config_is_one_line(tmp_path):
     broken.write_text("[ppo\nlearning_rate = 1")
     with pytest.raises(ConfigError, match="not TOML"):
         resolve_run("walk/kxr", files=(str(broken),))
+
+
+def test_a_section_keeps_its_own_defaults_when_one_key_is_set():
+    """RunConfig's env holds 128 environments (EnvConfig's own default is 64): setting the threads keeps them."""
+    assert resolve_run("walk/kxr").env.num_envs == 128
+    assert resolve_run("walk/kxr", sets=("env.nthread=1",)).env.num_envs == 128

@@ -145,6 +145,11 @@ def from_dict(cls: type, data: Any, prefix: str = "") -> Any:
     kwargs = {}
     for name, value in data.items():
         key = _join(prefix, name)
+        factory = fields[name].default_factory
+        if isinstance(value, dict) and factory is not dataclasses.MISSING:
+            made = factory()
+            if dataclasses.is_dataclass(made):  # a section's own defaults (the run's 128 environments) stay
+                value = merge(to_dict(made), value)
         kwargs[name] = coerce(value, hints[name], key)
         _check_bounds(key, kwargs[name], fields[name].metadata.get("checks", {}))
     try:
