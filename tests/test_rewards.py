@@ -157,6 +157,11 @@ def test_single_stance_pays_the_shorter_of_stance_and_swing_time():
     command = np.array([[0.1, 0, 0], [0.1, 0, 0], [0.1, 0, 0], [0.0, 0, 0], [0.1, 0, 0]])
     got = R.single_stance(ctx(s, n=5, command=command, feet=feet), max_s=0.2, until_s=0.5)
     np.testing.assert_allclose(got, [0.5, 1.0, 0.0, 0.0, 0.0])  # over max_s: 1 is the most per second
+    # with the tracking kernel, stepping in place (speed 0 at a 0.1 m/s command, width 0.2) earns exp(-4 x 0.25)
+    # of it, a stance at the commanded speed all of it
+    s.base_linvel_heading[:, 0] = [0.0, 0.1, 0.0, 0.0, 0.0]
+    tracked = R.single_stance(ctx(s, n=5, command=command, feet=feet), max_s=0.2, until_s=0.5, tracking_kernel=4.0)
+    np.testing.assert_allclose(tracked, [0.5 * math.exp(-4.0 * 0.25), 1.0, 0.0, 0.0, 0.0])
 
 
 def test_gait_schedule_matches_contacts_to_the_clock():

@@ -140,7 +140,11 @@ def step_air_time(ctx: RewardContext, min_s: float = 0.15, max_s: float = 0.4) -
 # few control steps) earns almost nothing and a pendulum-length stance the most. Nothing once the swing foot has
 # been up `until_s`: paid for as long as it lasts, a robot stood on one leg for whole episodes (round 28's seed 2,
 # as round 4 did for eq. 8).
-def single_stance(ctx: RewardContext, max_s: float = 0.2, until_s: float = 0.5) -> np.ndarray:
+def single_stance(
+    ctx: RewardContext, max_s: float = 0.2, until_s: float = 0.5, tracking_kernel: float = 0.0
+) -> np.ndarray:
+    """`tracking_kernel` > 0: the stance is paid as much as the linear velocity tracks the command (eq. 1's kernel
+    over vx, vy), so stepping in place earns little of it; 0: paid whatever the speed."""
     f = ctx.feet
     if f is None:
         return np.zeros(ctx.state.joint_pos.shape[0])
@@ -148,7 +152,10 @@ def single_stance(ctx: RewardContext, max_s: float = 0.2, until_s: float = 0.5) 
     in_mode = np.where(contact, f.contact_time, f.air_time)
     single = (contact.sum(axis=1) == 1) & (f.air_time.max(axis=1) <= until_s)
     moving = np.linalg.norm(ctx.command[:, :2], axis=1) > 1e-3
-    return np.minimum(in_mode.min(axis=1), max_s) * single * moving / max_s
+    paid = np.minimum(in_mode.min(axis=1), max_s) * single * moving / max_s
+    if tracking_kernel > 0.0:
+        paid = paid * command_tracking(ctx, kernel=tracking_kernel, axes=(0, 1))
+    return paid
 
 
 # not in the seed, and not reference-free: the labelled gait-clock variant (`walk_clock`) only. The share of
