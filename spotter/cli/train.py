@@ -159,7 +159,8 @@ def finished_lines(summary: dict, run_dir: Path) -> str:
     if summary["stopped_early"]:
         lines.append(f"continue with: spotter train --resume {run_dir}")
     else:
-        lines.append(f"next: spotter eval {run_dir} --best   |   spotter play {run_dir} --video walk.mp4")
+        video = f"{summary.get('skill', 'walk')}.mp4"
+        lines.append(f"next: spotter eval {run_dir} --best   |   spotter play {run_dir} --video {video}")
     return "\n".join(lines)
 
 

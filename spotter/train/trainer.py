@@ -254,6 +254,7 @@ class Trainer:
         self.procs.finish()
         return {
             "stopped_early": self.stop_requested,
+            "skill": cfg.skill.name,
             "iterations": self.iteration,
             "env_steps": self.env_steps,
             "wall_s": self.wall_s,
