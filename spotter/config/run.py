@@ -132,17 +132,31 @@ def override_task(task: TaskConfig, values: dict) -> TaskConfig:
     return coerce(merge(to_dict(task), values), TaskConfig, "skill")
 
 
+def skill_task(skill: dict, robot) -> TaskConfig:
+    """The task of a merged `skill` table on a loaded robot: its builder with `skill.params`, then the table's other
+    values laid over the builder's defaults."""
+    if not isinstance(skill, dict):
+        raise ConfigError(f"skill: must be a table, got {skill!r}")
+    skill = dict(skill)
+    name = skill.pop("name", None)
+    if name is None:
+        raise ConfigError("skill.name: no skill given")
+    params = skill.pop("params", {}) or {}
+    if not isinstance(params, dict):
+        raise ConfigError(f"skill.params: must be a table, got {params!r}")
+    return override_task(replace(build_task(name, robot, params), params=dict(params)), skill)
+
+
 def preset_task(preset: str, robot, robot_name: str | None = None) -> TaskConfig:
     """The task of `preset` (`SKILL` picks the robot's own file, as `spotter train` does) on a loaded robot, without
     the rest of a run (the gymnasium wrapper, the benchmark, runs from before the tree)."""
     skill: dict = {}
     for layer in presets.layers(presets.pick(preset, robot_name or robot.name)):
         skill = merge(skill, layer.get("skill", {}))
-    name, params = skill.pop("name"), skill.pop("params", {}) or {}
-    return override_task(replace(build_task(name, robot, params), params=dict(params)), skill)
+    return skill_task(skill, robot)
 
 
-def resolve_layers(layers: list[dict], robot_path_base: Path | None = None) -> RunConfig:
+def resolve_layers(layers: list[dict]) -> RunConfig:
     """A new run's tree from layered partial trees (preset files, then user files, then --set)."""
     raw: dict = {}
     for layer in layers:
@@ -150,20 +164,11 @@ def resolve_layers(layers: list[dict], robot_path_base: Path | None = None) -> R
     raw.pop("extends", None)
     robot_cfg = from_dict(RobotConfig, raw.pop("robot", {}), "robot")
     skill_raw = raw.pop("skill", {})
-    if not isinstance(skill_raw, dict):
-        raise ConfigError(f"skill: must be a table, got {skill_raw!r}")
-    skill_raw = dict(skill_raw)
-    name = skill_raw.pop("name", None)
-    if name is None:
-        raise ConfigError("skill.name: no skill given")
-    params = skill_raw.pop("params", {}) or {}
-    if not isinstance(params, dict):
-        raise ConfigError(f"skill.params: must be a table, got {params!r}")
     if isinstance(raw.get("env"), dict) and "seed" in raw["env"]:
         raise ConfigError("env.seed: the environments are seeded from the run's seed (the top-level key `seed`)")
     source = RobotSource.of(robot_cfg.name, robot_cfg.config)  # paths made absolute, files hashed
     robot = source.load(lock=robot_cfg.lock_joints)  # fails early, one line, on a bad robot or joint
-    task = override_task(replace(build_task(name, robot, params), params=dict(params)), skill_raw)
+    task = skill_task(skill_raw, robot)
     held = [] if robot_cfg.keep_held_joints else task.held_joint_names(robot.joint_names)
     robot_cfg = replace(
         robot_cfg,
