@@ -96,7 +96,8 @@ def bench_robot(
 
     env = SpotterEnv(robot, preset_task(skill, robot), cfg)
     gen = torch.Generator().manual_seed(seed)
-    actions = [0.3 * torch.randn(num_envs, env.num_actions, generator=gen) for _ in range(64)]
+    # on the environment's device (Warp's GPU): the policy's actions are there too
+    actions = [0.3 * torch.randn(num_envs, env.num_actions, generator=gen).to(env.device) for _ in range(64)]
     counter = iter(range(10**12))
 
     def env_step() -> None:
@@ -154,7 +155,7 @@ def _bench_warp_ceiling(env: SpotterEnv, recorded: list, env_rate: float, second
 
     ceiling = _timed_loop(replay_step, seconds) * n
     replay.reset_home()
-    replay.ctrl[:] = robot.home_joint_pos
+    replay.ctrl[:] = torch.as_tensor(robot.home_joint_pos, device=replay.torch_device)
     standing = _timed_loop(lambda: replay.step(substeps), seconds) * n
     return BenchResult(robot.name, n, ceiling, env_rate, standing, backend="warp", device=replay.device)
 

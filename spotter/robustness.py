@@ -116,7 +116,7 @@ class ObservationNoise:
         scales = {"gyro": cfg.gyro_std, "roll_pitch": cfg.euler_std, "joint_pos_minus_home": cfg.joint_pos_std}
         for name, size, obs_scale in layout:
             std.extend([scales.get(name, 0.0) * obs_scale] * size)
-        self.std = cfg.level * np.asarray(std)
+        self.std = env.arrays.constant(cfg.level * np.asarray(std))
 
     def apply(self, policy_obs: np.ndarray) -> np.ndarray:
         return policy_obs + self.rng.standard_normal(policy_obs.shape) * self.std
@@ -127,21 +127,22 @@ class Pushes:
 
     def __init__(self, cfg: PushConfig, env: "SpotterEnv"):
         self.cfg, self.rng, self.dt = cfg, env.rng, env.dt
+        self.arrays = a = env.arrays
         n = env.num_envs
         r = env.robot
         bodies = {"com": r.pelvis_body, "left_hand": r.hand_bodies[0], "right_hand": r.hand_bodies[1]}
         try:
-            self.target_bodies = np.array([bodies[t] for t in cfg.targets])
+            self.target_bodies = a.constant(np.array([bodies[t] for t in cfg.targets]))
         except KeyError as err:
             raise SpotterError(f"unknown push target {err.args[0]!r}; targets: {', '.join(bodies)}") from None
         self.magnitude = cfg.weight_fraction * r.weight  # [N]
         self.next_push = self.rng.exponential(cfg.mean_interval_s, n)  # [s] from now
-        self.remaining = np.zeros(n)  # [s] of the active push
-        self.target = np.zeros(n, dtype=np.int64)  # index into target_bodies
-        self.force = np.zeros((n, 3))
-        self.count = np.zeros(n, dtype=np.int64)
+        self.remaining = a.zeros(n)  # [s] of the active push
+        self.target = a.ints(n)  # index into target_bodies
+        self.force = a.zeros((n, 3))
+        self.count = a.ints(n)
         self.gaps: list[float] = []  # [s] between consecutive push starts, for tests and logs
-        self._since_last = np.zeros(n)
+        self._since_last = a.zeros(n)
         self.com_index = cfg.targets.index("com") if "com" in cfg.targets else -1
 
     def reset(self, ids: np.ndarray) -> None:
@@ -150,31 +151,33 @@ class Pushes:
         self._since_last[ids] = 0.0
 
     def step(self, env: "SpotterEnv") -> None:
+        xp = self.arrays.xp
         self.next_push -= self.dt
         self._since_last += self.dt
-        self.remaining = np.maximum(self.remaining - self.dt, 0.0)
-        start = self.next_push <= 0.0
-        if start.any():
-            k = int(start.sum())
+        self.remaining = xp.maximum(self.remaining - self.dt, 0.0)
+        start = self.arrays.nonzero(self.next_push <= 0.0)
+        if start.shape[0]:
+            k = int(start.shape[0])
             d = self.rng.standard_normal((k, 3))
-            self.force[start] = self.magnitude * d / np.linalg.norm(d, axis=1, keepdims=True)
-            self.target[start] = self.rng.integers(0, len(self.target_bodies), k)
+            self.force[start] = self.magnitude * d / xp.linalg.vector_norm(d, axis=1, keepdims=True)
+            self.target[start] = self.rng.integers(0, self.target_bodies.shape[0], k)
             self.remaining[start] = self.cfg.duration_s
             self.next_push[start] += self.rng.exponential(self.cfg.mean_interval_s, k)
             self.count[start] += 1
-            self.gaps.extend(self._since_last[start & (self.count > 1)].tolist())
+            again = start[self.count[start] > 1]
+            self.gaps.extend(self._since_last[again].tolist())
             self._since_last[start] = 0.0
-        active = np.flatnonzero(self.remaining > 0.0)
-        if len(active):
+        active = self.arrays.nonzero(self.remaining > 0.0)
+        if active.shape[0]:
             bodies = self.target_bodies[self.target[active]]
             xfrc = env.sim.xfrc_applied
             xfrc[active, bodies, :3] += self.force[active]
             # the CoG push acts at the robot's centre of mass: add the moment about the root body's CoM
             com = self.target[active] == self.com_index
-            if com.any():
-                ids = active[com]
+            ids = active[com]
+            if ids.shape[0]:
                 arm = env.state.com_pos[ids] - env.sim.xipos[ids, env.robot.pelvis_body]
-                xfrc[ids, env.robot.pelvis_body, 3:] += np.cross(arm, self.force[ids])
+                xfrc[ids, env.robot.pelvis_body, 3:] += xp.linalg.cross(arm, self.force[ids])
 
 
 def load_nominal(path: str | None) -> dict:
@@ -363,9 +366,9 @@ class Robustness:
             self.latency.reset(ids, env.home)
         if self.initial_std > 0.0:
             q = env.sim.qpos
-            noise = self.rng.standard_normal((len(ids), env.robot.nu)) * self.initial_std
-            joint = np.clip(env.home + noise, env.lo, env.hi)
-            q[np.ix_(ids, env.robot.qpos_adr)] = joint
+            noise = self.rng.standard_normal((ids.shape[0], env.robot.nu)) * self.initial_std
+            joint = env.arrays.xp.clip(env.home + noise, env.lo, env.hi)
+            q[ids[:, None], env.reader.qpos_adr[None, :]] = joint
         if self.pushes is not None:
             self.pushes.reset(ids)
 

@@ -6,9 +6,11 @@ kernels (about 50 s for the three robots on one core; cached under Warp's kernel
 
 import numpy as np
 import pytest
+import torch
 
 pytest.importorskip("mujoco_warp")
 
+from spotter.sim.arrays import host
 from spotter.sim.physics import BatchSim
 from spotter.sim.warp_physics import WarpSim
 
@@ -24,18 +26,24 @@ STEPS = 10
 N = 3  # world 0 stands at home; worlds 1 and 2 get random joint targets and a force at a point
 
 
+def _write(array, values):
+    """Host values into a simulation's array (WarpSim's are torch tensors on Warp's device)."""
+    array[...] = values if isinstance(array, np.ndarray) else torch.as_tensor(values, dtype=array.dtype)
+
+
 def _drive(sim, robot, targets, force, body, site):
-    sim.ctrl[:] = targets
-    sim.xfrc_applied[:] = 0.0
-    arm = sim.site_xpos[:, site] - sim.xipos[:, body]  # the force acts at the site: add its moment
-    sim.xfrc_applied[:, body, :3] = force
-    sim.xfrc_applied[:, body, 3:] = np.cross(arm, force)
+    _write(sim.ctrl, targets)
+    xfrc = np.zeros(sim.xfrc_applied.shape)
+    arm = host(sim.site_xpos)[:, site] - host(sim.xipos)[:, body]  # the force acts at the site: add its moment
+    xfrc[:, body, :3] = force
+    xfrc[:, body, 3:] = np.cross(arm, force)
+    _write(sim.xfrc_applied, xfrc)
 
 
 def _compare(w, b, worlds, what):
     for name in ("qpos", "qvel", "sensordata", "site_xpos"):
         np.testing.assert_allclose(
-            getattr(w, name)[worlds], getattr(b, name)[worlds], rtol=RTOL, atol=ATOL, err_msg=f"{what}: {name}"
+            host(getattr(w, name))[worlds], getattr(b, name)[worlds], rtol=RTOL, atol=ATOL, err_msg=f"{what}: {name}"
         )
 
 
@@ -46,7 +54,7 @@ def test_warp_cpu_reproduces_batchsim(robots, name):
     b = BatchSim(robot, N, nthread=1)
     b.forward()
     w = WarpSim(robot, N, device="cpu")
-    assert w.qpos.dtype == np.float32 and w.qpos.shape == b.qpos.shape
+    assert w.qpos.dtype == torch.float32 and w.qpos.shape == b.qpos.shape
     assert w.xfrc_applied.shape == b.xfrc_applied.shape and w.site_xpos.shape == b.site_xpos.shape
     _compare(w, b, slice(None), "home")
     rng = np.random.default_rng(0)
@@ -63,19 +71,19 @@ def test_warp_cpu_reproduces_batchsim(robots, name):
         assert not b.step(robot.config.substeps).any()
         assert not w.step(robot.config.substeps).any()
         _compare(w, b, slice(None), f"{name} step {k}")
-    np.testing.assert_allclose(w.time, b.time, rtol=1e-6)
-    assert np.abs(w.qpos[1:] - w.qpos[0]).max() > 1e-3  # the driven worlds did move away from standing
+    np.testing.assert_allclose(host(w.time), b.time, rtol=1e-6)
+    assert np.abs(host(w.qpos)[1:] - host(w.qpos)[0]).max() > 1e-3  # the driven worlds moved away from standing
 
     # a diverging world is flagged and put back at home; the others go on as before
     for sim in (b, w):
-        sim.qvel[1] = np.nan
+        sim.qvel[1] = float("nan")
         _drive(sim, robot, targets, force, body, site)
     diverged_b = b.step(robot.config.substeps)
     diverged_w = w.step(robot.config.substeps)
     assert diverged_b.tolist() == diverged_w.tolist() == [False, True, False]
     _compare(w, b, [0, 2], f"{name} beside a diverged world")
-    np.testing.assert_array_equal(w.qpos[1], w.home_state["qpos"])
-    assert w.time[1] == 0.0 and np.isfinite(w.sensordata[1]).all()
+    np.testing.assert_array_equal(host(w.qpos[1]), host(w.home_state["qpos"]))
+    assert float(w.time[1]) == 0.0 and np.isfinite(host(w.sensordata[1])).all()
 
     w.reset_home()
     b.reset_home()
@@ -90,7 +98,7 @@ def test_forward_refreshes_only_what_was_written(robots):
     w.qpos[1, 2] += 0.05  # lift world 1's base
     w.forward(np.array([1]))
     z = robot.torso_body
-    assert abs((w.xipos[1, z, 2] - w.xipos[0, z, 2]) - 0.05) < 1e-5
+    assert abs(float(w.xipos[1, z, 2] - w.xipos[0, z, 2]) - 0.05) < 1e-5
 
 
 @pytest.mark.parametrize("skill", ["walk", "jump"])

@@ -13,16 +13,19 @@ and orientation whose gain `level` decays to zero.
 `prior="pd"` (`assist.prior`): the learned force is a correction added to that PD hold, so zero assist outputs
 hold the robot the way the PD ablation does from the first step, and letting go (cancelling the hold under the
 penalty) is what the policy learns; the force applied, penalised and switched on is the sum.
+
+Array-API code (`spotter.sim.arrays`): the forces are computed in the environment's arrays, where the physics is.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
 from spotter.config.tree import checked
+from spotter.sim.arrays import Arrays
 from spotter.sim.state import quat_z_axis, rotate_to_heading
 
 if TYPE_CHECKING:
@@ -56,30 +59,32 @@ class AssistConfig:
 class AssistState:
     """Per-environment assistance switches shared by both assistant kinds."""
 
-    def __init__(self, num_envs: int):
+    def __init__(self, num_envs: int, arrays: Arrays | None = None):
+        a = arrays or Arrays.numpy()
         self.level = 1.0  # cap on the force as a share of its bound
-        self.chosen = np.ones(num_envs, dtype=bool)  # the environments the curriculum hands help to
-        self.assisted = np.ones(num_envs, dtype=bool)  # chosen (a copy kept for the coming control step)
+        self.chosen = a.bools(num_envs, True)  # the environments the curriculum hands help to
+        self.assisted = a.bools(num_envs, True)  # chosen (a copy kept for the coming control step)
 
-    def update(self, episode_step: np.ndarray) -> None:
+    def update(self, episode_step: Any) -> None:
         """Recompute `assisted` for the coming control step."""
-        np.copyto(self.assisted, self.chosen)
+        self.assisted[:] = self.chosen
 
-    def gain(self) -> np.ndarray:
+    def gain(self) -> Any:
         """(N, 1, 1) factor: level where assisted, 0 elsewhere."""
         return (self.level * self.assisted)[:, None, None]
 
 
-def apply_point_forces(env: "SpotterEnv", bodies: np.ndarray, sites: np.ndarray, forces: np.ndarray) -> None:
+def apply_point_forces(env: "SpotterEnv", bodies: Any, sites: Any, forces: Any) -> None:
     """Add (N, 2, 3) world forces acting at the two sites to xfrc_applied (force + moment about the CoM);
     the environment clears xfrc_applied at every control step."""
-    sim = env.sim
+    sim, xp = env.sim, env.arrays.xp
     xfrc = sim.xfrc_applied
     arm = sim.site_xpos[:, sites] - sim.xipos[:, bodies]  # (N, 2, 3)
-    moments = np.cross(arm, forces)
+    moments = xp.linalg.cross(arm, forces)
     for k in range(2):  # two points, possibly on one body
-        xfrc[:, bodies[k], :3] += forces[:, k]
-        xfrc[:, bodies[k], 3:] += moments[:, k]
+        body = int(env.robot.assist_bodies[k])
+        xfrc[:, body, :3] += forces[:, k]
+        xfrc[:, body, 3:] += moments[:, k]
 
 
 class _PointAssistant:
@@ -89,15 +94,17 @@ class _PointAssistant:
 
     def __init__(self, cfg: AssistConfig, env: "SpotterEnv"):
         self.cfg = cfg
-        self.state = AssistState(env.num_envs)
+        self.arrays = env.arrays
+        self.state = AssistState(env.num_envs, env.arrays)
         # the two points: the robot's shoulders (its assist sites); other points were measured not to help
-        self.bodies, self.sites = np.array(env.robot.assist_bodies), np.array(env.robot.assist_sites)
+        self.bodies = env.arrays.constant(np.array(env.robot.assist_bodies))
+        self.sites = env.arrays.constant(np.array(env.robot.assist_sites))
         self.weight = env.robot.weight  # [N]
         self.bound = cfg.beta * self.weight
         self.largest_point_force = self.bound  # [N] the largest |F| of one point at level 1
         self.z_home = env.home_torso_z  # [m] the PD hold's target torso height
 
-    def largest_force(self) -> np.ndarray:
+    def largest_force(self) -> Any:
         """(N,) the largest |F1| + |F2| [N] the current cap allows (0 where unassisted)."""
         return 2.0 * self.largest_point_force * self.state.level * self.state.assisted
 
@@ -109,53 +116,55 @@ class LearnedAssistant(_PointAssistant):
         super().__init__(cfg, env)
         if cfg.prior not in ("none", "pd"):
             raise ValueError(f"unknown assist prior {cfg.prior!r}")
-        self.axis_bound = self.bound * np.array([cfg.horizontal_share, cfg.horizontal_share, 1.0])
+        axis_bound = self.bound * np.array([cfg.horizontal_share, cfg.horizontal_share, 1.0])
         # the bound of each axis of the applied force: the outputs' own, or with the PD prior the hold's (beta m g)
-        self.force_bound = np.full(3, self.bound) if cfg.prior == "pd" else self.axis_bound
-        self.largest_point_force = float(np.linalg.norm(self.force_bound))
+        force_bound = np.full(3, self.bound) if cfg.prior == "pd" else axis_bound
+        self.largest_point_force = float(np.linalg.norm(force_bound))
+        self.axis_bound, self.force_bound = env.arrays.constant(axis_bound), env.arrays.constant(force_bound)
 
-    def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
-        f = self.axis_bound * np.tanh(actions.reshape(-1, 2, 3))
+    def forces(self, actions: Any, env: "SpotterEnv") -> Any:
+        xp = env.arrays.xp
+        f = self.axis_bound * xp.tanh(xp.reshape(actions, (-1, 2, 3)))
         if self.cfg.prior == "pd":
             f += pd_hold_forces(self.cfg, env, self.weight, self.z_home)
-            np.clip(f, -self.force_bound, self.force_bound, out=f)
+            f = xp.clip(f, -self.force_bound, self.force_bound)
         f *= self.state.gain()  # the curriculum's cap scales the force
         apply_point_forces(env, self.bodies, self.sites, f)
         return f
 
 
-def pd_hold_forces(cfg: AssistConfig, env: "SpotterEnv", weight: float, z_home: float) -> np.ndarray:
+def pd_hold_forces(cfg: AssistConfig, env: "SpotterEnv", weight: float, z_home: float) -> Any:
     """(N, 2, 3) world forces of the PD hold at full gain, each axis within +-beta m g: each point lifts half the
     weight times the height error (PD) and pushes back over the hips by the tilt; plus the lead, if any."""
-    s = env.state
+    s, xp = env.state, env.arrays.xp
     scale = 0.1 * z_home  # [m] height error that asks for the full gain
     error = cfg.pd_height_gain * (z_home - s.torso_pos[:, 2]) - cfg.pd_damping * env.sim.qvel[:, 2]  # [m]
     lift = 0.5 * weight * error / scale
     tilt = quat_z_axis(s.torso_quat)[:, :2]  # horizontal part of the torso's z axis = tilt direction
     if cfg.pd_tilt_roll_only:
         yaw = s.euler[:, 2]
-        lateral = np.stack([-np.sin(yaw), np.cos(yaw)], axis=1)
-        tilt = np.sum(tilt * lateral, axis=1, keepdims=True) * lateral
-    f = np.empty((env.num_envs, 2, 3))
+        lateral = xp.stack([-xp.sin(yaw), xp.cos(yaw)], axis=1)
+        tilt = xp.sum(tilt * lateral, axis=1, keepdims=True) * lateral
+    f = env.arrays.zeros((env.num_envs, 2, 3))
     f[:, :, 0] = (-0.5 * cfg.pd_tilt_gain * weight * tilt[:, 0])[:, None]
     f[:, :, 1] = (-0.5 * cfg.pd_tilt_gain * weight * tilt[:, 1])[:, None]
-    f[:, :, 2] = np.maximum(lift, 0.0)[:, None]
+    f[:, :, 2] = xp.maximum(lift, 0.0)[:, None]
     if cfg.pd_lead_gain > 0.0:
         f[:, :, :2] += _lead(cfg, env)[:, None, :]
     bound = cfg.beta * weight
-    return np.clip(f, -bound, bound, out=f)
+    return xp.clip(f, -bound, bound)
 
 
-def _lead(cfg: AssistConfig, env: "SpotterEnv") -> np.ndarray:
+def _lead(cfg: AssistConfig, env: "SpotterEnv") -> Any:
     """(N, 2) world-frame horizontal pull per point towards the commanded heading-frame vx, vy."""
     s = env.state
-    pull = np.zeros((env.num_envs, 3))  # [N] per point, heading frame
+    pull = env.arrays.zeros((env.num_envs, 3))  # [N] per point, heading frame
     pull[:, :2] = 0.5 * env.robot.mass * cfg.pd_lead_gain * (env.command[:, :2] - s.base_linvel_heading[:, :2])
     return rotate_to_heading(pull, -s.euler[:, 2])[:, :2]  # back from the heading frame to the world
 
 
 class PDAssistant(_PointAssistant):
-    def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
+    def forces(self, actions: Any, env: "SpotterEnv") -> Any:
         f = pd_hold_forces(self.cfg, env, self.weight, self.z_home) * self.state.gain()
         apply_point_forces(env, self.bodies, self.sites, f)
         return f
@@ -168,16 +177,17 @@ class NoAssistant:
 
     def __init__(self, cfg: AssistConfig, env: "SpotterEnv"):
         self.cfg = cfg
-        self.state = AssistState(env.num_envs)
+        self.arrays = env.arrays
+        self.state = AssistState(env.num_envs, env.arrays)
         self.state.level = 0.0
         self.state.chosen[:] = False
         self.state.assisted[:] = False
 
-    def forces(self, actions: np.ndarray, env: "SpotterEnv") -> np.ndarray:
-        return np.zeros((env.num_envs, 2, 3))
+    def forces(self, actions: Any, env: "SpotterEnv") -> Any:
+        return self.arrays.zeros((env.num_envs, 2, 3))
 
-    def largest_force(self) -> np.ndarray:
-        return np.zeros(len(self.state.assisted))
+    def largest_force(self) -> Any:
+        return self.arrays.zeros(self.state.assisted.shape[0])
 
 
 ASSISTANTS = {"learned": LearnedAssistant, "pd": PDAssistant, "none": NoAssistant}

@@ -3,7 +3,8 @@
 One control step: actions -> joint targets (home + scale * a, clipped to the joint range, moved at most the
 servo speed per step) and optional assist forces -> physics substeps on all cores -> one state snapshot ->
 reward terms, terminations, resets, observations. Everything is (num_envs, ...) array code; no Python loop
-runs over environments.
+runs over environments. The arrays are `self.arrays`' (`spotter.sim.arrays`): NumPy on the MuJoCo backend, torch
+on Warp's device on the warp backend, where the physics already is, so a GPU run keeps its state on the GPU.
 
 Observation groups: `policy` holds what a real robot measures (gyro, roll/pitch, joint positions and
 velocities, last action, command); `critic` adds privileged state (base velocity, height, contacts, foot
@@ -26,6 +27,7 @@ from spotter.robots import Robot
 from spotter.config.tree import checked
 from spotter.robots.robot import home_data, root_id
 from spotter.robustness import Robustness, RobustnessConfig
+from spotter.sim.arrays import Arrays, Random
 from spotter.sim.falls import fallen
 from spotter.sim.physics import BatchSim
 from spotter.sim.policy_io import (
@@ -87,49 +89,58 @@ class SpotterEnv(VecEnv):
 
             require_supported(cfg)
             self.sim = WarpSim(robot, self.num_envs, device=cfg.device)
+            self.arrays = Arrays.tensors(self.sim.torch_device)
+            self.device = str(self.sim.torch_device)  # the learner works where the environment's tensors are
         else:
             self.sim = BatchSim(robot, self.num_envs, nthread=self.env_cfg.nthread)
+            self.arrays = Arrays.numpy()
+        a = self.arrays
         self.home_torso_z = _torso_height_at_home(robot)
+        self.action_index = a.constant(self.action_index)
         self.assistant = assistant_class(self.assist_cfg, self)
-        self.reader = StateReader(robot)
-        self.rng = np.random.default_rng(self.env_cfg.seed)
+        self.reader = StateReader(robot, a)
+        self.rng = Random(a, self.env_cfg.seed)
         self.scale = RobotScale(
             weight=robot.weight, leg_length=robot.base_height, height=robot.height, base_height=robot.base_height
         )
-        self.command_scale = task.command_scale()
-        self._command_low = np.asarray(task.command_low, dtype=float)
-        self._command_span = np.asarray(task.command_high, dtype=float) - self._command_low
+        self.command_scale = task.command_scale()  # host copy (exports record it)
+        self._command_scale = a.constant(self.command_scale)
+        self._command_low = a.constant(np.asarray(task.command_low, dtype=float))
+        self._command_span = a.constant(np.asarray(task.command_high, dtype=float)) - self._command_low
         self.reward_terms = {k: replace(t, params=dict(t.params)) for k, t in task.rewards.items()}
         n = self.num_envs
-        self.home = robot.home_joint_pos
-        self.lo, self.hi = robot.joint_range[:, 0], robot.joint_range[:, 1]
-        self.max_target_step = robot.velocity_limit * self.dt  # servo speed limit per control step [rad]
-        self.target = np.tile(self.home, (n, 1))
+        self.home = a.constant(robot.home_joint_pos)
+        self.lo, self.hi = a.constant(robot.joint_range[:, 0]), a.constant(robot.joint_range[:, 1])
+        # servo speed limit per control step [rad]
+        self.max_target_step = a.constant(robot.velocity_limit * self.dt)
+        self.target = a.xp.tile(self.home, (n, 1))
         self.target_filter = TargetFilter(n, self.home, task.target_filter_s, self.dt)
-        self.prev_target = self.target.copy()
-        self.last_action = np.zeros((n, self.num_joint_actions))  # joint part only: what a deployed policy sees
-        self.command = np.zeros((n, len(task.command_names)))
-        self.assist_force = np.zeros((n, 2, 3))
+        self.prev_target = a.copy(self.target)
+        self.last_action = a.zeros((n, self.num_joint_actions))  # joint part only: what a deployed policy sees
+        self.command = a.zeros((n, len(task.command_names)))
+        self.assist_force = a.zeros((n, 2, 3))
         # (N, nbody, 6) world-frame force and torque added to every body each control step (scripted pushes of
         # the experiments); None: none
-        self.external_force: np.ndarray | None = None
-        self.episode_step = np.zeros(n, dtype=np.int64)
-        self.episode_sums = {k: np.zeros(n) for k in self.reward_terms}
-        self.prev_foot_contact = np.zeros((n, 2), dtype=bool)
-        self.diverged_count = np.zeros(n, dtype=np.int64)  # per environment, since construction
-        self.episode_length_buf = torch.zeros(n, dtype=torch.long)
+        self.external_force = None
+        self.episode_step = a.ints(n)
+        self.episode_sums = {k: a.zeros(n) for k in self.reward_terms}
+        self.prev_foot_contact = a.bools((n, 2))
+        self.diverged_count = a.ints(n)  # per environment, since construction
+        self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=self.device)
         self.last_terms: dict[str, np.ndarray] = {}
-        self.flight = FlightTracker(n, _com_height_at_home(robot), self.dt)
-        self.feet = FootTimer(n, self.dt)
-        self.filtered_velocity = np.zeros((n, 3))  # heading-frame vx, vy, yaw rate, low-pass filtered
+        self.flight = FlightTracker(n, _com_height_at_home(robot), self.dt, arrays=a)
+        self.feet = FootTimer(n, self.dt, arrays=a)
+        self.filtered_velocity = a.zeros((n, 3))  # heading-frame vx, vy, yaw rate, low-pass filtered
         self._filter_alpha = min(1.0, self.dt / max(self.env_cfg.velocity_filter_s, 1e-9))
+        leg = self.scale.leg_length
+        self._filtered_velocity_scale = a.constant(np.array([leg, leg, 1.0]))
         self.robust = Robustness(self.env_cfg.robustness, self)
         self.state: SimState
         # the heading turned since the episode start, tracked only where the policy sees it
-        self.heading = HeadingTracker(n) if self.task.observe_heading else None
-        self._reset_envs(np.arange(n))
+        self.heading = HeadingTracker(a.zeros(n)) if self.task.observe_heading else None
+        self._reset_envs(a.arange(n))
         self.state = self._read()
-        self._reset_heading(np.arange(n))
+        self._reset_heading(a.arange(n))
         self._obs = self._observations()
 
     # ----- the VecEnv contract -----
@@ -137,16 +148,17 @@ class SpotterEnv(VecEnv):
         return self._obs
 
     def reset(self) -> tuple[TensorDict, dict]:
-        self._reset_envs(np.arange(self.num_envs))
+        self._reset_envs(self.arrays.arange(self.num_envs))
         self.state = self._read()
-        self._reset_heading(np.arange(self.num_envs))
+        self._reset_heading(self.arrays.arange(self.num_envs))
         self._obs = self._observations()
         return self._obs, {}
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
-        a = actions.detach().cpu().numpy().astype(np.float64)
-        a[~np.isfinite(a)] = 0.0  # a NaN action (a diverged policy) holds the home pose
-        np.clip(a, -self.env_cfg.action_clip, self.env_cfg.action_clip, out=a)
+        xp = self.arrays.xp
+        a = self.arrays.from_torch(actions)
+        a = xp.where(xp.isfinite(a), a, 0.0)  # a NaN action (a diverged policy) holds the home pose
+        a = xp.clip(a, -self.env_cfg.action_clip, self.env_cfg.action_clip)
         self.prev_target = self.target
         self.target = self._joint_targets(a[:, : self.num_joint_actions])
         self.sim.ctrl[:] = self.robust.delay(self.target)
@@ -165,32 +177,32 @@ class SpotterEnv(VecEnv):
         self.flight.update(self.state)
         self.feet.update(self.state)
         s = self.state
-        measured = np.stack([s.base_linvel_heading[:, 0], s.base_linvel_heading[:, 1], s.yaw_rate], axis=1)
+        measured = xp.stack([s.base_linvel_heading[:, 0], s.base_linvel_heading[:, 1], s.yaw_rate], axis=1)
         self.filtered_velocity += self._filter_alpha * (measured - self.filtered_velocity)
-        diverged |= np.abs(self.state.joint_vel).max(axis=1) > self.env_cfg.max_joint_velocity
+        diverged |= xp.max(xp.abs(self.state.joint_vel), axis=1) > self.env_cfg.max_joint_velocity
         self.episode_step += 1
 
         reward, terms = self._rewards()
-        reward[diverged] = 0.0
+        reward = xp.where(diverged, 0.0, reward)
         fallen = self._fallen(self.state) & ~diverged
         time_out = (self.episode_step >= self.max_episode_length) & ~fallen & ~diverged
         done = fallen | time_out | diverged
         log = self._episode_log(done, fallen, diverged, terms)
         self.diverged_count += diverged
-        ids = np.flatnonzero(done)
-        if len(ids):
+        ids = self.arrays.nonzero(done)
+        if ids.shape[0]:
             self._reset_envs(ids)
             self.state = self._read()
             self._reset_heading(ids)
         self._resample_due_commands()
-        self.assistant.state.update(self.episode_step)  # the timed release: help ends part-way through an episode
-        self.episode_length_buf = torch.from_numpy(self.episode_step.copy())
+        self.episode_length_buf = self.arrays.to_torch(self.episode_step, torch.int64)
         self._obs = self._observations()
-        extras = {"time_outs": torch.from_numpy(time_out), "log": log, "fallen": fallen, "diverged": diverged}
-        return (self._obs, torch.from_numpy(reward.astype(np.float32)), torch.from_numpy(done.astype(np.int64)), extras)
+        to_torch = self.arrays.to_torch
+        extras = {"time_outs": to_torch(time_out, torch.bool), "log": log, "fallen": fallen, "diverged": diverged}
+        return self._obs, to_torch(reward), to_torch(done, torch.int64), extras
 
     # ----- pieces -----
-    def _joint_targets(self, a: np.ndarray) -> np.ndarray:
+    def _joint_targets(self, a):
         desired = joint_targets(a, self.home, self.action_index, self.task.action_scale, self.lo, self.hi)
         return servo_slew(self.prev_target, self.target_filter(desired), self.max_target_step)
 
@@ -208,7 +220,7 @@ class SpotterEnv(VecEnv):
             target=self.target,
             prev_target=self.prev_target,
             command=self.command,
-            command_scale=self.command_scale,
+            command_scale=self._command_scale,
             assist_force=self.assist_force,
             scale=self.scale,
             dt=self.dt,
@@ -218,7 +230,7 @@ class SpotterEnv(VecEnv):
             filtered_velocity=self.filtered_velocity,
             assist_cap=self.assistant.largest_force(),
         )
-        total = np.zeros(self.num_envs)
+        total = self.arrays.zeros(self.num_envs)
         terms = {}
         for name, term in self.reward_terms.items():
             if term.weight == 0.0:
@@ -233,13 +245,14 @@ class SpotterEnv(VecEnv):
     def _episode_log(
         self, done: np.ndarray, fallen: np.ndarray, diverged: np.ndarray, terms: dict[str, np.ndarray]
     ) -> dict[str, float]:
-        log: dict[str, float] = {"Env/diverged_total": float(self.diverged_count.sum() + diverged.sum())}
-        if done.any():
+        xp = self.arrays.xp
+        log: dict[str, float] = {"Env/diverged_total": float(xp.sum(self.diverged_count) + xp.sum(diverged))}
+        if bool(xp.any(done)):
             seconds = self.task.episode_length_s
             for name in self.reward_terms:
-                log[f"Episode_Reward/{name}"] = float(self.episode_sums[name][done].mean() / seconds)
-            log["Episode/length_s"] = float(self.episode_step[done].mean() * self.dt)
-            log["Episode/fall_rate"] = float(fallen[done].mean())
+                log[f"Episode_Reward/{name}"] = float(xp.mean(self.episode_sums[name][done]) / seconds)
+            log["Episode/length_s"] = float(xp.mean(xp.astype(self.episode_step[done], xp.float64)) * self.dt)
+            log["Episode/fall_rate"] = float(xp.mean(xp.astype(fallen[done], xp.float64)))
         return log
 
     def _reset_envs(self, ids: np.ndarray) -> None:
@@ -265,7 +278,7 @@ class SpotterEnv(VecEnv):
             self.heading.reset(ids, self.state.euler[ids, 2])
 
     def _sample_commands(self, ids: np.ndarray) -> None:
-        draws = self.rng.random((len(ids), self.command.shape[1] + 1))
+        draws = self.rng.random((ids.shape[0], self.command.shape[1] + 1))
         cmd = self._command_low + draws[:, 1:] * self._command_span
         cmd *= draws[:, :1] >= self.task.standing_fraction  # a share of episodes stands still
         self.command[ids] = cmd
@@ -281,7 +294,7 @@ class SpotterEnv(VecEnv):
         share of the largest penalty the cap allows that is paid back (`rewards.assist_allowance`)."""
         st = self.assistant.state
         st.level = level
-        st.chosen[:] = np.arange(self.num_envs) >= int(round(unassisted_share * self.num_envs))
+        st.chosen[:] = self.arrays.arange(self.num_envs) >= int(round(unassisted_share * self.num_envs))
         st.update(self.episode_step)
         if "assistance" in self.reward_terms:
             self.reward_terms["assistance"].weight = -abs(penalty)
@@ -290,8 +303,8 @@ class SpotterEnv(VecEnv):
 
     def _resample_due_commands(self) -> None:
         every = int(round(self.task.command_resample_s / self.dt))
-        due = np.flatnonzero((self.episode_step > 0) & (self.episode_step % every == 0))
-        if len(due):
+        due = self.arrays.nonzero((self.episode_step > 0) & (self.episode_step % every == 0))
+        if due.shape[0]:
             self._sample_commands(due)
 
     def _observations(self) -> TensorDict:
@@ -304,51 +317,46 @@ class SpotterEnv(VecEnv):
             self.home,
             self.last_action,
             self.command,
-            self.command_scale,
+            self._command_scale,
             self.env_cfg.obs_scales,
             clock=self._clock(),
             heading_turned=None if self.heading is None else self.heading.turned,
         )
-        leg = self.scale.leg_length
-        critic = np.concatenate(
+        leg, xp, dtype = self.scale.leg_length, self.arrays.xp, self.arrays.float_dtype
+        critic = xp.concat(
             [
                 policy,
                 s.torso_linvel / leg,
-                self.filtered_velocity / np.array([leg, leg, 1.0]),
+                self.filtered_velocity / self._filtered_velocity_scale,
                 (s.torso_pos[:, 2:3] - self.home_torso_z) / leg,
-                s.foot_contact.astype(float),
+                xp.astype(s.foot_contact, dtype),
                 s.foot_pos[:, :, 2] / leg,
-                self.assist_force.reshape(self.num_envs, 6) / self.scale.weight,
-                (self.assistant.state.level * self.assistant.state.assisted)[:, None],
+                xp.reshape(self.assist_force, (self.num_envs, 6)) / self.scale.weight,
+                xp.astype(self.assistant.state.level * self.assistant.state.assisted, dtype)[:, None],
             ]
             + ([self._flight_state()] if self.task.critic_flight_state else []),
             axis=1,
         )
         if self.robust.noise is not None:
             policy = self.robust.noise.apply(policy)  # the critic keeps the clean values
-        return TensorDict(
-            {
-                "policy": torch.from_numpy(policy.astype(np.float32)),
-                "critic": torch.from_numpy(critic.astype(np.float32)),
-            },
-            batch_size=[self.num_envs],
-        )
+        to_torch = self.arrays.to_torch
+        return TensorDict({"policy": to_torch(policy), "critic": to_torch(critic)}, batch_size=[self.num_envs])
 
     def _flight_state(self) -> np.ndarray:
         """(N, 5) the jumps' history for the critic: airborne, flights completed (0, 1, 2 or more, over 2), time
         since the last landing (capped at 2 s, over 2 s), the best apex rise of the completed flights over the leg
         length, yaw turned in the air over pi."""
-        f = self.flight
-        return np.stack(
+        f, xp, dtype = self.flight, self.arrays.xp, self.arrays.float_dtype
+        return xp.stack(
             [
-                f.airborne,
-                np.minimum(f.flights, 2) / 2.0,
-                np.minimum(f.since_landing, 2.0) / 2.0,
+                xp.astype(f.airborne, dtype),
+                xp.astype(xp.clip(f.flights, None, 2), dtype) / 2.0,
+                xp.clip(f.since_landing, None, 2.0) / 2.0,
                 f.jump_apex / self.scale.leg_length,
                 f.yaw_in_air / np.pi,
             ],
             axis=1,
-        ).astype(float)
+        )
 
     def _clock(self) -> np.ndarray | None:
         period = self.task.gait_period_s

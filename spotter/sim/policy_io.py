@@ -1,15 +1,20 @@
 """What goes into and out of a policy, from raw robot signals: one code path for training, evaluation and
 deployment.
 
-NumPy only (no PyTorch, no MuJoCo), so the deployment runner builds exactly what the training environment
-built. Observation block order and scales are `policy_layout`'s; the exported ONNX file carries the same
+No MuJoCo, and written against the array API (`spotter.sim.arrays`): the deployment runner calls it with NumPy
+arrays, the training environment with NumPy or torch ones, so deployment builds exactly what training built. Observation block order and scales are `policy_layout`'s; the exported ONNX file carries the same
 layout as metadata. `joint_targets` turns actions into joint position targets; `servo_slew` is the servo's
 speed limit that the simulated robot applies to them.
 """
 
 from __future__ import annotations
 
+import math
+from typing import Any
+
 import numpy as np
+
+from spotter.sim.arrays import namespace
 
 OBS_SCALES = {"gyro": 0.25, "joint_vel": 0.05}
 
@@ -39,29 +44,32 @@ def policy_layout(
     )
 
 
-def gait_clock(time_s: np.ndarray, period_s: float) -> np.ndarray:
+def gait_clock(time_s: Any, period_s: float) -> Any:
     """(N, 2) sin and cos of the gait phase 2 pi t / T (the labelled gait-clock variant only)."""
-    phase = 2 * np.pi * np.asarray(time_s, dtype=float) / period_s
-    return np.stack([np.sin(phase), np.cos(phase)], axis=1)
+    xp = namespace(time_s)
+    time_s = np.asarray(time_s, dtype=float) if xp is np else time_s
+    phase = 2 * math.pi * time_s / period_s
+    return xp.stack([xp.sin(phase), xp.cos(phase)], axis=1)
 
 
 def policy_observation(
-    gyro: np.ndarray,
-    roll_pitch: np.ndarray,
-    joint_pos: np.ndarray,
-    joint_vel: np.ndarray,
-    home: np.ndarray,
-    last_action: np.ndarray,
-    command: np.ndarray,
-    command_scale: np.ndarray,
+    gyro: Any,
+    roll_pitch: Any,
+    joint_pos: Any,
+    joint_vel: Any,
+    home: Any,
+    last_action: Any,
+    command: Any,
+    command_scale: Any,
     scales: dict[str, float] = OBS_SCALES,
-    clock: np.ndarray | None = None,
-    heading_turned: np.ndarray | None = None,
-) -> np.ndarray:
+    clock: Any | None = None,
+    heading_turned: Any | None = None,
+) -> Any:
     """(N, obs) from (N, 3) torso gyro [rad/s], (N, 2) roll and pitch [rad], (N, nu) joint positions [rad] and
     velocities [rad/s], the home pose, (N, na) last actions and (N, nc) commands; where the policy has them, the
     (N, 2) gait clock and the (N,) heading turned since the episode start [rad]."""
-    return np.concatenate(
+    xp = namespace(gyro)
+    return xp.concat(
         [
             gyro * scales["gyro"],
             roll_pitch,
@@ -71,7 +79,7 @@ def policy_observation(
             command / command_scale,
         ]
         + ([clock] if clock is not None else [])
-        + ([heading_turned[:, None] / np.pi] if heading_turned is not None else []),
+        + ([heading_turned[:, None] / math.pi] if heading_turned is not None else []),
         axis=1,
     )
 
@@ -80,66 +88,74 @@ class HeadingTracker:
     """The heading turned since a reset [rad], unwrapped from the IMU's yaw one control step at a time (a turn of
     more than pi between two steps would alias; a rotation jump turns about 0.4 rad a step)."""
 
-    def __init__(self, num: int):
-        self.turned = np.zeros(num)
-        self.last_yaw = np.zeros(num)
+    def __init__(self, num: int | Any):
+        """`num`: how many headings (NumPy), or an (N,) float array of zeros of the environment's kind."""
+        zeros = np.zeros(num) if isinstance(num, int) else num
+        self.turned = zeros
+        self.last_yaw = zeros * 1.0
 
-    def reset(self, ids: np.ndarray, yaw: np.ndarray) -> None:
+    def reset(self, ids: Any, yaw: Any) -> None:
         self.turned[ids] = 0.0
         self.last_yaw[ids] = yaw
 
-    def update(self, yaw: np.ndarray) -> None:
-        self.turned += np.angle(np.exp(1j * (yaw - self.last_yaw)))  # the step wrapped to (-pi, pi]
-        self.last_yaw = np.array(yaw, dtype=float)
+    def update(self, yaw: Any) -> None:
+        xp = namespace(yaw)
+        step = yaw - self.last_yaw
+        self.turned += xp.atan2(xp.sin(step), xp.cos(step))  # the step wrapped to (-pi, pi]
+        self.last_yaw = yaw * 1.0
 
 
-def quat_yaw(q: np.ndarray) -> np.ndarray:
+def quat_yaw(q: Any) -> Any:
     """Yaw [rad] (the heading, about world z) of (..., 4) w-x-y-z quaternions: (...) angles."""
+    xp = namespace(q)
     w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return xp.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
-def quat_to_euler(q: np.ndarray) -> np.ndarray:
+def quat_to_euler(q: Any) -> Any:
     """(N, 4) w-x-y-z quaternions to (N, 3) roll, pitch, yaw [rad]."""
+    xp = namespace(q)
     w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    return np.stack([roll, pitch, quat_yaw(q)], axis=1)
+    roll = xp.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = xp.asin(xp.clip(2 * (w * y - z * x), -1.0, 1.0))
+    return xp.stack([roll, pitch, quat_yaw(q)], axis=1)
 
 
 def joint_targets(
-    actions: np.ndarray,
-    home: np.ndarray,
-    action_index: np.ndarray,
+    actions: Any,
+    home: Any,
+    action_index: Any,
     action_scale: float,
-    low: np.ndarray,
-    high: np.ndarray,
-) -> np.ndarray:
+    low: Any,
+    high: Any,
+) -> Any:
     """(N, nu) targets: home everywhere, plus scale * action on the driven joints, inside the joint range."""
-    desired = np.tile(home, (actions.shape[0], 1))
+    xp = namespace(actions)
+    desired = xp.tile(home, (actions.shape[0], 1))
     desired[:, action_index] += action_scale * actions
-    return np.clip(desired, low, high)
+    return xp.clip(desired, low, high)
 
 
 class TargetFilter:
     """First-order low-pass filter of (N, nu) joint targets, y += dt / (tau + dt) (x - y); tau 0 passes them on.
     The same code filters in training and in deployment (`spotter.deploy.PolicyRunner`)."""
 
-    def __init__(self, num_envs: int, home: np.ndarray, time_constant_s: float, dt: float):
-        self.home = np.asarray(home, dtype=float)
+    def __init__(self, num_envs: int, home: Any, time_constant_s: float, dt: float):
+        """`home`: (nu,) in the arrays' kind (a list or tuple: NumPy)."""
+        self.home = np.asarray(home, dtype=float) if namespace(home) is np else home
         self.alpha = dt / (time_constant_s + dt) if time_constant_s > 0 else 1.0
-        self.value = np.tile(self.home, (num_envs, 1))
+        self.value = namespace(self.home).tile(self.home, (num_envs, 1))
 
-    def __call__(self, desired: np.ndarray) -> np.ndarray:
+    def __call__(self, desired: Any) -> Any:
         if self.alpha >= 1.0:
             return desired
         self.value = self.value + self.alpha * (desired - self.value)
-        return self.value.copy()
+        return self.value * 1.0  # a copy
 
-    def reset(self, ids: np.ndarray) -> None:
+    def reset(self, ids: Any) -> None:
         self.value[ids] = self.home
 
 
-def servo_slew(previous: np.ndarray, desired: np.ndarray, max_step: np.ndarray) -> np.ndarray:
+def servo_slew(previous: Any, desired: Any, max_step: Any) -> Any:
     """The servo's speed limit: its set-point moves at most v_max * dt per control step."""
-    return previous + np.clip(desired - previous, -max_step, max_step)
+    return previous + namespace(previous).clip(desired - previous, -max_step, max_step)

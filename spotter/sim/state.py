@@ -8,22 +8,26 @@ from __future__ import annotations
 
 from functools import cached_property
 
-import numpy as np
+from typing import Any
+
 
 from spotter.robots import Robot
+from spotter.sim.arrays import Arrays, namespace
 from spotter.sim.policy_io import quat_to_euler
 
 
-def quat_z_axis(q: np.ndarray) -> np.ndarray:
+def quat_z_axis(q: Any) -> Any:
     """The body z axis in world coordinates for (..., 4) quaternions."""
+    xp = namespace(q)
     w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    return np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=-1)
+    return xp.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=-1)
 
 
-def rotate_to_heading(v: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+def rotate_to_heading(v: Any, yaw: Any) -> Any:
     """World-frame (N, 3) vectors in the yaw-only heading frame (x forward, y left, z up)."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.stack([c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1], v[:, 2]], axis=1)
+    xp = namespace(v)
+    c, s = xp.cos(yaw), xp.sin(yaw)
+    return xp.stack([c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1], v[:, 2]], axis=1)
 
 
 class SimState:
@@ -34,96 +38,100 @@ class SimState:
     heading frame [m/s]; yaw_rate (N,) [rad/s]; up_z (N,) torso z axis' world z (1 upright); foot_pos,
     foot_linvel (N, 2, 3) sole sites in world; foot_tilt (N, 2) [rad]; foot_contact (N, 2) bool;
     nonfoot_contact (N,) bool; com_pos (N, 3); joint_pos, joint_vel, torque (N, nu) [rad, rad/s, N m].
+    Arrays of the reader's namespace and device (`spotter.sim.arrays`).
     """
 
-    def __init__(
-        self, reader: "StateReader", sensordata: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, torque: np.ndarray
-    ):
+    def __init__(self, reader: "StateReader", sensordata: Any, qpos: Any, qvel: Any, torque: Any):
         self._r = reader
-        self.sd, self.qpos, self.qvel = sensordata.copy(), qpos.copy(), qvel.copy()
-        self.torque = torque.copy()
+        self.xp = reader.arrays.xp
+        copy = reader.arrays.copy
+        self.sd, self.qpos, self.qvel = copy(sensordata), copy(qpos), copy(qvel)
+        self.torque = copy(torque)
 
-    def _pair(self, span: slice) -> np.ndarray:
-        return self.sd[:, span].reshape(self.sd.shape[0], 2, -1)
+    def _pair(self, span: slice) -> Any:
+        return self.xp.reshape(self.sd[:, span], (self.sd.shape[0], 2, -1))
 
     @cached_property
-    def torso_pos(self) -> np.ndarray:
+    def torso_pos(self) -> Any:
         return self.sd[:, self._r.torso_pos]
 
     @cached_property
-    def torso_quat(self) -> np.ndarray:
+    def torso_quat(self) -> Any:
         return self.sd[:, self._r.torso_quat]
 
     @cached_property
-    def euler(self) -> np.ndarray:
+    def euler(self) -> Any:
         return quat_to_euler(self.torso_quat)
 
     @cached_property
-    def gyro(self) -> np.ndarray:
+    def gyro(self) -> Any:
         return self.sd[:, self._r.gyro]
 
     @cached_property
-    def torso_linvel(self) -> np.ndarray:
+    def torso_linvel(self) -> Any:
         return self.sd[:, self._r.torso_linvel]
 
     @cached_property
-    def base_linvel_heading(self) -> np.ndarray:
+    def base_linvel_heading(self) -> Any:
         return rotate_to_heading(self.qvel[:, 0:3], self.euler[:, 2])
 
     @cached_property
-    def yaw_rate(self) -> np.ndarray:
+    def yaw_rate(self) -> Any:
         return _root_yaw_rate(self.qpos[:, 3:7], self.qvel[:, 3:6])
 
     @cached_property
-    def up_z(self) -> np.ndarray:
+    def up_z(self) -> Any:
         return quat_z_axis(self.torso_quat)[:, 2]
 
     @cached_property
-    def foot_pos(self) -> np.ndarray:
+    def foot_pos(self) -> Any:
         return self._pair(self._r.foot_pos)
 
     @cached_property
-    def foot_tilt(self) -> np.ndarray:
+    def foot_tilt(self) -> Any:
         """(N, 2) angle between each sole's normal and world z [rad]."""
         q = self._pair(self._r.foot_quat)
         cos = 1.0 - 2.0 * (q[:, :, 1] ** 2 + q[:, :, 2] ** 2)
-        return np.arccos(np.clip(cos, -1.0, 1.0))
+        return self.xp.acos(self.xp.clip(cos, -1.0, 1.0))
 
     @cached_property
-    def foot_linvel(self) -> np.ndarray:
+    def foot_linvel(self) -> Any:
         return self._pair(self._r.foot_linvel)
 
     @cached_property
-    def _contact_counts(self) -> np.ndarray:
+    def _contact_counts(self) -> Any:
         return self._pair(self._r.foot_contacts)[:, :, 0]
 
     @cached_property
-    def foot_contact(self) -> np.ndarray:
+    def foot_contact(self) -> Any:
         return self._contact_counts > 0
 
     @cached_property
-    def nonfoot_contact(self) -> np.ndarray:
-        return self.sd[:, self._r.robot_contacts][:, 0] > self._contact_counts.sum(axis=1)
+    def nonfoot_contact(self) -> Any:
+        return self.sd[:, self._r.robot_contacts][:, 0] > self.xp.sum(self._contact_counts, axis=1)
 
     @cached_property
-    def com_pos(self) -> np.ndarray:
+    def com_pos(self) -> Any:
         return self.sd[:, self._r.com_pos]
 
     @cached_property
-    def joint_pos(self) -> np.ndarray:
-        return self.qpos[:, self._r.robot.qpos_adr]
+    def joint_pos(self) -> Any:
+        return self.qpos[:, self._r.qpos_adr]
 
     @cached_property
-    def joint_vel(self) -> np.ndarray:
-        return self.qvel[:, self._r.robot.dof_adr]
+    def joint_vel(self) -> Any:
+        return self.qvel[:, self._r.dof_adr]
 
 
 class StateReader:
-    """Slices of `sensordata` and state rows for one robot, resolved once."""
+    """Slices of `sensordata` and state rows for one robot, resolved once (the joint indices on the arrays'
+    device)."""
 
-    def __init__(self, robot: Robot):
+    def __init__(self, robot: Robot, arrays: Arrays | None = None):
         s = robot.sensor
         self.robot = robot
+        self.arrays = arrays or Arrays.numpy()
+        self.qpos_adr, self.dof_adr = self.arrays.constant(robot.qpos_adr), self.arrays.constant(robot.dof_adr)
         self.torso_quat, self.gyro, self.torso_linvel, self.torso_pos = (
             s("torso_quat"),
             s("torso_gyro"),
@@ -136,7 +144,7 @@ class StateReader:
         self.robot_contacts = s("robot_contacts")
         self.com_pos = s("com_pos")
 
-    def read(self, sensordata: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, torque: np.ndarray) -> SimState:
+    def read(self, sensordata: Any, qpos: Any, qvel: Any, torque: Any) -> SimState:
         return SimState(self, sensordata, qpos, qvel, torque)
 
 
@@ -145,7 +153,7 @@ def _adjacent(left: slice, right: slice) -> slice:
     return slice(left.start, right.stop)
 
 
-def _root_yaw_rate(quat: np.ndarray, local_angvel: np.ndarray) -> np.ndarray:
+def _root_yaw_rate(quat: Any, local_angvel: Any) -> Any:
     """World z component of the root's angular velocity (MuJoCo's free-joint qvel is in the body frame)."""
     w, x, y, z = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
     # third row of the rotation matrix

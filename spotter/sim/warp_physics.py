@@ -1,15 +1,12 @@
 """N simulations of one robot on MuJoCo Warp (`mujoco_warp`), with `BatchSim`'s interface and divergence guards.
 
 `WarpSim` holds the same arrays as `BatchSim` (qpos, qvel, ctrl, xfrc_applied writable; sensordata,
-actuator_force, site_xpos, xipos, time read) with the same meaning after each call, so `SpotterEnv` runs on it
-unchanged (`EnvConfig.backend = "warp"`). Warp computes in float32: the arrays are float32, and trajectories
-agree with `BatchSim`'s (float64) to about 1e-3 over a few control steps, not bit for bit (tests/test_warp.py).
-
-Devices. On Warp's "cpu" device the arrays are NumPy views of Warp's own arrays (zero-copy): a write is the
-simulation's state at its next call. On "cuda" they are host copies: every call uploads the state arrays before
-it runs and downloads state and outputs after. That is the slow path, kept only until the environment runs on
-torch arrays on the GPU (issue 26's second part); it is not a measure of what Warp does on a GPU. The cuda path
-has not been run on a GPU yet.
+actuator_force, site_xpos, xipos, time read) with the same meaning after each call, as torch tensors on Warp's
+device: zero-copy views of Warp's own arrays (`wp.to_torch`), so a write is the simulation's state at its next
+call and nothing is copied between host and device. `SpotterEnv` runs its array-API code on them
+(`EnvConfig.backend = "warp"`, `spotter.sim.arrays`). Warp computes in float32: the tensors are float32, and
+trajectories agree with `BatchSim`'s (float64) to about 1e-3 over a few control steps, not bit for bit
+(tests/test_warp.py). The cuda path has not been run on a GPU yet.
 
 Warp's cpu device runs kernels one world after another on one core: it exists for tests, not for speed. The
 first use compiles Warp's kernels (tens of seconds per robot, cached under Warp's kernel cache afterwards).
@@ -25,6 +22,7 @@ import os
 
 import mujoco
 import numpy as np
+import torch
 
 from spotter.errors import SpotterError
 from spotter.robots import Robot
@@ -95,7 +93,7 @@ class WarpSim:
         if device == "cuda" and "LOCAL_RANK" in os.environ:  # torchrun: each process on its own GPU
             device = f"cuda:{int(os.environ['LOCAL_RANK']) % wp.get_cuda_device_count()}"
         self.device = device
-        self.on_host = device == "cpu"
+        self.torch_device = torch.device(device)  # the tensors' device: cpu, or cuda:k
         m = self.model
         home = mujoco.MjData(m)
         mujoco.mj_resetDataKeyframe(m, home, HOME_KEY)
@@ -110,7 +108,7 @@ class WarpSim:
         # the acceleration-stage sensors (contact forces): after a step they keep the last substep's values,
         # as BatchSim's step(stage=mjSTAGE_VEL) leaves them; the final position/velocity pass would zero them
         needstage = m.sensor_needstage
-        self._acc_sensor_cols = np.concatenate(
+        acc_cols = np.concatenate(
             [
                 np.arange(m.sensor_adr[i], m.sensor_adr[i] + m.sensor_dim[i])
                 for i in range(m.nsensor)
@@ -118,66 +116,58 @@ class WarpSim:
             ]
             or [np.zeros(0, dtype=int)]
         ).astype(int)
-        self._fields = [f for f in STATE_FIELDS + OUTPUT_FIELDS if getattr(self.wdata, f).size > 0]
-        self._arrays: dict[str, np.ndarray] = {}
+        self._acc_sensor_cols = torch.as_tensor(acc_cols, dtype=torch.int64, device=self.torch_device)
+        self._arrays: dict[str, torch.Tensor] = {}
         for name in STATE_FIELDS + OUTPUT_FIELDS:
             warr = getattr(self.wdata, name)
-            # cpu: a view of Warp's memory; cuda: a host copy synchronised by every call
-            self._arrays[name] = warr.numpy() if warr.size > 0 else np.zeros((num_envs, 0), dtype=np.float32)
+            empty = torch.zeros((num_envs, 0), dtype=torch.float32, device=self.torch_device)
+            self._arrays[name] = wp.to_torch(warr) if warr.size > 0 else empty  # a view of Warp's memory
+        self._nefc, self._nacon = wp.to_torch(self.wdata.nefc), wp.to_torch(self.wdata.nacon)
         a = self._arrays
         self.qpos, self.qvel, self.ctrl, self.xfrc_applied = a["qpos"], a["qvel"], a["ctrl"], a["xfrc_applied"]
         self.sensordata, self.actuator_force = a["sensordata"], a["actuator_force"]
         self.site_xpos, self.xipos = a["site_xpos"], a["xipos"]  # for forces applied at points; body CoMs
         self.time = a["time"]  # (N,) simulated time since each simulation's reset [s]
         # a reset is a copy of these rows: the home keyframe, time 0, no forces, no warm start
-        self.home_state = {name: a[name][0].copy() for name in STATE_FIELDS}
+        self.home_state = {name: a[name][0].clone() for name in STATE_FIELDS}
         self._graph = None
         self.reset_home()
         self.forward()
 
-    # ----- host <-> device (no-ops on the cpu device, whose arrays are views) -----
-    def _upload(self) -> None:
-        if not self.on_host:
-            for name in STATE_FIELDS:
-                if getattr(self.wdata, name).size > 0:
-                    getattr(self.wdata, name).assign(self._arrays[name])
+    def _before_warp(self) -> None:
+        """Warp runs on its own stream: torch's writes to the shared memory must be done first."""
+        if self.torch_device.type == "cuda":
+            torch.cuda.current_stream(self.torch_device).synchronize()
 
-    def _download(self) -> None:
-        if not self.on_host:
-            for name in self._fields:
-                self._arrays[name][...] = getattr(self.wdata, name).numpy()
-
-    def get_state(self) -> dict[str, np.ndarray]:
+    def get_state(self) -> dict[str, torch.Tensor]:
         """A copy of every simulation's state rows (for `spotter bench`'s replay)."""
-        return {name: self._arrays[name].copy() for name in STATE_FIELDS}
+        return {name: self._arrays[name].clone() for name in STATE_FIELDS}
 
-    def set_state(self, state: dict[str, np.ndarray]) -> None:
+    def set_state(self, state: dict[str, torch.Tensor]) -> None:
         for name, rows in state.items():
-            self._arrays[name][...] = rows
+            self._arrays[name][...] = torch.as_tensor(rows, device=self.torch_device)
 
-    def reset_home(self, ids: np.ndarray | None = None) -> None:
+    def reset_home(self, ids: torch.Tensor | np.ndarray | None = None) -> None:
         """Reset the given simulations to the robot's home keyframe (soles on the floor, time 0, no forces)."""
-        sel = slice(None) if ids is None else ids
+        sel = slice(None) if ids is None else torch.as_tensor(ids, device=self.torch_device)
         for name, row in self.home_state.items():
             self._arrays[name][sel] = row
 
-    def forward(self, ids: np.ndarray | None = None) -> None:
+    def forward(self, ids: torch.Tensor | np.ndarray | None = None) -> None:
         """Refresh position- and velocity-dependent outputs (sensors) after writing the state. Warp runs every
         world; the others' outputs are recomputed from their unchanged state (the same values, their
         acceleration-stage sensors kept)."""
         if ids is not None and not len(ids):
             return
-        self._upload()
-        acc = self.sensordata[:, self._acc_sensor_cols].copy()
+        cols = self._acc_sensor_cols
+        acc = self.sensordata[:, cols].clone()
+        self._before_warp()
         with self._wp.ScopedDevice(self.device):
             self._mjw.step1(self.wmodel, self.wdata)
         self._wp.synchronize_device(self.device)
-        self._download()
-        reset = np.zeros(self.num_envs, dtype=bool)
-        reset[slice(None) if ids is None else ids] = True
-        cols = self._acc_sensor_cols
-        self.sensordata[np.ix_(~reset, cols)] = acc[~reset]
-        self.sensordata[np.ix_(reset, cols)] = 0.0  # a reset world has no contact forces yet
+        reset = torch.zeros(self.num_envs, dtype=torch.bool, device=self.torch_device)
+        reset[slice(None) if ids is None else torch.as_tensor(ids, device=self.torch_device)] = True
+        self.sensordata[:, cols] = torch.where(reset[:, None], 0.0, acc)  # a reset world has no contact forces yet
 
     def _substeps(self, substeps: int) -> None:
         mjw = self._mjw
@@ -186,12 +176,12 @@ class WarpSim:
         self._acc_snapshot.assign(self.wdata.sensordata)
         mjw.step1(self.wmodel, self.wdata)  # position and velocity outputs at the new state, as BatchSim's
 
-    def step(self, substeps: int) -> np.ndarray:
+    def step(self, substeps: int) -> torch.Tensor:
         """Advance every simulation; return a bool mask of the ones that diverged (state or accelerations not
         finite or beyond mjMAXVAL, or constraint rows overflowed). Diverged simulations are put back at home, as
         MuJoCo resets a diverged simulation (BatchSim: to the model defaults); the env resets them anyway."""
         wp = self._wp
-        self._upload()
+        self._before_warp()
         if not hasattr(self, "_acc_snapshot"):
             self._acc_snapshot = wp.zeros_like(self.wdata.sensordata)
         if self.device.startswith("cuda"):  # one CUDA graph per substep count: the launches replayed, not re-issued
@@ -204,18 +194,16 @@ class WarpSim:
             with wp.ScopedDevice(self.device):
                 self._substeps(substeps)
         wp.synchronize_device(self.device)
-        self._download()
         cols = self._acc_sensor_cols
         if len(cols):
-            self.sensordata[:, cols] = self._acc_snapshot.numpy()[:, cols]
-        failed = np.zeros(self.num_envs, dtype=bool)
+            self.sensordata[:, cols] = wp.to_torch(self._acc_snapshot)[:, cols]
+        failed = torch.zeros(self.num_envs, dtype=torch.bool, device=self.torch_device)
         for x in (self.qpos, self.qvel, self._arrays["qacc"]):
-            failed |= ~(np.abs(x) <= MAX_VALUE).all(axis=1)  # NaN compares False
-        failed |= self.wdata.nefc.numpy() >= self.njmax
-        if int(self.wdata.nacon.numpy()[0]) > self.wdata.naconmax:
-            failed[:] = True
-        if failed.any():
-            ids = np.flatnonzero(failed)
+            failed |= ~(x.abs() <= MAX_VALUE).all(dim=1)  # NaN compares False
+        failed |= self._nefc >= self.njmax
+        failed |= self._nacon[0] > self.wdata.naconmax  # the shared contact buffer overflowed: every world
+        ids = torch.nonzero(failed).flatten()  # one read-back per step: the count of diverged worlds
+        if len(ids):
             self.reset_home(ids)
             self.forward(ids)
         return failed

@@ -3,14 +3,18 @@
 The weight k_* lives in the task config (negative for penalties); the environment sums weight * term and
 logs each term separately as `Episode_Reward/<name>`. Quantities are normalised by the robot's size
 (`ctx.scale`) so that one set of weights serves a 1.7 kg and a 174 kg robot.
+
+Array-API code (`spotter.sim.arrays`): `ctx.xp` is NumPy on the MuJoCo backend and torch on the Warp backend.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from spotter.sim.arrays import namespace
 from spotter.sim.state import SimState
 from spotter.skills.flight import FlightTracker, FootTimer
 
@@ -28,75 +32,97 @@ class RewardContext:
     """Everything a term may read: the state now, the previous step's, actions, commands and assist forces."""
 
     state: SimState
-    prev_foot_contact: np.ndarray  # (N, 2) bool
-    target: np.ndarray  # (N, nu) joint targets sent this step [rad]
-    prev_target: np.ndarray  # (N, nu)
-    command: np.ndarray  # (N, ncmd)
-    command_scale: np.ndarray  # (ncmd,) width of each command's range, for the kernels
-    assist_force: np.ndarray  # (N, 2, 3) world-frame assist forces applied this step [N]
+    prev_foot_contact: Any  # (N, 2) bool
+    target: Any  # (N, nu) joint targets sent this step [rad]
+    prev_target: Any  # (N, nu)
+    command: Any  # (N, ncmd)
+    command_scale: Any  # (ncmd,) width of each command's range, for the kernels
+    assist_force: Any  # (N, 2, 3) world-frame assist forces applied this step [N]
     scale: RobotScale
     dt: float  # control period [s]
     flight: "FlightTracker | None" = None  # jumping skills: airborne phases, apex, yaw turned in the air
     # (N, 3) heading-frame vx, vy and yaw rate, low-pass filtered (see SpotterEnv.velocity_filter_s)
-    filtered_velocity: np.ndarray | None = None
+    filtered_velocity: Any | None = None
     feet: "FootTimer | None" = None  # per-foot swing times (walking)
-    episode_time: np.ndarray | None = None  # (N,) [s] since the episode began
-    assist_cap: np.ndarray | None = None  # (N,) the largest |F1| + |F2| the assistance cap allows now [N]
+    episode_time: Any | None = None  # (N,) [s] since the episode began
+    assist_cap: Any | None = None  # (N,) the largest |F1| + |F2| the assistance cap allows now [N]
+
+    @property
+    def xp(self) -> Any:
+        return namespace(self.command)
+
+    def per_env(self, value: float) -> Any:
+        """(N,) `value` in the arrays' float dtype and device."""
+        return self.xp.full_like(self.command[:, 0], value)
 
 
-def _norm(x: np.ndarray, axis: int) -> np.ndarray:
-    return np.sqrt(np.einsum("...i,...i->...", x, x)) if axis == x.ndim - 1 else np.linalg.norm(x, axis=axis)
+def _norm(x: Any, axis: int) -> Any:
+    if isinstance(x, np.ndarray):  # NumPy: einsum over the last axis is several times faster than linalg.norm
+        return np.sqrt(np.einsum("...i,...i->...", x, x)) if axis == x.ndim - 1 else np.linalg.norm(x, axis=axis)
+    return namespace(x).linalg.vector_norm(x, axis=axis)
+
+
+def _commanded_motion(ctx: RewardContext) -> Any:
+    """(N,) bool: a linear motion is commanded."""
+    return _norm(ctx.command[:, :2], axis=1) > 1e-3
+
+
+def _columns(axes: tuple[int, ...]) -> slice | list[int]:
+    """Index for the chosen columns: a slice where they are contiguous (no index array to build)."""
+    contiguous = list(axes) == list(range(axes[0], axes[-1] + 1))
+    return slice(axes[0], axes[-1] + 1) if contiguous else list(axes)
 
 
 # eq. 1: command tracking k_cmd * exp(-k_e_cmd * |delta s_cmd|^2), each error in units of its kernel width.
 # s is the base velocity low-pass filtered over ~0.2 s where the env provides it: the instantaneous velocity of a
 # small robot under exploration noise is mostly foot chatter, which drowned the term (measured: run round2)
-def command_tracking(ctx: RewardContext, kernel: float = 4.0, axes: tuple[int, ...] = (0, 1, 2)) -> np.ndarray:
+def command_tracking(ctx: RewardContext, kernel: float = 4.0, axes: tuple[int, ...] = (0, 1, 2)) -> Any:
     """exp(-kernel |err|^2) over the chosen command axes (0 vx, 1 vy, 2 yaw rate), each error over its width."""
-    s = ctx.state
+    s, xp = ctx.state, ctx.xp
     measured = (
         ctx.filtered_velocity
         if ctx.filtered_velocity is not None
-        else np.stack([s.base_linvel_heading[:, 0], s.base_linvel_heading[:, 1], s.yaw_rate], axis=1)
+        else xp.stack([s.base_linvel_heading[:, 0], s.base_linvel_heading[:, 1], s.yaw_rate], axis=1)
     )
-    idx = list(axes)
+    idx = _columns(axes)
     err = (measured[:, idx] - ctx.command[:, idx]) / ctx.command_scale[idx]
-    return np.exp(-kernel * np.sum(err * err, axis=1))
+    return xp.exp(-kernel * xp.sum(err * err, axis=1))
 
 
 # eq. 2: action smoothness |theta_d - theta_d_prev| [rad]
-def action_smoothness(ctx: RewardContext) -> np.ndarray:
+def action_smoothness(ctx: RewardContext) -> Any:
     return _norm(ctx.target - ctx.prev_target, axis=1)
 
 
 # eq. 3: energy |tau . qdot| [W], per unit of m g times leg length per second (dimensionless)
-def energy(ctx: RewardContext) -> np.ndarray:
-    s = ctx.state
-    power = np.abs(np.sum(s.torque * s.joint_vel, axis=1))
+def energy(ctx: RewardContext) -> Any:
+    s, xp = ctx.state, ctx.xp
+    power = xp.abs(xp.sum(s.torque * s.joint_vel, axis=1))
     return power / (ctx.scale.weight * ctx.scale.leg_length)
 
 
 # eq. 4: foot parallel to the ground during contact, exp(-k |zeta_f|^2) summed over feet in contact
-def foot_parallel(ctx: RewardContext, kernel: float = 20.0) -> np.ndarray:
-    s = ctx.state
+def foot_parallel(ctx: RewardContext, kernel: float = 20.0) -> Any:
+    s, xp = ctx.state, ctx.xp
     tilt = s.foot_tilt  # zeta_f [rad]
-    return np.sum(np.exp(-kernel * tilt * tilt) * s.foot_contact, axis=1)
+    return xp.sum(xp.exp(-kernel * tilt * tilt) * s.foot_contact, axis=1)
 
 
 # eq. 5: contact switching |f_c - f_c_prev| (binary contact vector)
-def contact_switch(ctx: RewardContext) -> np.ndarray:
-    return np.sum(ctx.state.foot_contact != ctx.prev_foot_contact, axis=1).astype(float)
+def contact_switch(ctx: RewardContext) -> Any:
+    xp = ctx.xp
+    return xp.astype(xp.sum(ctx.state.foot_contact != ctx.prev_foot_contact, axis=1), ctx.command.dtype)
 
 
 # eq. 6: tangential foot velocity during contact, |v_l^tan| + |v_r^tan|, in leg lengths per second
-def foot_slip(ctx: RewardContext) -> np.ndarray:
+def foot_slip(ctx: RewardContext) -> Any:
     s = ctx.state
     v_tan = _norm(s.foot_linvel[:, :, :2], axis=2) * s.foot_contact
-    return np.sum(v_tan, axis=1) / ctx.scale.leg_length
+    return ctx.xp.sum(v_tan, axis=1) / ctx.scale.leg_length
 
 
 # eq. 7: torso angular velocity |omega| [rad/s]; rotation jumps leave out the commanded yaw motion
-def torso_angular_velocity(ctx: RewardContext, exclude_yaw: bool = False) -> np.ndarray:
+def torso_angular_velocity(ctx: RewardContext, exclude_yaw: bool = False) -> Any:
     w = ctx.state.gyro
     if exclude_yaw:
         w = w[:, :2]
@@ -109,13 +135,13 @@ def torso_angular_velocity(ctx: RewardContext, exclude_yaw: bool = False) -> np.
 # with the other at h_d (measured: round 4 stood in single support 99 % of the time, speed 0)
 def foot_clearance(
     ctx: RewardContext, height: float = 0.08, kernel: float = 400.0, max_swing_s: float | None = None
-) -> np.ndarray:
-    s = ctx.state
+) -> Any:
+    s, xp = ctx.state, ctx.xp
     h = s.foot_pos[:, :, 2] / ctx.scale.leg_length
     paid = ~s.foot_contact
     if max_swing_s is not None and ctx.feet is not None:
         paid = paid & (ctx.feet.air_time <= max_swing_s)
-    return np.sum(np.exp(-kernel * (h - height) ** 2) * paid, axis=1)
+    return xp.sum(xp.exp(-kernel * (h - height) ** 2) * paid, axis=1)
 
 
 # not in the seed: a step reward paid once per touchdown, min(swing, max_s) - min_s, for a foot landing while
@@ -123,14 +149,14 @@ def foot_clearance(
 # `single_stance` replaced it). Swings shorter than min_s pay nothing; a penalty on them (the widely used
 # air-time form) was measured in round 28 and lost (results/gait/README.md). Value per touchdown (divided by dt,
 # since the env multiplies every term by dt).
-def step_air_time(ctx: RewardContext, min_s: float = 0.15, max_s: float = 0.4) -> np.ndarray:
-    f = ctx.feet
+def step_air_time(ctx: RewardContext, min_s: float = 0.15, max_s: float = 0.4) -> Any:
+    f, xp = ctx.feet, ctx.xp
     if f is None:
-        return np.zeros(ctx.state.joint_pos.shape[0])
-    other_standing = ctx.state.foot_contact[:, ::-1] & ~f.touchdown[:, ::-1]  # stood before: not a hop landing
-    swing = np.maximum(np.minimum(f.last_swing, max_s) - min_s, 0.0)
-    moving = np.linalg.norm(ctx.command[:, :2], axis=1) > 1e-3
-    return np.sum(swing * (f.touchdown & other_standing), axis=1) * moving / ctx.dt
+        return ctx.per_env(0.0)
+    # the other foot stood before: not a hop landing
+    other_standing = xp.flip(ctx.state.foot_contact, axis=1) & ~xp.flip(f.touchdown, axis=1)
+    swing = xp.maximum(xp.minimum(f.last_swing, max_s) - min_s, 0.0)
+    return xp.sum(swing * (f.touchdown & other_standing), axis=1) * _commanded_motion(ctx) / ctx.dt
 
 
 # not in the seed: single stance held, paid every step while exactly one foot stands, as the shorter of the stance
@@ -140,19 +166,16 @@ def step_air_time(ctx: RewardContext, min_s: float = 0.15, max_s: float = 0.4) -
 # few control steps) earns almost nothing and a pendulum-length stance the most. Nothing once the swing foot has
 # been up `until_s`: paid for as long as it lasts, a robot stood on one leg for whole episodes (round 28's seed 2,
 # as round 4 did for eq. 8).
-def single_stance(
-    ctx: RewardContext, max_s: float = 0.2, until_s: float = 0.5, tracking_kernel: float = 0.0
-) -> np.ndarray:
+def single_stance(ctx: RewardContext, max_s: float = 0.2, until_s: float = 0.5, tracking_kernel: float = 0.0) -> Any:
     """`tracking_kernel` > 0: the stance is paid as much as the linear velocity tracks the command (eq. 1's kernel
     over vx, vy), so stepping in place earns little of it; 0: paid whatever the speed."""
-    f = ctx.feet
+    f, xp = ctx.feet, ctx.xp
     if f is None:
-        return np.zeros(ctx.state.joint_pos.shape[0])
+        return ctx.per_env(0.0)
     contact = ctx.state.foot_contact
-    in_mode = np.where(contact, f.contact_time, f.air_time)
-    single = (contact.sum(axis=1) == 1) & (f.air_time.max(axis=1) <= until_s)
-    moving = np.linalg.norm(ctx.command[:, :2], axis=1) > 1e-3
-    paid = np.minimum(in_mode.min(axis=1), max_s) * single * moving / max_s
+    in_mode = xp.where(contact, f.contact_time, f.air_time)
+    single = (xp.sum(contact, axis=1) == 1) & (xp.max(f.air_time, axis=1) <= until_s)
+    paid = xp.minimum(xp.min(in_mode, axis=1), max_s) * single * _commanded_motion(ctx) / max_s
     if tracking_kernel > 0.0:
         paid = paid * command_tracking(ctx, kernel=tracking_kernel, axes=(0, 1))
     return paid
@@ -161,19 +184,19 @@ def single_stance(
 # not in the seed, and not reference-free: the labelled gait-clock variant (`walk_clock`) only. The share of
 # feet whose contact matches a fixed alternating schedule (left stands in the first half of each period, right
 # in the second), paid when a motion is commanded. METHOD.md section 8: with it plain PPO walked in 15 minutes.
-def gait_schedule(ctx: RewardContext, period_s: float = 0.5) -> np.ndarray:
-    n = ctx.state.joint_pos.shape[0]
+def gait_schedule(ctx: RewardContext, period_s: float = 0.5) -> Any:
+    xp = ctx.xp
     if ctx.episode_time is None:
-        return np.zeros(n)
+        return ctx.per_env(0.0)
     left_stance = (ctx.episode_time / period_s) % 1.0 < 0.5
-    wanted = np.stack([left_stance, ~left_stance], axis=1)
-    moving = np.linalg.norm(ctx.command[:, :2], axis=1) > 1e-3
-    return np.mean(ctx.state.foot_contact == wanted, axis=1) * moving
+    wanted = xp.stack([left_stance, ~left_stance], axis=1)
+    matched = xp.astype(ctx.state.foot_contact == wanted, ctx.command.dtype)
+    return xp.mean(matched, axis=1) * _commanded_motion(ctx)
 
 
 # eq. 9: assistance (|F_T[0:3]| + |F_T[3:6]|) / (m g)
-def assistance(ctx: RewardContext) -> np.ndarray:
-    return _norm(ctx.assist_force, axis=2).sum(axis=1) / ctx.scale.weight
+def assistance(ctx: RewardContext) -> Any:
+    return ctx.xp.sum(_norm(ctx.assist_force, axis=2), axis=1) / ctx.scale.weight
 
 
 # not in the seed: the largest value eq. 9 can take under the current cap, paid to the assisted environments with
@@ -183,16 +206,16 @@ def assistance(ctx: RewardContext) -> np.ndarray:
 # episode by a fall could pay. (It was not what made the jumps' Stage 2 collapse: round 16 of results/README.md
 # collapsed with it; the spotter's starting support was.) The allowance is a constant per environment and
 # iteration, so the gradient towards less force is that of eq. 9.
-def assist_allowance(ctx: RewardContext) -> np.ndarray:
+def assist_allowance(ctx: RewardContext) -> Any:
     if ctx.assist_cap is None:
-        return np.zeros(ctx.state.joint_pos.shape[0])
+        return ctx.per_env(0.0)
     return ctx.assist_cap / ctx.scale.weight
 
 
 # not in the seed: a constant per step alive. Reason: every seed term but eq. 1 is a penalty or small, so
 # without it ending the episode early by falling is the cheapest policy.
-def alive(ctx: RewardContext) -> np.ndarray:
-    return np.ones(ctx.state.joint_pos.shape[0])
+def alive(ctx: RewardContext) -> Any:
+    return ctx.per_env(1.0)
 
 
 # not in the seed as such: the apex-rise error while airborne, a dense hint towards leaving the ground (the jump's
@@ -200,16 +223,17 @@ def alive(ctx: RewardContext) -> np.ndarray:
 # complete, the rotation jump never found jumping (round 19 of results/README.md). `until_turned` (the rotation
 # jumps): only until the commanded turn is done; paid in every flight, the robot hopped on after turning and
 # seldom stood the 2 s that success asks for (round 20)
-def jump_height(ctx: RewardContext, kernel: float = 4.0, until_turned: bool = False) -> np.ndarray:
-    f = ctx.flight
-    target = np.maximum(ctx.command[:, 0], 1e-3)
+def jump_height(ctx: RewardContext, kernel: float = 4.0, until_turned: bool = False) -> Any:
+    f, xp = ctx.flight, ctx.xp
+    target = xp.clip(ctx.command[:, 0], 1e-3, None)
     short = _turn_short(ctx) if until_turned else True
-    return np.exp(-kernel * ((f.rise - target) / target) ** 2) * f.airborne * short
+    return xp.exp(-kernel * ((f.rise - target) / target) ** 2) * f.airborne * short
 
 
-def _turn_short(ctx: RewardContext) -> np.ndarray:
+def _turn_short(ctx: RewardContext) -> Any:
     """Whether the yaw turned in the air is still short of the commanded turn (command column 1)."""
-    return ctx.flight.yaw_in_air * np.sign(ctx.command[:, 1]) < np.abs(ctx.command[:, 1])
+    xp = ctx.xp
+    return ctx.flight.yaw_in_air * xp.sign(ctx.command[:, 1]) < xp.abs(ctx.command[:, 1])
 
 
 # eq. 1 for the jump: the command is the apex rise; paid on the ground after a flight, for as long as the robot
@@ -219,33 +243,33 @@ def _turn_short(ctx: RewardContext) -> np.ndarray:
 # times an episode and seldom stood the 2 s that success asks for. Round 13 paid only the first jump: the
 # policy never found jumping. With the best apex another hop can only cost (no pay in the air, the risk of a
 # fall) once a good jump is done, and trying again higher still pays while learning
-def jump_tracking(ctx: RewardContext, kernel: float = 4.0) -> np.ndarray:
-    f = ctx.flight
-    target = np.maximum(ctx.command[:, 0], 1e-3)
-    return np.exp(-kernel * ((f.jump_apex - target) / target) ** 2) * (~f.airborne & (f.flights > 0))
+def jump_tracking(ctx: RewardContext, kernel: float = 4.0) -> Any:
+    f, xp = ctx.flight, ctx.xp
+    target = xp.clip(ctx.command[:, 0], 1e-3, None)
+    return xp.exp(-kernel * ((f.jump_apex - target) / target) ** 2) * (~f.airborne & (f.flights > 0))
 
 
 # eq. 1 for the rotation jump: the command is the yaw turn in the air; paid on the ground after a flight,
 # for as long as the robot stays up (so landing and standing count), error relative to the command
-def spin_tracking(ctx: RewardContext, kernel: float = 4.0, continuous: bool = False) -> np.ndarray:
-    f = ctx.flight
-    target = ctx.command[:, 1] * (np.maximum(f.flights, 1) if continuous else 1)
-    err = (f.yaw_in_air - target) / np.maximum(np.abs(target), 1e-3)
-    return np.exp(-kernel * err * err) * (~f.airborne & (f.flights > 0))
+def spin_tracking(ctx: RewardContext, kernel: float = 4.0, continuous: bool = False) -> Any:
+    f, xp = ctx.flight, ctx.xp
+    target = ctx.command[:, 1] * (xp.clip(f.flights, 1, None) if continuous else 1)
+    err = (f.yaw_in_air - target) / xp.clip(xp.abs(target), 1e-3, None)
+    return xp.exp(-kernel * err * err) * (~f.airborne & (f.flights > 0))
 
 
 # not in the seed: yaw rate towards the commanded turn while airborne. Reason: the turn is paid only after
 # landing; without a dense hint the first rotation is a rare event. `until_turned`: only while the yaw turned in
 # the air is short of the command (round 18 of results/README.md, paid always, turned 270-390 degrees in 10-16 hops)
-def spin_rate(ctx: RewardContext, rate: float = 6.0, until_turned: bool = False) -> np.ndarray:
-    f = ctx.flight
-    direction = np.sign(ctx.command[:, 1])
+def spin_rate(ctx: RewardContext, rate: float = 6.0, until_turned: bool = False) -> Any:
+    f, xp = ctx.flight, ctx.xp
+    direction = xp.sign(ctx.command[:, 1])
     short = _turn_short(ctx) if until_turned else True
-    return np.clip(ctx.state.yaw_rate * direction / rate, 0.0, 1.0) * f.airborne * short
+    return xp.clip(ctx.state.yaw_rate * direction / rate, 0.0, 1.0) * f.airborne * short
 
 
 # eq. 7 for the rotation jump: torso angular velocity without the commanded yaw motion
-def tilt_rate(ctx: RewardContext) -> np.ndarray:
+def tilt_rate(ctx: RewardContext) -> Any:
     return _norm(ctx.state.gyro[:, :2], axis=1)
 
 

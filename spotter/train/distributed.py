@@ -3,8 +3,9 @@ steps its own environments (on its own GPU with the Warp backend), rsl-rl-lib's 
 them (its `multi_gpu` configuration), and the curriculum sees the statistics averaged over all processes, so every
 process takes the same stage decisions. Process 0 alone writes the run folder, evaluates and prints.
 
-The process group is gloo: PPO's small networks and the collectives' tensors stay on the CPU (the physics of each
-process may run on its own GPU, `cuda:LOCAL_RANK`, with the Warp backend).
+The process group is gloo: the statistics' and stop decisions' tensors are CPU tensors, and gloo also all-reduces
+PPO's gradients where the learner is (with the Warp backend on `cuda:LOCAL_RANK`, the learner works on that GPU,
+where its environment's tensors are; gloo reduces CUDA tensors through the host).
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ class Processes:
     def start(self) -> None:
         """Join the process group (once per process)."""
         if self.distributed and not torch.distributed.is_initialized():
-            # gloo: the policy and every collective's tensors live on the CPU (the physics may be on a GPU)
+            # gloo: it reduces the CPU statistics and the learner's gradients, on the CPU or a GPU
             torch.distributed.init_process_group(backend="gloo", rank=self.rank, world_size=self.world_size)
 
     def ppo_config(self) -> dict | None:

@@ -6,37 +6,50 @@ from __future__ import annotations
 import numpy as np
 
 from spotter.assist.curriculum import IterationStats
+from spotter.sim.arrays import host
 from spotter.sim.env import SpotterEnv
 
 
 class StatsCollector:
-    """Per-iteration statistics for the curriculum: assist usage, falls per group, tracking."""
+    """Per-iteration statistics for the curriculum: assist usage, falls per group, tracking.
+
+    `add` only keeps each step's arrays (where the environment has them: on the GPU with the Warp backend);
+    `result` reads them back once per iteration and reduces them on the host."""
 
     def __init__(self, env: SpotterEnv):
         self.env = env
-        self.force_samples: list[np.ndarray] = []
+        self.records: list[tuple] = []  # per step: (assist force magnitudes (N, 2), assisted, fallen, tracking)
         self.steps = {True: 0, False: 0}
         self.falls = {True: 0, False: 0}
         self.tracking = {True: [], False: []}  # per step, by group
 
-    def add(self, extras: dict, assisted: np.ndarray) -> None:
+    def add(self, extras: dict, assisted) -> None:
         env = self.env
-        if assisted.any():
-            mag = np.linalg.norm(env.assist_force[assisted], axis=2) / env.robot.weight  # (n, 2)
-            self.force_samples.append(mag)
-        fallen = extras["fallen"]
-        for group in (True, False):
-            mask = assisted == group
-            self.steps[group] += int(mask.sum())
-            self.falls[group] += int((fallen & mask).sum())
+        force = env.assist_force
+        xp = env.arrays.xp
+        mag = (np.linalg.norm(force, axis=2) if xp is np else xp.linalg.vector_norm(force, axis=2)) / env.robot.weight
         name = env.task.tracking_term
         term = env.last_terms.get(name)
         weight = env.reward_terms[name].weight if name in env.reward_terms else 0.0
-        if term is not None and weight:
+        tracking = (term, weight * env.dt) if term is not None and weight else None  # the term and its scale
+        self.records.append((mag, env.arrays.copy(assisted), extras["fallen"], tracking))
+
+    def _reduce(self) -> list[np.ndarray]:
+        """The recorded steps on the host: the assisted steps' force magnitudes, and the per-group counts."""
+        force_samples = []
+        for mag, assisted, fallen, tracking in self.records:
+            mag, assisted, fallen = host(mag), host(assisted), host(fallen)
+            if assisted.any():
+                force_samples.append(mag[assisted])
             for group in (True, False):
                 mask = assisted == group
-                if mask.any():
-                    self.tracking[group].append(float(term[mask].mean() / (weight * env.dt)))
+                self.steps[group] += int(mask.sum())
+                self.falls[group] += int((fallen & mask).sum())
+                if tracking is not None and mask.any():
+                    term, scale = tracking
+                    self.tracking[group].append(float(host(term)[mask].mean() / scale))
+        self.records = []
+        return force_samples
 
     def survival(self, group: bool) -> float | None:
         steps = self.steps[group]
@@ -46,8 +59,9 @@ class StatsCollector:
         return max(0.0, 1.0 - self.falls[group] / episodes)
 
     def result(self, statistic: str) -> IterationStats:
-        if self.force_samples:
-            mags = np.concatenate(self.force_samples)
+        force_samples = self._reduce()
+        if force_samples:
+            mags = np.concatenate(force_samples)
             stat = mags.mean(axis=0) if statistic == "mean" else np.percentile(mags, 90, axis=0)
             assist = (float(stat[0]), float(stat[1]))
         else:

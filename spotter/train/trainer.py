@@ -101,7 +101,7 @@ class Trainer:
         self.eval_command = cfg.eval.command or default_eval_command(cfg.skill)
         self.ckpt_dir = self.run_dir / "checkpoints"
         self.ckpt_dir.mkdir(parents=True, exist_ok=True)
-        self.alg = make_ppo(self.env, cfg.ppo, self.procs.ppo_config())
+        self.alg = make_ppo(self.env, cfg.ppo, self.procs.ppo_config(), device=self.env.device)
         if self.env.num_actions > self.env.num_joint_actions and not resume:
             self._init_assist_outputs()
         self.iteration = 0
@@ -141,7 +141,7 @@ class Trainer:
             "wall_s": self.wall_s,
             "run_config": self.cfg.to_dict(),
             "first_success": self.first_success,
-            "rng": self.env.rng.bit_generator.state,
+            "rng": self.env.rng.state_dict(),
             "smoothed_stats": dict(self.smoother.values),
             "eval_command": list(self.eval_command),
             "robot": self.robot.name,
@@ -169,7 +169,7 @@ class Trainer:
         self.first_success = infos.get("first_success")
         self.smoother.values = dict(infos.get("smoothed_stats", {}))
         if self.procs.is_main:  # the other processes keep their own environments' seeds
-            self.env.rng.bit_generator.state = infos["rng"]
+            self.env.rng.load_state_dict(infos["rng"])
 
     # ----- the loop -----
     def _apply_curriculum(self) -> None:
@@ -213,7 +213,7 @@ class Trainer:
                         obs, rewards, dones, extras = env.step(actions)
                         alg.process_env_step(obs, rewards, dones, extras)
                         stats.add(extras, assisted)
-                        rewards_sum += float(rewards.mean())
+                        rewards_sum += rewards.mean().double()  # summed where the rewards are: no read-back
                         for k, v in extras["log"].items():
                             logs.setdefault(k, []).append(v)
                     alg.compute_returns(obs)
@@ -228,7 +228,7 @@ class Trainer:
                 self._apply_curriculum()
                 if not self.procs.is_main:  # process 0 logs, evaluates and checkpoints
                     continue
-                row = self._log_iteration(it_stats, logs, losses, rewards_sum, steps_per_iter, collect_s, iter_s)
+                row = self._log_iteration(it_stats, logs, losses, float(rewards_sum), steps_per_iter, collect_s, iter_s)
                 if cfg.eval.every and self.iteration % cfg.eval.every == 0:
                     row["eval"] = self.periodic_eval()
                 metrics_file.write(json.dumps(row) + "\n")
