@@ -12,6 +12,7 @@ torch array is asked for: the deployment runner (`spotter.deploy`) runs this cod
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -21,23 +22,16 @@ if TYPE_CHECKING:
     import torch
 
 
-def _is_tensor(x: Any) -> bool:
-    return type(x).__module__.startswith("torch")
-
-
 def namespace(*arrays: Any) -> Any:
     """The array namespace of the arrays given: array_api_compat's torch namespace if one is a torch tensor, else
-    NumPy itself (NumPy arrays, Python numbers and sequences)."""
-    tensors = [a for a in arrays if _is_tensor(a)]
-    if not tensors:
-        return np
-    import array_api_compat
+    NumPy itself (NumPy arrays, Python numbers and sequences). Called per step by the array code: the NumPy case
+    returns after an isinstance check per argument."""
+    for a in arrays:
+        if not isinstance(a, (np.ndarray, float, int)) and type(a).__module__ == "torch":
+            import array_api_compat
 
-    return array_api_compat.array_namespace(*tensors)
-
-
-def is_numpy(x: Any) -> bool:
-    return isinstance(x, np.ndarray)
+            return array_api_compat.array_namespace(a)
+    return np
 
 
 def host(x: Any) -> np.ndarray:
@@ -52,20 +46,17 @@ class Arrays:
     xp: Any
     device: Any  # None: NumPy on the host; else a torch.device
     float_dtype: Any
+    on_numpy: bool = False  # read in every step: a field, not a property
 
     @staticmethod
     def numpy() -> "Arrays":
-        return Arrays(np, None, np.float64)
+        return Arrays(np, None, np.float64, on_numpy=True)
 
     @staticmethod
     def tensors(device: "str | torch.device") -> "Arrays":
         import torch
 
         return Arrays(namespace(torch.zeros(0)), torch.device(device), torch.float32)
-
-    @property
-    def on_numpy(self) -> bool:
-        return self.xp is np
 
     def zeros(self, shape: int | tuple[int, ...], dtype: Any = None) -> Any:
         return self.xp.zeros(shape, dtype=self.float_dtype if dtype is None else dtype, device=self.device)
@@ -112,18 +103,19 @@ class Arrays:
     def to_torch(self, x: Any, dtype: "torch.dtype | None" = None) -> "torch.Tensor":
         """An array here as a torch tensor for the learner (default float32; NumPy: a converted copy; torch: no copy
         if the dtype matches)."""
-        import torch
-
+        torch, numpy_dtypes = _torch_and_numpy_dtypes()
         dtype = torch.float32 if dtype is None else dtype
         if self.on_numpy:
-            return torch.from_numpy(x.astype(_numpy_dtype(dtype)))
+            return torch.from_numpy(x.astype(numpy_dtypes[dtype]))
         return x.to(dtype)
 
 
-def _numpy_dtype(dtype: "torch.dtype") -> type:
+@functools.cache
+def _torch_and_numpy_dtypes() -> tuple[Any, dict]:
+    """torch (imported on first use) and the NumPy dtype of each torch dtype the environment hands over."""
     import torch
 
-    return {torch.float32: np.float32, torch.float64: np.float64, torch.int64: np.int64, torch.bool: np.bool_}[dtype]
+    return torch, {torch.float32: np.float32, torch.float64: np.float64, torch.int64: np.int64, torch.bool: np.bool_}
 
 
 class Random:

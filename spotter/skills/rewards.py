@@ -9,6 +9,7 @@ Array-API code (`spotter.sim.arrays`): `ctx.xp` is NumPy on the MuJoCo backend a
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -47,8 +48,9 @@ class RewardContext:
     episode_time: Any | None = None  # (N,) [s] since the episode began
     assist_cap: Any | None = None  # (N,) the largest |F1| + |F2| the assistance cap allows now [N]
 
-    @property
+    @functools.cached_property
     def xp(self) -> Any:
+        """The arrays' namespace (NumPy, or torch on the Warp backend)."""
         return namespace(self.command)
 
     def per_env(self, value: float) -> Any:
@@ -67,6 +69,7 @@ def _commanded_motion(ctx: RewardContext) -> Any:
     return _norm(ctx.command[:, :2], axis=1) > 1e-3
 
 
+@functools.cache
 def _columns(axes: tuple[int, ...]) -> slice | list[int]:
     """Index for the chosen columns: a slice where they are contiguous (no index array to build)."""
     contiguous = list(axes) == list(range(axes[0], axes[-1] + 1))
@@ -84,7 +87,7 @@ def command_tracking(ctx: RewardContext, kernel: float = 4.0, axes: tuple[int, .
         if ctx.filtered_velocity is not None
         else xp.stack([s.base_linvel_heading[:, 0], s.base_linvel_heading[:, 1], s.yaw_rate], axis=1)
     )
-    idx = _columns(axes)
+    idx = _columns(tuple(axes))
     err = (measured[:, idx] - ctx.command[:, idx]) / ctx.command_scale[idx]
     return xp.exp(-kernel * xp.sum(err * err, axis=1))
 

@@ -269,8 +269,9 @@ class Trainer:
         self.stop_requested = True
 
     def policy_fn(self):
-        policy = self.alg.get_policy()
-        return lambda obs: policy(obs)
+        """The policy for evaluations, which run on the MuJoCo backend's CPU arrays whatever the learner's device."""
+        policy, device = self.alg.get_policy(), self.env.device
+        return lambda obs: policy(obs.to(device)).cpu()
 
     def periodic_eval(self) -> dict:
         t0 = time.perf_counter()
