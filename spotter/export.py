@@ -48,6 +48,8 @@ def policy_metadata(p: LoadedPolicy) -> dict:
         "observe_heading": env.task.observe_heading,
         "target_filter_s": env.task.target_filter_s,
         "episode_length_s": task.episode_length_s,
+        "fall_height": task.fall_height,  # the skill's fall test, for replays (`spotter play`)
+        "fall_up_z": task.fall_up_z,
         "physics_dt": float(robot.model.opt.timestep),
         "substeps": robot.config.substeps,
         "eval_command": list(p.infos.get("eval_command") or []),

@@ -25,6 +25,7 @@ from spotter.robots import Robot, load_robot
 from spotter.robots.source import RobotSource
 from spotter.rollout import DelayLine, MjEpisode
 from spotter.sim.policy_io import servo_slew
+from spotter.skills.base import TaskConfig
 
 
 def resolve_policy(path_text: str) -> Path:
@@ -134,6 +135,8 @@ def _episode(
 ) -> dict:
     runner.reset()
     gyro, quat = robot.sensor("torso_gyro"), robot.sensor("torso_quat")
+    meta = runner.meta  # exports before the thresholds were recorded used the defaults
+    fall_test = (meta.get("fall_height", TaskConfig.fall_height), meta.get("fall_up_z", TaskConfig.fall_up_z))
     with MjEpisode(robot, robot.model, substeps, forward=True, video_size=(320, 240) if video else None) as ep:
         if viewer:
             ep.open_viewer()
@@ -148,7 +151,7 @@ def _episode(
             )
             target = servo_slew(target, delay(desired), max_step)
             ep.step(target)
-            if ep.fallen():
+            if ep.fallen(*fall_test):
                 fell_at = (k + 1) * control_dt
                 break
             if k % 2 == 0:

@@ -21,6 +21,7 @@ from spotter.errors import SpotterError
 from spotter.gait import GaitRecorder, mjdata_episode
 from spotter.robots.robot import home_data
 from spotter.sim.falls import mjdata_fallen
+from spotter.skills.base import TaskConfig
 
 if TYPE_CHECKING:
     from spotter.robots import Robot
@@ -118,8 +119,9 @@ class MjEpisode:
         self.path += float(np.linalg.norm(d.qpos[:2] - self.last_xy))
         self.last_xy = d.qpos[:2].copy()
 
-    def fallen(self) -> bool:
-        return mjdata_fallen(self.robot, self.data, self.home_torso_z)
+    def fallen(self, fall_height: float = TaskConfig.fall_height, fall_up_z: float = TaskConfig.fall_up_z) -> bool:
+        """The fall test with the skill's thresholds (`TaskConfig.fall_height`, `TaskConfig.fall_up_z`)."""
+        return mjdata_fallen(self.robot, self.data, self.home_torso_z, fall_height, fall_up_z)
 
     def capture(self) -> None:
         """One video frame of the current state (with `video_size`; else nothing)."""

@@ -15,7 +15,21 @@ from spotter.cli import main
 def trained(tmp_path_factory):
     runs = tmp_path_factory.mktemp("runs")
     assert (
-        main(["train", "--iterations", "2", "--num-envs", "8", "--set", "eval.every=0", "--runs", str(runs), "--name", "p"])
+        main(
+            [
+                "train",
+                "--iterations",
+                "2",
+                "--num-envs",
+                "8",
+                "--set",
+                "eval.every=0",
+                "--runs",
+                str(runs),
+                "--name",
+                "p",
+            ]
+        )
         == 0
     )
     run = runs / "p"
@@ -150,3 +164,16 @@ def test_committed_walk_policy_onnx_matches_its_checkpoint():
     np.testing.assert_allclose(
         runner.actions(obs), torch_actions(str(COMMITTED_WALK / "checkpoint.pt"), obs), atol=1e-5
     )
+
+
+def test_replays_use_the_skills_fall_test(trained, robots):
+    from spotter.deploy import PolicyRunner
+    from spotter.rollout import MjEpisode
+    from spotter.skills.base import TaskConfig
+
+    meta = PolicyRunner(str(trained / "policy.onnx")).meta
+    assert (meta["fall_height"], meta["fall_up_z"]) == (TaskConfig.fall_height, TaskConfig.fall_up_z)
+    with MjEpisode(robots["kxr"]) as ep:  # standing at home
+        assert not ep.fallen()
+        assert ep.fallen(fall_height=1.01)  # a stricter skill calls the torso at 100 % of its height fallen
+        assert ep.fallen(fall_up_z=1.01)

@@ -38,7 +38,9 @@ class CurriculumConfig:
     ramp_iterations: int = checked(300, gt=0)  # Stage-2 schedule length
     level_floor: float = checked(0.1, ge=0, le=1)  # the cap at the end of the ramp (0.1 x beta x m g per force)
     handover_max: float = checked(0.75, ge=0, le=1)  # unassisted share of environments at the end of the ramp
-    threshold: float = checked(0.10, gt=0, lt=1)  # each force's statistic over m g, to switch to Stage 3 (the seed's 10 %)
+    threshold: float = checked(
+        0.10, gt=0, lt=1
+    )  # each force's statistic over m g, to switch to Stage 3 (the seed's 10 %)
     statistic: Literal["mean", "p90"] = "mean"  # over the iteration's assisted steps
     stage3_survival: float = checked(0.6, ge=0, le=1)  # unassisted episodes without a fall, to switch to Stage 3
     # unassisted command tracking (term / weight), also needed for Stage 3: standing survives too (round 4 of
