@@ -151,3 +151,31 @@ def test_an_unsupported_model_option_is_named(robots):
     with pytest.raises(SpotterError, match="mjSOL_PGS") as err:
         WarpSim(robot, 2, device="cpu", model=model)
     assert "\n" not in str(err.value)
+
+
+def test_the_torch_environment_on_warp_matches_the_numpy_one_on_mujoco(robots):
+    """The whole step on both paths (physics, assist forces, rewards, observations, trackers): the warp backend's
+    torch arrays against the MuJoCo backend's NumPy ones, at a fixed command (so that both random streams give the
+    same commands), within the float32 physics tolerance."""
+    from spotter.assist import AssistConfig
+    from spotter.config.run import preset_task
+    from spotter.evaluate import fixed_command_task
+    from spotter.sim.env import EnvConfig, SpotterEnv
+
+    robot = robots["kxr"]
+    task = fixed_command_task(preset_task("walk", robot), (0.15, 0.0, 0.0))
+    assist = AssistConfig(prior="pd", pd_tilt_roll_only=True, pd_lead_gain=8.0)
+    envs = [
+        SpotterEnv(robot, task, EnvConfig(num_envs=3, nthread=1, backend=backend, device="cpu"), assist=assist)
+        for backend in ("mujoco", "warp")
+    ]
+    assert envs[1].arrays.xp is not np and isinstance(envs[1].state.qpos, torch.Tensor)
+    gen = torch.Generator().manual_seed(0)
+    for k in range(8):
+        actions = 0.1 * torch.randn(3, envs[0].num_actions, generator=gen)
+        (obs_np, rew_np, done_np, _), (obs_t, rew_t, done_t, _) = (env.step(actions) for env in envs)
+        for group in ("policy", "critic"):
+            np.testing.assert_allclose(obs_t[group].numpy(), obs_np[group].numpy(), rtol=1e-3, atol=2e-3)
+        np.testing.assert_allclose(rew_t.numpy(), rew_np.numpy(), rtol=1e-3, atol=1e-4, err_msg=f"reward, step {k}")
+        assert done_t.tolist() == done_np.tolist()
+    np.testing.assert_allclose(host(envs[1].assist_force), envs[0].assist_force, rtol=1e-3, atol=1e-3)
