@@ -7,7 +7,7 @@ replayed), with no observation, reward or reset logic: the difference is the env
 standing_sps: the same N robots stepped alone in their home pose, for reference.
 
 backend="warp" (MuJoCo Warp, on `device`): the environment runs on `WarpSim`, and the ceiling is `WarpSim.step`
-alone (its divergence checks included, and on cuda its host copies) replaying the recorded state rows, since
+alone (its divergence checks included) replaying the recorded state rows, since
 mujoco.batch is not what that environment steps; the JSON's "ceiling" key and the table say which was timed.
 """
 

@@ -154,7 +154,7 @@ class Pushes:
         xp = self.arrays.xp
         self.next_push -= self.dt
         self._since_last += self.dt
-        self.remaining = xp.maximum(self.remaining - self.dt, 0.0)
+        self.remaining = xp.clip(self.remaining - self.dt, 0.0, None)
         start = self.arrays.nonzero(self.next_push <= 0.0)
         if start.shape[0]:
             k = int(start.shape[0])

@@ -112,6 +112,7 @@ def _compare_step(env: SpotterEnv, twin: SpotterEnv, actions: np.ndarray) -> int
         ("walk/kxr", AssistConfig(prior="pd", pd_tilt_roll_only=True, pd_lead_gain=8.0)),
         ("jump", AssistConfig()),
         ("spin_jump", AssistConfig(mode="pd")),
+        ("walk_clock", AssistConfig(mode="none")),  # the gait clock and its schedule reward
     ],
 )
 def test_numpy_and_torch_compute_the_same_step(robots, preset, assist):

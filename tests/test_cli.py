@@ -81,7 +81,9 @@ def test_settings_reach_the_run_config():
     cfg = config("--set", "ppo.entropy_coef=0", "--set", "ppo.num_mini_batches=2", "--seed", "3", "--num-envs", "8")
     assert cfg.ppo.entropy_coef == 0.0 and cfg.ppo.num_mini_batches == 2 and isinstance(cfg.ppo.num_mini_batches, int)
     assert cfg.seed == 3 and cfg.env.num_envs == 8 and cfg.budget.minutes is None
-    cfg = config("--set", "ppo.assist_init_support=0", "--set", "ppo.init_std=0.2", "--set", "assist.horizontal_share=0")
+    cfg = config(
+        "--set", "ppo.assist_init_support=0", "--set", "ppo.init_std=0.2", "--set", "assist.horizontal_share=0"
+    )
     assert cfg.ppo.assist_init_support == 0.0 and cfg.ppo.init_std == 0.2 and cfg.assist.horizontal_share == 0.0
     assert config("--robust").env.robustness.pushes.enabled
 

@@ -126,5 +126,3 @@ def test_none_and_pd_modes():
     for _ in range(4):
         pd.update(stats())
     assert pd.stage == 3 and pd.s.level == 0.0
-
-

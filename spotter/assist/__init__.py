@@ -65,8 +65,8 @@ class AssistState:
         self.chosen = a.bools(num_envs, True)  # the environments the curriculum hands help to
         self.assisted = a.bools(num_envs, True)  # chosen (a copy kept for the coming control step)
 
-    def update(self, episode_step: Any) -> None:
-        """Recompute `assisted` for the coming control step."""
+    def update(self) -> None:
+        """Recompute `assisted` for the coming control step (the curriculum changed `chosen`)."""
         self.assisted[:] = self.chosen
 
     def gain(self) -> Any:
@@ -81,7 +81,7 @@ def apply_point_forces(env: "SpotterEnv", bodies: Any, sites: Any, forces: Any) 
     xfrc = sim.xfrc_applied
     arm = sim.site_xpos[:, sites] - sim.xipos[:, bodies]  # (N, 2, 3)
     moments = xp.linalg.cross(arm, forces)
-    for k in range(2):  # two points, possibly on one body
+    for k in range(2):  # two points, possibly on one body; `bodies` as host integers (no read-back)
         body = int(env.robot.assist_bodies[k])
         xfrc[:, body, :3] += forces[:, k]
         xfrc[:, body, 3:] += moments[:, k]
@@ -148,7 +148,7 @@ def pd_hold_forces(cfg: AssistConfig, env: "SpotterEnv", weight: float, z_home: 
     f = env.arrays.zeros((env.num_envs, 2, 3))
     f[:, :, 0] = (-0.5 * cfg.pd_tilt_gain * weight * tilt[:, 0])[:, None]
     f[:, :, 1] = (-0.5 * cfg.pd_tilt_gain * weight * tilt[:, 1])[:, None]
-    f[:, :, 2] = xp.maximum(lift, 0.0)[:, None]
+    f[:, :, 2] = xp.clip(lift, 0.0, None)[:, None]
     if cfg.pd_lead_gain > 0.0:
         f[:, :, :2] += _lead(cfg, env)[:, None, :]
     bound = cfg.beta * weight

@@ -1,9 +1,10 @@
 """Where the environment's arrays live, so that its code is written once against the Python array API standard.
 
 The MuJoCo backend keeps every array in NumPy on the host (float64); the Warp backend keeps them in torch on Warp's
-device (float32, the precision Warp simulates in), so that on a GPU nothing crosses the bus per step but what the
-trainer logs. Code takes its namespace from `Arrays.xp` (or `namespace(x)` from an array it was given) and uses only
-the standard's functions: `xp.concat`, `xp.where`, `xp.clip`, `xp.acos`, ...
+device (float32, the precision Warp simulates in), so that on a GPU the state never crosses the bus: per step only
+a few counts and the trainer's logged scalars are read back. Code takes its namespace from `Arrays.xp` (or
+`namespace(x)` from an array it was given) and uses only the standard's functions: `xp.concat`, `xp.where`,
+`xp.clip`, `xp.acos`, ...
 
 NumPy's own namespace is the standard since NumPy 2.0, so the NumPy path calls NumPy itself (no wrapper, the
 same results bit for bit as before); torch's is array_api_compat's thin wrapper. torch is imported only where a
@@ -21,13 +22,15 @@ import numpy as np
 if TYPE_CHECKING:
     import torch
 
+Array = Any  # an array of the environment's namespace: a NumPy array, or a torch tensor on the arrays' device
+
 
 def namespace(*arrays: Any) -> Any:
     """The array namespace of the arrays given: array_api_compat's torch namespace if one is a torch tensor, else
     NumPy itself (NumPy arrays, Python numbers and sequences). Called per step by the array code: the NumPy case
     returns after an isinstance check per argument."""
     for a in arrays:
-        if not isinstance(a, (np.ndarray, float, int)) and type(a).__module__ == "torch":
+        if not isinstance(a, (np.ndarray, float, int)) and type(a).__module__.split(".")[0] == "torch":
             import array_api_compat
 
             return array_api_compat.array_namespace(a)
@@ -60,9 +63,6 @@ class Arrays:
 
     def zeros(self, shape: int | tuple[int, ...], dtype: Any = None) -> Any:
         return self.xp.zeros(shape, dtype=self.float_dtype if dtype is None else dtype, device=self.device)
-
-    def ones(self, shape: int | tuple[int, ...], dtype: Any = None) -> Any:
-        return self.xp.ones(shape, dtype=self.float_dtype if dtype is None else dtype, device=self.device)
 
     def full(self, shape: int | tuple[int, ...], value: float, dtype: Any = None) -> Any:
         return self.xp.full(shape, value, dtype=self.float_dtype if dtype is None else dtype, device=self.device)
@@ -100,14 +100,14 @@ class Arrays:
             return t.detach().cpu().numpy().astype(np.float64)
         return t.detach().to(device=self.device, dtype=self.float_dtype)
 
-    def to_torch(self, x: Any, dtype: "torch.dtype | None" = None) -> "torch.Tensor":
-        """An array here as a torch tensor for the learner (default float32; NumPy: a converted copy; torch: no copy
-        if the dtype matches)."""
+    def to_torch(self, x: Any, dtype: "torch.dtype | None" = None, copy: bool = False) -> "torch.Tensor":
+        """An array here as a torch tensor for the learner (default float32; NumPy: always a converted copy;
+        torch: the array itself where the dtype matches, unless `copy`)."""
         torch, numpy_dtypes = _torch_and_numpy_dtypes()
         dtype = torch.float32 if dtype is None else dtype
         if self.on_numpy:
             return torch.from_numpy(x.astype(numpy_dtypes[dtype]))
-        return x.to(dtype)
+        return x.to(dtype, copy=copy)
 
 
 @functools.cache

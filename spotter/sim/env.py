@@ -27,7 +27,7 @@ from spotter.robots import Robot
 from spotter.config.tree import checked
 from spotter.robots.robot import home_data, root_id
 from spotter.robustness import Robustness, RobustnessConfig
-from spotter.sim.arrays import Arrays, Random
+from spotter.sim.arrays import Array, Arrays, Random
 from spotter.sim.falls import fallen
 from spotter.sim.physics import BatchSim
 from spotter.sim.policy_io import (
@@ -127,7 +127,7 @@ class SpotterEnv(VecEnv):
         self.prev_foot_contact = a.bools((n, 2))
         self.diverged_count = a.ints(n)  # per environment, since construction
         self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=self.device)
-        self.last_terms: dict[str, np.ndarray] = {}
+        self.last_terms: dict[str, Array] = {}
         self.flight = FlightTracker(n, _com_height_at_home(robot), self.dt, arrays=a)
         self.feet = FootTimer(n, self.dt, arrays=a)
         self.filtered_velocity = a.zeros((n, 3))  # heading-frame vx, vy, yaw rate, low-pass filtered
@@ -148,6 +148,11 @@ class SpotterEnv(VecEnv):
         return self._obs
 
     def reset(self) -> tuple[TensorDict, dict]:
+        # on torch as in `step`: the arrays a step rebinds are inference tensors, so resets write them there too
+        with torch.inference_mode(not self.arrays.on_numpy):
+            return self._reset_all()
+
+    def _reset_all(self) -> tuple[TensorDict, dict]:
         self._reset_envs(self.arrays.arange(self.num_envs))
         self.state = self._read()
         self._reset_heading(self.arrays.arange(self.num_envs))
@@ -155,6 +160,12 @@ class SpotterEnv(VecEnv):
         return self._obs, {}
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
+        # torch arrays made in a step are inference tensors when the trainer steps under inference mode: every step
+        # runs in it, so that no later step or reset writes one outside it (an error in torch)
+        with torch.inference_mode(not self.arrays.on_numpy):
+            return self._step(actions)
+
+    def _step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
         xp = self.arrays.xp
         a = self.arrays.from_torch(actions)
         a = xp.where(xp.isfinite(a), a, 0.0)  # a NaN action (a diverged policy) holds the home pose
@@ -195,7 +206,7 @@ class SpotterEnv(VecEnv):
             self.state = self._read()
             self._reset_heading(ids)
         self._resample_due_commands()
-        self.episode_length_buf = self.arrays.to_torch(self.episode_step, torch.int64)
+        self.episode_length_buf = self.arrays.to_torch(self.episode_step, torch.int64, copy=True)
         self._obs = self._observations()
         to_torch = self.arrays.to_torch
         extras = {"time_outs": to_torch(time_out, torch.bool), "log": log, "fallen": fallen, "diverged": diverged}
@@ -209,11 +220,11 @@ class SpotterEnv(VecEnv):
     def _read(self) -> SimState:
         return self.reader.read(self.sim.sensordata, self.sim.qpos, self.sim.qvel, self.sim.actuator_force)
 
-    def _fallen(self, s: SimState) -> np.ndarray:
+    def _fallen(self, s: SimState) -> Array:
         t = self.task
         return fallen(s.torso_pos[:, 2], s.up_z, s.nonfoot_contact, self.home_torso_z, t.fall_height, t.fall_up_z)
 
-    def _rewards(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    def _rewards(self) -> tuple[Array, dict[str, Array]]:
         ctx = RewardContext(
             state=self.state,
             prev_foot_contact=self.prev_foot_contact,
@@ -226,7 +237,7 @@ class SpotterEnv(VecEnv):
             dt=self.dt,
             flight=self.flight,
             feet=self.feet,
-            episode_time=self.episode_step * self.dt,
+            episode_time=self._episode_time(),
             filtered_velocity=self.filtered_velocity,
             assist_cap=self.assistant.largest_force(),
         )
@@ -242,9 +253,7 @@ class SpotterEnv(VecEnv):
         self.last_terms = terms
         return total, terms
 
-    def _episode_log(
-        self, done: np.ndarray, fallen: np.ndarray, diverged: np.ndarray, terms: dict[str, np.ndarray]
-    ) -> dict[str, float]:
+    def _episode_log(self, done: Array, fallen: Array, diverged: Array, terms: dict[str, Array]) -> dict[str, float]:
         xp = self.arrays.xp
         log: dict[str, float] = {"Env/diverged_total": float(xp.sum(self.diverged_count) + xp.sum(diverged))}
         if bool(xp.any(done)):
@@ -255,7 +264,7 @@ class SpotterEnv(VecEnv):
             log["Episode/fall_rate"] = float(xp.mean(xp.astype(fallen[done], xp.float64)))
         return log
 
-    def _reset_envs(self, ids: np.ndarray) -> None:
+    def _reset_envs(self, ids: Array) -> None:
         self.sim.reset_home(ids)
         self.robust.reset(self, ids)
         self.sim.forward(ids)
@@ -272,12 +281,12 @@ class SpotterEnv(VecEnv):
             v[ids] = 0.0
         self._sample_commands(ids)
 
-    def _reset_heading(self, ids: np.ndarray) -> None:
+    def _reset_heading(self, ids: Array) -> None:
         """Start the heading of the environments just reset from their current yaw (after the state was read)."""
         if self.heading is not None:
             self.heading.reset(ids, self.state.euler[ids, 2])
 
-    def _sample_commands(self, ids: np.ndarray) -> None:
+    def _sample_commands(self, ids: Array) -> None:
         draws = self.rng.random((ids.shape[0], self.command.shape[1] + 1))
         cmd = self._command_low + draws[:, 1:] * self._command_span
         cmd *= draws[:, :1] >= self.task.standing_fraction  # a share of episodes stands still
@@ -295,7 +304,7 @@ class SpotterEnv(VecEnv):
         st = self.assistant.state
         st.level = level
         st.chosen[:] = self.arrays.arange(self.num_envs) >= int(round(unassisted_share * self.num_envs))
-        st.update(self.episode_step)
+        st.update()
         if "assistance" in self.reward_terms:
             self.reward_terms["assistance"].weight = -abs(penalty)
         if "assist_allowance" in self.reward_terms:
@@ -342,7 +351,7 @@ class SpotterEnv(VecEnv):
         to_torch = self.arrays.to_torch
         return TensorDict({"policy": to_torch(policy), "critic": to_torch(critic)}, batch_size=[self.num_envs])
 
-    def _flight_state(self) -> np.ndarray:
+    def _flight_state(self) -> Array:
         """(N, 5) the jumps' history for the critic: airborne, flights completed (0, 1, 2 or more, over 2), time
         since the last landing (capped at 2 s, over 2 s), the best apex rise of the completed flights over the leg
         length, yaw turned in the air over pi."""
@@ -358,9 +367,16 @@ class SpotterEnv(VecEnv):
             axis=1,
         )
 
-    def _clock(self) -> np.ndarray | None:
+    def _episode_time(self):
+        """(N,) [s] since each episode began, in float64 on both paths: in float32 a phase that a half period ends
+        on exactly (0.4 s at 0.02 s steps) falls a rounding error short of it."""
+        return self.arrays.xp.astype(self.episode_step, self.arrays.xp.float64) * self.dt
+
+    def _clock(self):
         period = self.task.gait_period_s
-        return None if period is None else gait_clock(self.episode_step * self.dt, period)
+        if period is None:
+            return None
+        return self.arrays.xp.astype(gait_clock(self._episode_time(), period), self.arrays.float_dtype)
 
     def observation_layout(self) -> list[tuple[str, int, float]]:
         """(name, size, scale) of each block of the policy observation, in order (for export)."""

@@ -2,8 +2,9 @@
 deployment.
 
 No MuJoCo, and written against the array API (`spotter.sim.arrays`): the deployment runner calls it with NumPy
-arrays, the training environment with NumPy or torch ones, so deployment builds exactly what training built. Observation block order and scales are `policy_layout`'s; the exported ONNX file carries the same
-layout as metadata. `joint_targets` turns actions into joint position targets; `servo_slew` is the servo's
+arrays, the training environment with NumPy or torch ones, so deployment builds exactly what training built.
+Observation block order and scales are `policy_layout`'s; the exported ONNX file carries the same layout as
+metadata. `joint_targets` turns actions into joint position targets; `servo_slew` is the servo's
 speed limit that the simulated robot applies to them.
 """
 
@@ -90,7 +91,7 @@ class HeadingTracker:
 
     def __init__(self, num: int | Any):
         """`num`: how many headings (NumPy), or an (N,) float array of zeros of the environment's kind."""
-        zeros = np.zeros(num) if isinstance(num, int) else num
+        zeros = np.zeros(num) if isinstance(num, (int, np.integer)) else num
         self.turned = zeros
         self.last_yaw = zeros * 1.0
 
@@ -101,7 +102,10 @@ class HeadingTracker:
     def update(self, yaw: Any) -> None:
         xp = namespace(yaw)
         step = yaw - self.last_yaw
-        self.turned += xp.atan2(xp.sin(step), xp.cos(step))  # the step wrapped to (-pi, pi]
+        if xp is np:  # the step wrapped to (-pi, pi]; on NumPy as it always was (libm's cexp, bit for bit)
+            self.turned += np.angle(np.exp(1j * step))
+        else:
+            self.turned += xp.atan2(xp.sin(step), xp.cos(step))
         self.last_yaw = yaw * 1.0
 
 

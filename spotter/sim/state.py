@@ -7,9 +7,7 @@ read this one snapshot, so nothing is computed twice.
 from __future__ import annotations
 
 from functools import cached_property
-
 from typing import Any
-
 
 from spotter.robots import Robot
 from spotter.sim.arrays import Arrays, namespace

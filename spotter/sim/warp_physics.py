@@ -1,6 +1,6 @@
 """N simulations of one robot on MuJoCo Warp (`mujoco_warp`), with `BatchSim`'s interface and divergence guards.
 
-`WarpSim` holds the same arrays as `BatchSim` (qpos, qvel, ctrl, xfrc_applied writable; sensordata,
+`WarpSim` holds the arrays `BatchSim` holds (qpos, qvel, ctrl, xfrc_applied writable; sensordata,
 actuator_force, site_xpos, xipos, time read) with the same meaning after each call, as torch tensors on Warp's
 device: zero-copy views of Warp's own arrays (`wp.to_torch`), so a write is the simulation's state at its next
 call and nothing is copied between host and device. `SpotterEnv` runs its array-API code on them
@@ -59,13 +59,17 @@ def require_supported(env_cfg) -> None:
 
 
 def default_device() -> str:
-    """Warp's cuda device when one is present, else its cpu device."""
+    """Warp's cuda device when one is present and torch can use it too (the environment's tensors), else its cpu
+    device."""
+    import torch
+
     wp, _ = import_warp()
-    return "cuda" if wp.get_cuda_device_count() > 0 else "cpu"
+    return "cuda" if wp.get_cuda_device_count() > 0 and torch.cuda.is_available() else "cpu"
 
 
 class WarpSim:
-    """BatchSim on mujoco_warp: the same arrays and calls (reset_home, forward, step -> diverged mask).
+    """BatchSim on mujoco_warp: its arrays (as torch tensors) and calls (reset_home, forward, step -> diverged
+    mask).
 
     nconmax and njmax are contacts and constraint rows per world; a world that fills its constraint rows, or a
     step whose contacts overflow the shared contact buffer, counts as diverged (its physics dropped rows)."""
@@ -88,12 +92,20 @@ class WarpSim:
             device = default_device()
         if device == "cuda" and wp.get_cuda_device_count() == 0:
             raise SpotterError("--device cuda: Warp finds no CUDA device here; use --device cpu")
+        if device == "cuda" and not torch.cuda.is_available():
+            raise SpotterError(
+                "--device cuda: this PyTorch has no CUDA (a CPU build); install a CUDA build of torch, or --device cpu"
+            )
         if device not in ("cpu", "cuda"):
             raise SpotterError(f"warp device must be cpu, cuda or auto, got {device!r}")
         if device == "cuda" and "LOCAL_RANK" in os.environ:  # torchrun: each process on its own GPU
             device = f"cuda:{int(os.environ['LOCAL_RANK']) % wp.get_cuda_device_count()}"
         self.device = device
-        self.torch_device = torch.device(device)  # the tensors' device: cpu, or cuda:k
+        # the tensors' device: cpu, or Warp's cuda device by its index (cuda:k), current for torch too, so that
+        # nothing of this process lands on another GPU
+        self.torch_device = torch.device(str(wp.get_device(device)))
+        if self.torch_device.type == "cuda":
+            torch.cuda.set_device(self.torch_device)
         m = self.model
         home = mujoco.MjData(m)
         mujoco.mj_resetDataKeyframe(m, home, HOME_KEY)
@@ -202,7 +214,7 @@ class WarpSim:
             failed |= ~(x.abs() <= MAX_VALUE).all(dim=1)  # NaN compares False
         failed |= self._nefc >= self.njmax
         failed |= self._nacon[0] > self.wdata.naconmax  # the shared contact buffer overflowed: every world
-        ids = torch.nonzero(failed).flatten()  # one read-back per step: the count of diverged worlds
+        ids = torch.nonzero(failed).flatten()  # a read-back: the count of diverged worlds
         if len(ids):
             self.reset_home(ids)
             self.forward(ids)

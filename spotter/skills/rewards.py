@@ -158,7 +158,7 @@ def step_air_time(ctx: RewardContext, min_s: float = 0.15, max_s: float = 0.4) -
         return ctx.per_env(0.0)
     # the other foot stood before: not a hop landing
     other_standing = xp.flip(ctx.state.foot_contact, axis=1) & ~xp.flip(f.touchdown, axis=1)
-    swing = xp.maximum(xp.minimum(f.last_swing, max_s) - min_s, 0.0)
+    swing = xp.clip(xp.clip(f.last_swing, None, max_s) - min_s, 0.0, None)
     return xp.sum(swing * (f.touchdown & other_standing), axis=1) * _commanded_motion(ctx) / ctx.dt
 
 
@@ -178,7 +178,7 @@ def single_stance(ctx: RewardContext, max_s: float = 0.2, until_s: float = 0.5, 
     contact = ctx.state.foot_contact
     in_mode = xp.where(contact, f.contact_time, f.air_time)
     single = (xp.sum(contact, axis=1) == 1) & (xp.max(f.air_time, axis=1) <= until_s)
-    paid = xp.minimum(xp.min(in_mode, axis=1), max_s) * single * _commanded_motion(ctx) / max_s
+    paid = xp.clip(xp.min(in_mode, axis=1), None, max_s) * single * _commanded_motion(ctx) / max_s
     if tracking_kernel > 0.0:
         paid = paid * command_tracking(ctx, kernel=tracking_kernel, axes=(0, 1))
     return paid

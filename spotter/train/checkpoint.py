@@ -80,7 +80,8 @@ def load_policy(path_text: str) -> LoadedPolicy:
         raise SpotterError(f"cannot read checkpoint {ckpt}: {str(err).splitlines()[0]}") from None
     cfg = checkpoint_config(infos)
     robot = cfg.load_robot()
-    env = build_env(replace(cfg, env=replace(cfg.env, num_envs=1)), robot)
+    # the policy's layouts and scales only: one MuJoCo environment, whatever backend the run trained on
+    env = build_env(replace(cfg, env=replace(cfg.env, num_envs=1, backend="mujoco")), robot)
     alg = make_ppo(env, cfg.ppo)
     alg.load(data, {"actor": True}, True)
     alg.eval_mode()

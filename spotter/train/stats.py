@@ -35,7 +35,8 @@ class StatsCollector:
         self.records.append((mag, env.arrays.copy(assisted), extras["fallen"], tracking))
 
     def _reduce(self) -> list[np.ndarray]:
-        """The recorded steps on the host: the assisted steps' force magnitudes, and the per-group counts."""
+        """Reads the recorded steps back to the host: adds them to the per-group step, fall and tracking counts and
+        returns the assisted steps' force magnitudes (once per iteration, from `result`)."""
         force_samples = []
         for mag, assisted, fallen, tracking in self.records:
             mag, assisted, fallen = host(mag), host(assisted), host(fallen)
