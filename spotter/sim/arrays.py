@@ -125,53 +125,53 @@ class Random:
     def __init__(self, arrays: Arrays, seed: int):
         self.arrays = arrays
         if arrays.on_numpy:
-            self.np = np.random.default_rng(seed)
+            self.generator = np.random.default_rng(seed)
         else:
             import torch
 
-            self.gen = torch.Generator(device=arrays.device)
-            self.gen.manual_seed(int(seed))
+            self.generator = torch.Generator(device=arrays.device)
+            self.generator.manual_seed(int(seed))
 
     def _torch(self, name: str, *args: Any, **kw: Any) -> "torch.Tensor":
         import torch
 
-        return getattr(torch, name)(*args, generator=self.gen, device=self.arrays.device, **kw)
+        return getattr(torch, name)(*args, generator=self.generator, device=self.arrays.device, **kw)
 
     def random(self, shape: tuple[int, ...]) -> Any:
         """Uniform on [0, 1)."""
         if self.arrays.on_numpy:
-            return self.np.random(shape)
+            return self.generator.random(shape)
         return self._torch("rand", shape, dtype=self.arrays.float_dtype)
 
     def standard_normal(self, shape: tuple[int, ...]) -> Any:
         if self.arrays.on_numpy:
-            return self.np.standard_normal(shape)
+            return self.generator.standard_normal(shape)
         return self._torch("randn", shape, dtype=self.arrays.float_dtype)
 
     def exponential(self, scale: float, n: int) -> Any:
         if self.arrays.on_numpy:
-            return self.np.exponential(scale, n)
+            return self.generator.exponential(scale, n)
         out = self.arrays.zeros(n)
-        return out.exponential_(1.0 / scale, generator=self.gen)
+        return out.exponential_(1.0 / scale, generator=self.generator)
 
     def integers(self, low: int, high: int, n: int) -> Any:
         """Uniform integers in [low, high)."""
         if self.arrays.on_numpy:
-            return self.np.integers(low, high, n)
+            return self.generator.integers(low, high, n)
         return self._torch("randint", low, high, (n,))
 
     def uniform(self, low: Any, high: Any, size: Any) -> Any:
         if self.arrays.on_numpy:
-            return self.np.uniform(low, high, size)
+            return self.generator.uniform(low, high, size)
         shape = (size,) if isinstance(size, int) else tuple(size)
         return low + (high - low) * self.random(shape)
 
     def state_dict(self) -> Any:
         """The stream's position, for checkpoints (NumPy: its bit generator's state, as checkpoints always held)."""
-        return self.np.bit_generator.state if self.arrays.on_numpy else self.gen.get_state()
+        return self.generator.bit_generator.state if self.arrays.on_numpy else self.generator.get_state()
 
     def load_state_dict(self, state: Any) -> None:
         if self.arrays.on_numpy:
-            self.np.bit_generator.state = state
+            self.generator.bit_generator.state = state
         else:
-            self.gen.set_state(state)
+            self.generator.set_state(state)
