@@ -62,12 +62,7 @@ class AssistState:
     def __init__(self, num_envs: int, arrays: Arrays | None = None):
         a = arrays or Arrays.numpy()
         self.level = 1.0  # cap on the force as a share of its bound
-        self.chosen = a.bools(num_envs, True)  # the environments the curriculum hands help to
-        self.assisted = a.bools(num_envs, True)  # chosen (a copy kept for the coming control step)
-
-    def update(self) -> None:
-        """Recompute `assisted` for the coming control step (the curriculum changed `chosen`)."""
-        self.assisted[:] = self.chosen
+        self.assisted = a.bools(num_envs, True)  # the environments the curriculum hands help to
 
     def gain(self) -> Any:
         """(N, 1, 1) factor: level where assisted, 0 elsewhere."""
@@ -180,7 +175,6 @@ class NoAssistant:
         self.arrays = env.arrays
         self.state = AssistState(env.num_envs, env.arrays)
         self.state.level = 0.0
-        self.state.chosen[:] = False
         self.state.assisted[:] = False
 
     def forces(self, actions: Any, env: "SpotterEnv") -> Any:

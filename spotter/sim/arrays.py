@@ -14,7 +14,7 @@ torch array is asked for: the deployment runner (`spotter.deploy`) runs this cod
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -37,6 +37,14 @@ def namespace(*arrays: Any) -> Any:
     return np
 
 
+def vector_norm(x: Any, axis: int) -> Any:
+    """The Euclidean norm over one axis. NumPy: einsum over the last axis, several times faster than linalg.norm
+    on the environment's small arrays."""
+    if isinstance(x, np.ndarray):
+        return np.sqrt(np.einsum("...i,...i->...", x, x)) if axis in (-1, x.ndim - 1) else np.linalg.norm(x, axis=axis)
+    return namespace(x).linalg.vector_norm(x, axis=axis)
+
+
 def host(x: Any) -> np.ndarray:
     """A NumPy view or copy of an array on the host (NumPy arrays pass through)."""
     return x if isinstance(x, np.ndarray) else x.detach().cpu().numpy()
@@ -49,11 +57,14 @@ class Arrays:
     xp: Any
     device: Any  # None: NumPy on the host; else a torch.device
     float_dtype: Any
-    on_numpy: bool = False  # read in every step: a field, not a property
+    on_numpy: bool = field(init=False)  # xp is NumPy; read in every step, so derived once, not a property
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "on_numpy", self.xp is np)
 
     @staticmethod
     def numpy() -> "Arrays":
-        return Arrays(np, None, np.float64, on_numpy=True)
+        return Arrays(np, None, np.float64)
 
     @staticmethod
     def tensors(device: "str | torch.device") -> "Arrays":

@@ -303,8 +303,7 @@ class SpotterEnv(VecEnv):
         share of the largest penalty the cap allows that is paid back (`rewards.assist_allowance`)."""
         st = self.assistant.state
         st.level = level
-        st.chosen[:] = self.arrays.arange(self.num_envs) >= int(round(unassisted_share * self.num_envs))
-        st.update()
+        st.assisted[:] = self.arrays.arange(self.num_envs) >= int(round(unassisted_share * self.num_envs))
         if "assistance" in self.reward_terms:
             self.reward_terms["assistance"].weight = -abs(penalty)
         if "assist_allowance" in self.reward_terms:

@@ -13,9 +13,8 @@ import functools
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 
-from spotter.sim.arrays import namespace
+from spotter.sim.arrays import namespace, vector_norm
 from spotter.sim.state import SimState
 from spotter.skills.flight import FlightTracker, FootTimer
 
@@ -58,15 +57,9 @@ class RewardContext:
         return self.xp.full_like(self.command[:, 0], value)
 
 
-def _norm(x: Any, axis: int) -> Any:
-    if isinstance(x, np.ndarray):  # NumPy: einsum over the last axis is several times faster than linalg.norm
-        return np.sqrt(np.einsum("...i,...i->...", x, x)) if axis == x.ndim - 1 else np.linalg.norm(x, axis=axis)
-    return namespace(x).linalg.vector_norm(x, axis=axis)
-
-
 def _commanded_motion(ctx: RewardContext) -> Any:
     """(N,) bool: a linear motion is commanded."""
-    return _norm(ctx.command[:, :2], axis=1) > 1e-3
+    return vector_norm(ctx.command[:, :2], axis=1) > 1e-3
 
 
 @functools.cache
@@ -94,7 +87,7 @@ def command_tracking(ctx: RewardContext, kernel: float = 4.0, axes: tuple[int, .
 
 # eq. 2: action smoothness |theta_d - theta_d_prev| [rad]
 def action_smoothness(ctx: RewardContext) -> Any:
-    return _norm(ctx.target - ctx.prev_target, axis=1)
+    return vector_norm(ctx.target - ctx.prev_target, axis=1)
 
 
 # eq. 3: energy |tau . qdot| [W], per unit of m g times leg length per second (dimensionless)
@@ -120,7 +113,7 @@ def contact_switch(ctx: RewardContext) -> Any:
 # eq. 6: tangential foot velocity during contact, |v_l^tan| + |v_r^tan|, in leg lengths per second
 def foot_slip(ctx: RewardContext) -> Any:
     s = ctx.state
-    v_tan = _norm(s.foot_linvel[:, :, :2], axis=2) * s.foot_contact
+    v_tan = vector_norm(s.foot_linvel[:, :, :2], axis=2) * s.foot_contact
     return ctx.xp.sum(v_tan, axis=1) / ctx.scale.leg_length
 
 
@@ -129,7 +122,7 @@ def torso_angular_velocity(ctx: RewardContext, exclude_yaw: bool = False) -> Any
     w = ctx.state.gyro
     if exclude_yaw:
         w = w[:, :2]
-    return _norm(w, axis=1)
+    return vector_norm(w, axis=1)
 
 
 # eq. 8: foot clearance sum_i exp(-k |f_d_i - h_d|^2) over feet in the air (a foot on the floor is not
@@ -199,7 +192,7 @@ def gait_schedule(ctx: RewardContext, period_s: float = 0.5) -> Any:
 
 # eq. 9: assistance (|F_T[0:3]| + |F_T[3:6]|) / (m g)
 def assistance(ctx: RewardContext) -> Any:
-    return ctx.xp.sum(_norm(ctx.assist_force, axis=2), axis=1) / ctx.scale.weight
+    return ctx.xp.sum(vector_norm(ctx.assist_force, axis=2), axis=1) / ctx.scale.weight
 
 
 # not in the seed: the largest value eq. 9 can take under the current cap, paid to the assisted environments with
@@ -273,7 +266,7 @@ def spin_rate(ctx: RewardContext, rate: float = 6.0, until_turned: bool = False)
 
 # eq. 7 for the rotation jump: torso angular velocity without the commanded yaw motion
 def tilt_rate(ctx: RewardContext) -> Any:
-    return _norm(ctx.state.gyro[:, :2], axis=1)
+    return vector_norm(ctx.state.gyro[:, :2], axis=1)
 
 
 TERMS = {

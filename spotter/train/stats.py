@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from spotter.assist.curriculum import IterationStats
-from spotter.sim.arrays import host
+from spotter.sim.arrays import host, vector_norm
 from spotter.sim.env import SpotterEnv
 
 
@@ -25,9 +25,7 @@ class StatsCollector:
 
     def add(self, extras: dict, assisted) -> None:
         env = self.env
-        force = env.assist_force
-        xp = env.arrays.xp
-        mag = (np.linalg.norm(force, axis=2) if xp is np else xp.linalg.vector_norm(force, axis=2)) / env.robot.weight
+        mag = vector_norm(env.assist_force, axis=2) / env.robot.weight
         name = env.task.tracking_term
         term = env.last_terms.get(name)
         weight = env.reward_terms[name].weight if name in env.reward_terms else 0.0
