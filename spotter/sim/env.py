@@ -29,6 +29,7 @@ from spotter.robots.robot import home_data, root_id
 from spotter.robustness import Robustness, RobustnessConfig
 from spotter.sim.arrays import Array, Arrays, Random
 from spotter.sim.falls import fallen
+from spotter.sim.mirror import EnvMirror, env_mirror
 from spotter.sim.physics import BatchSim
 from spotter.sim.policy_io import (
     OBS_SCALES,
@@ -138,6 +139,7 @@ class SpotterEnv(VecEnv):
         self.state: SimState
         # the heading turned since the episode start, tracked only where the policy sees it
         self.heading = HeadingTracker(a.zeros(n)) if self.task.observe_heading else None
+        self._mirror: EnvMirror | None = None
         self._reset_envs(a.arange(n))
         self.state = self._read()
         self._reset_heading(a.arange(n))
@@ -387,6 +389,12 @@ class SpotterEnv(VecEnv):
             gait_clock=self.task.gait_period_s is not None,
             heading=self.task.observe_heading,
         )
+
+    def mirror(self) -> EnvMirror:
+        """The left-right mirror of its observations and actions (`spotter.sim.mirror`), built once."""
+        if self._mirror is None:
+            self._mirror = env_mirror(self)
+        return self._mirror
 
     def close(self) -> None:
         pass

@@ -57,6 +57,9 @@ class TaskConfig:
     # time constant of a first-order low-pass filter on the policy's joint targets [s] (0: none): the servos' set
     # point cannot follow exploration noise or tapping at the control rate; exported policies carry it
     target_filter_s: float = checked(0.0, ge=0)
+    # each command's sign when the world is mirrored through the robot's sagittal plane (walk: vx, -vy, -wz), for
+    # PPO's symmetry augmentation (`ppo.symmetry`); None: the skill has no mirror
+    command_mirror: tuple[float, ...] | None = None
     # the skill builder's arguments this task was made with (`skill.params` of a preset; a record, the fields
     # above are what the environment uses)
     params: dict = field(default_factory=dict)

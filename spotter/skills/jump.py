@@ -47,6 +47,7 @@ def jump_task(robot: Robot) -> TaskConfig:
         name="jump",
         tracking_term="jump_tracking",
         command_names=("rise",),
+        command_mirror=(1.0,),
         command_low=(JUMP_RISE[0] * leg,),
         command_high=(JUMP_RISE[1] * leg,),
         rewards=rewards,

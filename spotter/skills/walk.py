@@ -25,6 +25,7 @@ def walk_task(robot: Robot, max_forward_speed: float | None = None) -> TaskConfi
     return TaskConfig(
         name="walk",
         command_names=("vx", "vy", "wz"),
+        command_mirror=(1.0, -1.0, -1.0),
         # mostly forward (the skill the experiments evaluate), a little sideways and turning; standing
         # commands come from `standing_fraction`
         command_low=(0.25 * vmax, -0.15 * vmax, -0.25),

@@ -6,6 +6,8 @@ import contextlib
 import io
 from dataclasses import dataclass
 
+import torch
+
 from spotter.config.tree import checked
 
 
@@ -31,9 +33,13 @@ class PPOConfig:
     # where it can let go; 0 starts it idle, which lets early episodes end in falls as without help)
     assist_init_support: float = checked(0.25, ge=0)
     num_steps_per_env: int = checked(24, gt=0)
+    # rsl-rl-lib's symmetry augmentation: every mini-batch also holds its left-right mirror (`spotter.sim.mirror`),
+    # so the policy and value learn both sides of each gait from one side's samples (the skill must have a mirror)
+    symmetry: bool = False
 
 
 def rsl_config(p: PPOConfig) -> dict:
+    symmetry = {"use_data_augmentation": True, "data_augmentation_func": mirror_augmentation} if p.symmetry else None
     return {
         "num_steps_per_env": p.num_steps_per_env,
         "save_interval": 10**9,  # checkpoints are written by the trainer, atomically
@@ -50,6 +56,7 @@ def rsl_config(p: PPOConfig) -> dict:
             "desired_kl": p.desired_kl,
             "max_grad_norm": p.max_grad_norm,
             "schedule": "adaptive",
+            "symmetry_cfg": symmetry,
         },
         "actor": {
             "class_name": "MLPModel",
@@ -65,6 +72,24 @@ def rsl_config(p: PPOConfig) -> dict:
             "obs_normalization": True,
         },
     }
+
+
+def mirror_augmentation(env, obs=None, actions=None):
+    """rsl-rl-lib's symmetry hook: the batch followed by its mirror (observations and actions, where given)."""
+    mirror = env.mirror()
+    if obs is not None:
+        mirrored = obs.clone()
+        for key, perm in (("policy", mirror.policy), ("critic", mirror.critic)):
+            mirrored[key] = _apply(perm, obs[key])
+        obs = torch.cat([obs, mirrored], dim=0)
+    if actions is not None:
+        actions = torch.cat([actions, _apply(mirror.actions, actions)], dim=0)
+    return obs, actions
+
+
+def _apply(perm, x: torch.Tensor) -> torch.Tensor:
+    index = torch.as_tensor(perm.index, device=x.device)
+    return x[:, index] * torch.as_tensor(perm.sign, dtype=x.dtype, device=x.device)
 
 
 def make_ppo(env, ppo: PPOConfig, multi_gpu: dict | None = None, device: str = "cpu"):

@@ -97,6 +97,11 @@ class Trainer:
         np.random.seed(cfg.seed)
         self.robot = cfg.load_robot()
         self.env = build_env(cfg, self.robot, self.procs.rank)
+        if cfg.ppo.symmetry:  # before the run folder exists: a robot or skill without a mirror writes nothing
+            try:
+                self.env.mirror()
+            except ValueError as err:
+                raise SpotterError(f"ppo.symmetry: {err}") from None
         self.curriculum = Curriculum(cfg.curriculum, cfg.assist.mode)
         self.eval_command = cfg.eval.command or default_eval_command(cfg.skill)
         self.ckpt_dir = self.run_dir / "checkpoints"
