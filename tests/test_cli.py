@@ -100,8 +100,9 @@ def test_the_presets_give_each_robot_and_skill_its_measured_settings():
     assert (walk.assist.prior, walk.assist.pd_tilt_roll_only, walk.assist.pd_lead_gain) == ("pd", True, 8.0)
     assert (walk.curriculum.stage1_max_iterations, walk.curriculum.handover_max) == (30, 0.0)
     assert walk.skill.rewards["alive"].weight == -2.0 and walk.skill.rewards["command_tracking"].weight == 4.0
-    plain = config("walk/kxr-plain")  # plain PPO: the same rewards, no prior recorded
+    plain = config("walk/kxr-plain")  # plain PPO: the same rewards and PPO, no prior recorded
     assert plain.assist.mode == "none" and plain.assist.prior == "none" and plain.skill.rewards == walk.skill.rewards
+    assert walk.ppo.symmetry and plain.ppo == walk.ppo
     scheduled = config("walk/kxr-pd")  # the scheduled hold: the same hold, without the learned correction
     assert (scheduled.assist.mode, scheduled.assist.prior, scheduled.assist.pd_lead_gain) == ("pd", "none", 8.0)
     jaxon = config("--robot", "jaxon")  # measured with the learned force alone and an alive bonus (round 24)

@@ -47,6 +47,8 @@ def test_the_kxr_walk_trains_its_first_40_iterations_as_before(tmp_path):
                 "16",
                 "--set",
                 "eval.every=0",
+                "--set",
+                "ppo.symmetry=false",  # the design of c8590f0, before the symmetry augmentation
                 "--runs",
                 str(tmp_path),
                 "--name",
