@@ -39,6 +39,22 @@ def test_every_joint_has_its_partner_on_the_other_side(name):
     np.testing.assert_allclose(m(robot.home_joint_pos[None])[0], robot.home_joint_pos, atol=1e-9)
 
 
+def test_an_imported_urdf_gets_its_mirror_from_its_geometry():
+    from conftest import ATLAS_URDF
+    from spotter.robots import load_robot
+
+    if not ATLAS_URDF.is_file():
+        pytest.skip("needs ../shared/robots/atlas_v5_simple_shapes.urdf")
+    robot = load_robot(str(ATLAS_URDF))
+    m = joint_mirror(robot)
+    names = robot.joint_names
+    # its wrist has two pitch joints on one anchor and axis at home: told apart by their depth in the chain
+    assert names[m.index[names.index("l_arm_wry2")]] == "r_arm_wry2"
+    assert all(
+        names[m.index[i]] == {"l": "r", "r": "l"}[n[0]] + n[1:] for i, n in enumerate(names) if n[:2] in ("l_", "r_")
+    )
+
+
 def test_signed_permutations_compose_by_blocks():
     p = SignedPermutation.concat([SignedPermutation.signs(-1.0, 1.0), SignedPermutation.swap_pairs(VECTOR)])
     x = np.arange(8.0)[None]

@@ -81,16 +81,30 @@ def joint_mirror(robot: Robot) -> SignedPermutation:
     joints = [int(m.actuator_trnid[i, 0]) for i in range(m.nu)]
     anchor = (np.array([d.xanchor[j] for j in joints]) - d.xpos[root]) @ frame
     axis = np.array([d.xaxis[j] for j in joints]) @ frame
+    # joints between a joint and the root: partners lie as deep in their chains (a wrist's two pitch joints can
+    # share an anchor and an axis at home)
+    depth = np.array([_joints_above(m, j) for j in joints])
     index, sign = np.zeros(m.nu, dtype=int), np.zeros(m.nu)
     for i in range(m.nu):
         distance = np.linalg.norm(anchor - anchor[i] * VECTOR, axis=1)
         agreement = axis @ (axis[i] * AXIAL)
-        candidates = np.flatnonzero((distance < MATCH_TOLERANCE_M) & (np.abs(agreement) > 0.99))
+        candidates = np.flatnonzero((distance < MATCH_TOLERANCE_M) & (np.abs(agreement) > 0.99) & (depth == depth[i]))
         if len(candidates) != 1:
             name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, joints[i])
             raise ValueError(f"robot {robot.name!r} is not left-right symmetric: joint {name!r} has no mirror partner")
         index[i], sign[i] = candidates[0], np.sign(agreement[candidates[0]])
     return SignedPermutation(index, sign)
+
+
+def _joints_above(m: mujoco.MjModel, joint: int) -> int:
+    """How many joints lie between `joint` and the world: those of its body before it, and of every ancestor."""
+    body = int(m.jnt_bodyid[joint])
+    count = joint - int(m.body_jntadr[body])
+    body = int(m.body_parentid[body])
+    while body > 0:
+        count += int(m.body_jntnum[body])
+        body = int(m.body_parentid[body])
+    return count
 
 
 @dataclass(frozen=True)
