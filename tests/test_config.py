@@ -14,6 +14,15 @@ from spotter.config.tree import ConfigError, parse_set, to_dict
 
 FIXTURES = Path(__file__).parent / "fixtures" / "refactor"
 REMOVED_TASK_FIELDS = ("action_noise_std", "assist_init_support", "assist", "curriculum")
+# what changed on purpose since c8590f0: the mirror of the commands (fa4c3b3), PPO's symmetry augmentation on in
+# kxr's walk (7a63d79), jaxon's gait weights (results/gait/README.md, "jaxon's gait")
+ADDED_TASK_FIELDS = ("command_mirror",)
+SYMMETRY_ON = ("walk/kxr",)
+JAXON_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -1.0}
+CHANGED_REWARD_WEIGHTS = {
+    "walk/jaxon": JAXON_GAIT_WEIGHTS,
+    "walk_clock/jaxon": JAXON_GAIT_WEIGHTS,
+}  # it extends walk/jaxon
 
 
 def plain(x):
@@ -29,6 +38,10 @@ def test_presets_reproduce_the_defaults_of_c8590f0(key):
     old_task, old_train = old["task"], old["train"]
     new_task = plain(asdict(cfg.skill))
     assert new_task.pop("params") == plain(to_dict(cfg.skill.params))
+    for name in ADDED_TASK_FIELDS:
+        new_task.pop(name)
+    for term, weight in CHANGED_REWARD_WEIGHTS.get(key, {}).items():
+        old_task["rewards"][term]["weight"] = weight
     assert new_task == {k: v for k, v in old_task.items() if k not in REMOVED_TASK_FIELDS}
     old_curriculum = dict(old_train["curriculum"])
     old_assist = old_train["assist"] | {"mode": old_curriculum.pop("mode")}
@@ -41,7 +54,9 @@ def test_presets_reproduce_the_defaults_of_c8590f0(key):
         "init_std": old_task["action_noise_std"],
         "assist_init_support": old_task["assist_init_support"],
     }
-    assert plain(asdict(cfg.ppo)) == ppo
+    new_ppo = plain(asdict(cfg.ppo))
+    assert new_ppo.pop("symmetry") == (key in SYMMETRY_ON)
+    assert new_ppo == ppo
     env = dict(old_train["env"])
     assert (env.pop("observe_heading"), env.pop("target_filter_s")) == (
         cfg.skill.observe_heading,

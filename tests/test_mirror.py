@@ -120,3 +120,14 @@ def test_a_skill_without_a_mirror_is_refused_in_one_line():
     env = SpotterEnv(robot, preset_task("walk_clock/kxr", robot), EnvConfig(num_envs=2, nthread=1))
     with pytest.raises(ValueError, match="gait clock"):
         env.mirror()
+
+
+def test_an_asymmetric_robot_with_symmetry_on_is_refused_before_its_run_folder(tmp_path, capsys):
+    """kxr with its left knee locked has no mirror: train says so in one line, exit 2, and writes nothing."""
+    from spotter.cli import main
+
+    args = ["train", "walk/kxr", "--lock-joint", "l_knee", "--iterations", "1", "--runs", str(tmp_path)]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "no mirror partner" in err and "ppo.symmetry=false" in err
+    assert not any(tmp_path.iterdir())

@@ -120,6 +120,8 @@ def learned_policy(
             robot_config=robot_config,
             lock_joints=lock_joints,
             robustness=RobustnessConfig.seed_defaults() if robust else None,
+            # a joint locked on one side leaves the robot without a mirror
+            sets=("ppo.symmetry=false",) if lock_joints else (),
             budget={"minutes": minutes},
         )
     print(

@@ -101,7 +101,7 @@ class Trainer:
             try:
                 self.env.mirror()
             except ValueError as err:
-                raise SpotterError(f"ppo.symmetry: {err}") from None
+                raise SpotterError(f"ppo.symmetry: {err} (--set ppo.symmetry=false trains without it)") from None
         self.curriculum = Curriculum(cfg.curriculum, cfg.assist.mode)
         self.eval_command = cfg.eval.command or default_eval_command(cfg.skill)
         self.ckpt_dir = self.run_dir / "checkpoints"
