@@ -19,10 +19,8 @@ REMOVED_TASK_FIELDS = ("action_noise_std", "assist_init_support", "assist", "cur
 ADDED_TASK_FIELDS = ("command_mirror",)
 SYMMETRY_ON = ("walk/kxr",)
 JAXON_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -1.0}
-CHANGED_REWARD_WEIGHTS = {
-    "walk/jaxon": JAXON_GAIT_WEIGHTS,
-    "walk_clock/jaxon": JAXON_GAIT_WEIGHTS,
-}  # it extends walk/jaxon
+# walk_clock/jaxon extends walk/jaxon
+CHANGED_REWARD_WEIGHTS = {"walk/jaxon": JAXON_GAIT_WEIGHTS, "walk_clock/jaxon": JAXON_GAIT_WEIGHTS}
 
 
 def plain(x):
