@@ -9,7 +9,7 @@ import pytest
 
 from spotter.config import presets
 from spotter.config.legacy import DELETED_OFF
-from spotter.config.run import RunConfig, resolve_run
+from spotter.config.run import BudgetConfig, RunConfig, resolve_run
 from spotter.config.tree import ConfigError, parse_set, to_dict
 
 FIXTURES = Path(__file__).parent / "fixtures" / "refactor"
@@ -21,6 +21,8 @@ SYMMETRY_ON = ("walk/kxr",)
 JAXON_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -1.0}
 # walk_clock/jaxon extends walk/jaxon
 CHANGED_REWARD_WEIGHTS = {"walk/jaxon": JAXON_GAIT_WEIGHTS, "walk_clock/jaxon": JAXON_GAIT_WEIGHTS}
+# kxr's walk budgets PPO iterations (the measured seeds' 2000), not 30 minutes; walk_clock/kxr extends it
+CHANGED_BUDGETS = {"walk/kxr": {"iterations": 2000}, "walk_clock/kxr": {"iterations": 2000}}
 
 
 def plain(x):
@@ -64,7 +66,9 @@ def test_presets_reproduce_the_defaults_of_c8590f0(key):
     assert (new_env.pop("backend"), new_env.pop("device")) == ("mujoco", "auto")  # added since: the physics engine
     assert new_env == env
     assert cfg.robot.lock_joints == old_train["lock_joints"] and cfg.robot.name == old_train["robot"]
-    assert cfg.budget.minutes == old_train["max_wall_s"] / 60 and cfg.eval.every == old_train["eval_every"]
+    old_budget = CHANGED_BUDGETS.get(key, {"minutes": old_train["max_wall_s"] / 60})
+    assert {k: v for k, v in asdict(cfg.budget).items() if v is not None} == old_budget
+    assert cfg.eval.every == old_train["eval_every"]
 
 
 def test_a_recorded_tree_round_trips_through_toml(tmp_path):
@@ -95,6 +99,15 @@ def test_presets_are_data_not_robot_names_in_code():
     plain_walk = resolve_run("walk/kxr-plain")
     assert plain_walk.assist.mode == "none" and plain_walk.skill.rewards["alive"].weight == -2.0
     assert "walk/kxr" in presets.available() and "jump" in presets.skills()
+
+
+@pytest.mark.parametrize("robot", ["kxr", "jaxon"])
+def test_a_plain_ppo_preset_differs_from_its_walk_only_by_the_spotter(robot):
+    """The learning benchmark compares like with like: walk/R-plain is walk/R with assist.mode = none."""
+    walk, plain_walk = to_dict(resolve_run(f"walk/{robot}")), to_dict(resolve_run(f"walk/{robot}-plain"))
+    assert plain_walk.pop("assist")["mode"] == "none" and walk.pop("assist")["mode"] == "learned"
+    assert (plain_walk.pop("preset"), walk.pop("preset")) == (f"walk/{robot}-plain", f"walk/{robot}")
+    assert plain_walk == walk
 
 
 @pytest.mark.parametrize(
@@ -175,3 +188,12 @@ def test_a_section_keeps_its_own_defaults_when_one_key_is_set():
     """RunConfig's env holds 128 environments (EnvConfig's own default is 64): setting the threads keeps them."""
     assert resolve_run("walk/kxr").env.num_envs == 128
     assert resolve_run("walk/kxr", sets=("env.nthread=1",)).env.num_envs == 128
+
+
+def test_a_budget_from_flags_replaces_the_presets_whole_budget():
+    """kxr's preset budgets 2000 iterations; an experiment's minutes (a whole section from flags) replace it, where
+    --set merges one key into it (the earlier budget reached stops the run)."""
+    assert resolve_run("walk/kxr").budget == BudgetConfig(iterations=2000)
+    assert resolve_run("walk/kxr", budget={"minutes": 5}).budget == BudgetConfig(minutes=5)
+    assert resolve_run("walk/kxr", sets=("budget.minutes=5",)).budget == BudgetConfig(iterations=2000, minutes=5)
+    assert resolve_run("walk/jaxon").budget == BudgetConfig(minutes=30.0)  # none in its files: 30 minutes

@@ -10,7 +10,7 @@ from spotter.cli.args import add_params_arg, positive
 from spotter.errors import SpotterError
 
 EPILOG = """examples:
-  spotter train walk/kxr                       kxr's measured walk preset (30 minutes)
+  spotter train walk/kxr                       kxr's measured walk preset (2000 iterations)
   spotter train walk --robot my.xml --robot-config my.json
   spotter train walk/kxr -c mine.toml --set ppo.learning_rate=3e-4 --set skill.rewards.alive.weight=-2
   spotter train walk/kxr-plain --iterations 2000   the plain-PPO ablation
@@ -194,7 +194,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--robot", metavar="NAME_OR_FILE", help=ROBOT_HELP + " (default: the preset's, else kxr)")
     p.add_argument("--robot-config", metavar="JSON", help="names, gains and home angles for a robot file")
     p.add_argument("--lock-joint", action="append", default=[], metavar="NAME", help="weld a joint at home")
-    p.add_argument("--minutes", type=positive(float), help="budget: wall time (default 30 when none is given)")
+    p.add_argument(
+        "--minutes",
+        type=positive(float),
+        help="budget: wall time (the preset's budget, else 30 minutes, when none is given)",
+    )
     p.add_argument("--iterations", type=positive(int), help="budget: PPO iterations")
     p.add_argument("--steps", type=positive(float), help="budget: environment steps (e.g. 2e7)")
     p.add_argument("--seed", type=positive(int, allow_zero=True))

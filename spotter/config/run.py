@@ -42,7 +42,7 @@ class RobotConfig:
 
 @dataclass
 class BudgetConfig:
-    """When training stops: the first budget reached (none given: 30 minutes)."""
+    """When training stops: the first budget reached (none in the files or flags: 30 minutes)."""
 
     iterations: int | None = checked(None, gt=0)
     env_steps: int | None = checked(None, gt=0)
@@ -156,11 +156,13 @@ def preset_task(preset: str, robot, robot_name: str | None = None) -> TaskConfig
     return skill_task(skill, robot)
 
 
-def resolve_layers(layers: list[dict]) -> RunConfig:
-    """A new run's tree from layered partial trees (preset files, then user files, then --set)."""
+def resolve_layers(layers: list[dict], sections: dict | None = None) -> RunConfig:
+    """A new run's tree from layered partial trees (preset files, then user files, then --set), then whole
+    `sections` that replace the layers' (a budget from a command's flags replaces the preset's whole budget)."""
     raw: dict = {}
     for layer in layers:
         raw = merge(raw, layer)
+    raw.update(sections or {})
     raw.pop("extends", None)
     robot_cfg = from_dict(RobotConfig, raw.pop("robot", {}), "robot")
     skill_raw = raw.pop("skill", {})
@@ -222,8 +224,8 @@ def resolve_run(
     **top: dict,
 ) -> RunConfig:
     """A new run's tree: the preset, then --robot/--robot-config/--lock-joint and `robustness` (--robust, --params),
-    then the files, then the --set values, then `top` (whole sections from command flags, e.g.
-    budget={"minutes": 10})."""
+    then the files, then the --set values, then `top`: whole sections from command flags that replace the
+    layers' (e.g. budget={"minutes": 10} stops at 10 minutes whatever the preset's budget)."""
     name = presets.pick(preset, robot)
     layers = presets.layers(name) + [{"preset": name}]
     robot_layer: dict = {}
@@ -239,8 +241,7 @@ def resolve_run(
         layers.append({"env": {"robustness": to_dict(robustness)}})
     layers += [read_toml(Path(f)) for f in files]
     layers += [parse_set(s) for s in sets]
-    layers.append({k: v for k, v in top.items() if v})
-    return resolve_layers(layers)
+    return resolve_layers(layers, {k: v for k, v in top.items() if v})
 
 
 def load_run_config(run_dir: Path) -> RunConfig:
