@@ -21,8 +21,11 @@ SYMMETRY_ON = ("walk/kxr",)
 JAXON_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -1.0}
 # walk_clock/jaxon extends walk/jaxon
 CHANGED_REWARD_WEIGHTS = {"walk/jaxon": JAXON_GAIT_WEIGHTS, "walk_clock/jaxon": JAXON_GAIT_WEIGHTS}
-# kxr's walk budgets PPO iterations (the measured seeds' 2000), not 30 minutes; walk_clock/kxr extends it
+# kxr's and jaxon's walks budget PPO iterations (what their measured seeds ran), not 30 minutes; walk_clock extends them
+# jaxon's walk trains with the seed's disturbances (--robust), as its push target needs; walk_clock/jaxon extends it
+ROBUST_ON = ("walk/jaxon", "walk_clock/jaxon")
 CHANGED_BUDGETS = {"walk/kxr": {"iterations": 2000}, "walk_clock/kxr": {"iterations": 2000}}
+CHANGED_BUDGETS |= {"walk/jaxon": {"iterations": 2600}, "walk_clock/jaxon": {"iterations": 2600}}
 
 
 def plain(x):
@@ -63,6 +66,9 @@ def test_presets_reproduce_the_defaults_of_c8590f0(key):
         cfg.skill.target_filter_s,
     )
     new_env = plain(asdict(cfg.env))
+    if key in ROBUST_ON:
+        for part in ("noise", "pushes", "randomization"):
+            env["robustness"][part]["enabled"] = True
     assert (new_env.pop("backend"), new_env.pop("device")) == ("mujoco", "auto")  # added since: the physics engine
     assert new_env == env
     assert cfg.robot.lock_joints == old_train["lock_joints"] and cfg.robot.name == old_train["robot"]
@@ -196,4 +202,4 @@ def test_a_budget_from_flags_replaces_the_presets_whole_budget():
     assert resolve_run("walk/kxr").budget == BudgetConfig(iterations=2000)
     assert resolve_run("walk/kxr", budget={"minutes": 5}).budget == BudgetConfig(minutes=5)
     assert resolve_run("walk/kxr", sets=("budget.minutes=5",)).budget == BudgetConfig(iterations=2000, minutes=5)
-    assert resolve_run("walk/jaxon").budget == BudgetConfig(minutes=30.0)  # none in its files: 30 minutes
+    assert resolve_run("walk/atlas").budget == BudgetConfig(minutes=30.0)  # none in its files: 30 minutes
