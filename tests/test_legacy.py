@@ -1,5 +1,5 @@
 """Runs from before the config tree: every checkpoint committed under results/ loads and evaluates to the numbers
-it gave at c8590f0, and the kxr walk design trains its first 40 iterations as it did then (fixtures recorded by
+it gave at c8590f0, and the kxr walk design trains its first 20 iterations as it did then (fixtures recorded by
 tests/fixtures/refactor/record_c8590f0.py)."""
 
 import json
@@ -31,7 +31,13 @@ def test_committed_checkpoints_evaluate_to_their_recorded_numbers(checkpoint):
         assert got == pytest.approx(value, rel=1e-6, abs=1e-9) or (math.isnan(value) and math.isnan(got)), key
 
 
-def test_the_kxr_walk_trains_its_first_40_iterations_as_before(tmp_path):
+# Iterations compared: from about iteration 20 on, PPO's updates differ in the last digits between hosts (the
+# fixture's CPU and an AVX-512 one: 3.5e-8 relative at iteration 19, 1.3e-5 at 24, then chaotically more), as the
+# float reductions of PyTorch's kernels run in another order; up to there a change of the design shows at once.
+COMPARED_ITERATIONS = 20
+
+
+def test_the_kxr_walk_trains_its_first_iterations_as_before(tmp_path):
     from spotter.cli import main
 
     assert (
@@ -40,7 +46,7 @@ def test_the_kxr_walk_trains_its_first_40_iterations_as_before(tmp_path):
                 "train",
                 "walk/kxr",
                 "--iterations",
-                "40",
+                str(COMPARED_ITERATIONS),
                 "--threads",
                 "1",
                 "--num-envs",
@@ -58,8 +64,8 @@ def test_the_kxr_walk_trains_its_first_40_iterations_as_before(tmp_path):
         == 0
     )
     rows = [json.loads(line) for line in (tmp_path / "r" / "metrics.jsonl").read_text().splitlines()]
-    expected = json.loads((FIXTURES / "progress.json").read_text())["rows"]
-    assert len(rows) == len(expected) == 40
+    expected = json.loads((FIXTURES / "progress.json").read_text())["rows"][:COMPARED_ITERATIONS]
+    assert len(rows) == len(expected) == COMPARED_ITERATIONS
     for row, old in zip(rows, expected):
         for key, value in old.items():
             assert row[key] == pytest.approx(value, rel=1e-6, abs=1e-9), (row["iteration"], key)
