@@ -203,3 +203,16 @@ def test_a_budget_from_flags_replaces_the_presets_whole_budget():
     assert resolve_run("walk/kxr", budget={"minutes": 5}).budget == BudgetConfig(minutes=5)
     assert resolve_run("walk/kxr", sets=("budget.minutes=5",)).budget == BudgetConfig(iterations=2000, minutes=5)
     assert resolve_run("walk/atlas").budget == BudgetConfig(minutes=30.0)  # none in its files: 30 minutes
+
+
+def test_a_robustness_flag_switches_its_part_on_and_leaves_the_presets_others():
+    """--pushes on kxr's walk adds pushes alone; on jaxon's walk, which trains with every disturbance, it keeps them."""
+    from spotter.robustness import PushConfig, RobustnessConfig
+
+    flags = RobustnessConfig(pushes=PushConfig(enabled=True))
+    kxr, jaxon = (
+        resolve_run("walk/kxr", robustness=flags).env.robustness,
+        resolve_run("walk/jaxon", robustness=flags).env.robustness,
+    )
+    assert (kxr.noise.enabled, kxr.pushes.enabled, kxr.randomization.enabled) == (False, True, False)
+    assert (jaxon.noise.enabled, jaxon.pushes.enabled, jaxon.randomization.enabled) == (True, True, True)

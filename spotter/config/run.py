@@ -237,8 +237,9 @@ def resolve_run(
         robot_layer["lock_joints"] = list(lock_joints)
     if robot_layer:
         layers.append({"robot": robot_layer})
-    if robustness is not None:
-        layers.append({"env": {"robustness": to_dict(robustness)}})
+    if robustness is not None:  # the parts a flag switched on; the others stay as the preset has them (walk/jaxon's on)
+        switched_on = {part: v for part, v in to_dict(robustness).items() if v["enabled"]}
+        layers.append({"env": {"robustness": switched_on}})
     layers += [read_toml(Path(f)) for f in files]
     layers += [parse_set(s) for s in sets]
     return resolve_layers(layers, {k: v for k, v in top.items() if v})
