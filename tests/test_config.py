@@ -21,9 +21,9 @@ SYMMETRY_ON = ("walk/kxr",)
 JAXON_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -1.0}
 # walk_clock/jaxon extends walk/jaxon
 CHANGED_REWARD_WEIGHTS = {"walk/jaxon": JAXON_GAIT_WEIGHTS, "walk_clock/jaxon": JAXON_GAIT_WEIGHTS}
-# kxr's and jaxon's walks budget PPO iterations (what their measured seeds ran), not 30 minutes; walk_clock extends them
 # jaxon's walk trains with the seed's disturbances (--robust), as its push target needs; walk_clock/jaxon extends it
 ROBUST_ON = ("walk/jaxon", "walk_clock/jaxon")
+# kxr's and jaxon's walks budget PPO iterations (what their measured seeds ran), not 30 minutes; walk_clock extends them
 CHANGED_BUDGETS = {"walk/kxr": {"iterations": 2000}, "walk_clock/kxr": {"iterations": 2000}}
 CHANGED_BUDGETS |= {"walk/jaxon": {"iterations": 2600}, "walk_clock/jaxon": {"iterations": 2600}}
 
