@@ -15,17 +15,25 @@ from spotter.config.tree import ConfigError, parse_set, to_dict
 FIXTURES = Path(__file__).parent / "fixtures" / "refactor"
 REMOVED_TASK_FIELDS = ("action_noise_std", "assist_init_support", "assist", "curriculum")
 # what changed on purpose since c8590f0: the mirror of the commands (fa4c3b3), PPO's symmetry augmentation on in
-# kxr's walk (7a63d79), jaxon's gait weights (results/gait/README.md, "jaxon's gait")
+# kxr's walk (7a63d79), jaxon's gait weights (results/gait/README.md, "jaxon's gait"), also atlas's ("atlas with
+# jaxon's gait settings")
 ADDED_TASK_FIELDS = ("command_mirror",)
 SYMMETRY_ON = ("walk/kxr",)
 JAXON_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -1.0}
-# walk_clock/jaxon extends walk/jaxon
-CHANGED_REWARD_WEIGHTS = {"walk/jaxon": JAXON_GAIT_WEIGHTS, "walk_clock/jaxon": JAXON_GAIT_WEIGHTS}
-# jaxon's walk trains with the seed's disturbances (--robust), as its push target needs; walk_clock/jaxon extends it
-ROBUST_ON = ("walk/jaxon", "walk_clock/jaxon")
-# kxr's and jaxon's walks budget PPO iterations (what their measured seeds ran), not 30 minutes; walk_clock extends them
+# walk_clock/R extends walk/R
+CHANGED_REWARD_WEIGHTS = {
+    key: JAXON_GAIT_WEIGHTS for key in ("walk/jaxon", "walk_clock/jaxon", "walk/atlas", "walk_clock/atlas")
+}
+CHANGED_REWARD_WEIGHTS["jump/kxr"] = {"action_smoothness": -0.1}  # the chatter ("The jumps' chatter")
+# jaxon's and atlas's walks train with the seed's disturbances (--robust), as jaxon's push target needs; walk_clock
+# extends them
+ROBUST_ON = ("walk/jaxon", "walk_clock/jaxon", "walk/atlas", "walk_clock/atlas")
+# the walks of the built-in robots and kxr's jump budget PPO iterations (what their measured seeds ran), not 30
+# minutes; walk_clock extends the walks
 CHANGED_BUDGETS = {"walk/kxr": {"iterations": 2000}, "walk_clock/kxr": {"iterations": 2000}}
-CHANGED_BUDGETS |= {"walk/jaxon": {"iterations": 2600}, "walk_clock/jaxon": {"iterations": 2600}}
+CHANGED_BUDGETS |= {"walk/jaxon": {"iterations": 3600}, "walk_clock/jaxon": {"iterations": 3600}}
+CHANGED_BUDGETS |= {"walk/atlas": {"iterations": 2600}, "walk_clock/atlas": {"iterations": 2600}}
+CHANGED_BUDGETS["jump/kxr"] = {"iterations": 2300}
 
 
 def plain(x):
@@ -202,7 +210,7 @@ def test_a_budget_from_flags_replaces_the_presets_whole_budget():
     assert resolve_run("walk/kxr").budget == BudgetConfig(iterations=2000)
     assert resolve_run("walk/kxr", budget={"minutes": 5}).budget == BudgetConfig(minutes=5)
     assert resolve_run("walk/kxr", sets=("budget.minutes=5",)).budget == BudgetConfig(iterations=2000, minutes=5)
-    assert resolve_run("walk/atlas").budget == BudgetConfig(minutes=30.0)  # none in its files: 30 minutes
+    assert resolve_run("jump", robot="atlas").budget == BudgetConfig(minutes=30.0)  # none in its files: 30 minutes
 
 
 def test_a_robustness_flag_switches_its_part_on_and_leaves_the_presets_others():
