@@ -134,7 +134,7 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
     last_xy = start_xy.copy()
     end_xy = start_xy.copy()
     path = np.zeros(n)
-    gait = GaitRecorder(n, dt, env.robot.leg_mask, env.state.foot_pos[0, :, 2])
+    gait = GaitRecorder(n, dt, env.robot.leg_mask, env.state.foot_pos[0, :, 2], env.robot.torque_limit)
     yaw = np.zeros(n)
     flights, apex, yaw_air = np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n)
     since_landing = np.full(n, np.inf)
@@ -215,6 +215,7 @@ def walk_metrics(ep: dict[str, np.ndarray], command: tuple[float, ...], leg_leng
         "cost_of_transport": mean(ep["cost_of_transport"], on),
         "high_freq_share": mean(ep["high_freq_share"], on),
         "leg_torque_norm_nm": mean(ep["leg_torque_norm"], on),
+        "leg_torque_saturated_share": mean(ep["torque_saturated"], on),
     }
     fall_rate = float(1.0 - surv.mean())
     criteria = walk_criteria(
@@ -282,6 +283,9 @@ def _jump_metrics(
         if np.isfinite(ep["high_freq_share"]).any()
         else None,
         "leg_torque_norm_nm": float(ep["leg_torque_norm"].mean()),
+        "leg_torque_saturated_share": float(np.nanmean(ep["torque_saturated"]))
+        if np.isfinite(ep["torque_saturated"]).any()
+        else None,
     }
     if skill == "jump":
         success = flew & apex_ok & stood

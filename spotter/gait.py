@@ -3,7 +3,8 @@
 `GaitRecorder` takes the signals of N simulations once per control step (the batched training env's state, or
 one MjData of `spotter play` and the capture-point baseline as N = 1) and `GaitRecorder.metrics` turns them into
 per-episode figures: touchdowns per second, single-support duration, foot slip in contact, swing apex clearance,
-cost of transport, the high-frequency share of the joint targets, and the leg-torque norm. `walk_criteria` is
+cost of transport, the high-frequency share of the joint targets, the leg-torque norm and the share of the leg
+joints' time spent at their torque limit. `walk_criteria` is
 the walk's success test on them: a walk succeeds only when it is a gait.
 """
 
@@ -30,6 +31,9 @@ SLIP_SHARE_MAX = 0.25  # foot slip in contact at most this share of the commande
 CLEARANCE_SHARE_MIN = 0.03  # swing apex at least this share of the leg length
 SPEED_TOLERANCE = 0.25  # net forward speed within this share of the command
 MAX_FALL_RATE = 0.10  # the walk target: falls in at most this share of the episodes
+# a servo whose torque is within 5 % of its limit is saturated: kxr's reach it at 1.5 degrees of error (kp 25,
+# 0.656 N m), so a target ripple too small to see in the high-frequency share swings them from limit to limit
+SATURATED = 0.95
 
 
 def cadence_band(leg_length: float) -> tuple[float, float]:
@@ -68,9 +72,19 @@ def mjdata_episode(
 class GaitRecorder:
     """Per-step gait signals of N simulations; steps after an environment's episode ended are not recorded."""
 
-    def __init__(self, num_envs: int, dt: float, leg_mask: np.ndarray, foot_ground_z: np.ndarray):
+    def __init__(
+        self,
+        num_envs: int,
+        dt: float,
+        leg_mask: np.ndarray,
+        foot_ground_z: np.ndarray,
+        torque_limit: np.ndarray | None = None,
+    ):
+        """`torque_limit` (nu,) [N m]: the servos' limits, for the saturated share (None: not measured)."""
         self.n, self.dt = num_envs, dt
         self.leg_mask = np.asarray(leg_mask, dtype=bool)
+        self.leg_limit = None if torque_limit is None else np.asarray(torque_limit, dtype=float)[self.leg_mask]
+        self.saturated_sum = np.zeros(num_envs)
         self.ground_z = np.asarray(foot_ground_z, dtype=float).reshape(1, -1)  # (1, 2) sole sites standing [m]
         self.steps = np.zeros(num_envs, dtype=np.int64)
         self._prev_contact: np.ndarray | None = None
@@ -121,6 +135,9 @@ class GaitRecorder:
         self.contact_steps += np.where(live, contact.sum(axis=1), 0)
         self.power_sum += np.where(live, np.abs(torque * joint_vel).sum(axis=1), 0.0)
         self.leg_torque_sum += np.where(live, np.linalg.norm(torque[:, self.leg_mask], axis=1), 0.0)
+        if self.leg_limit is not None and len(self.leg_limit):
+            at_limit = np.abs(torque[:, self.leg_mask]) >= SATURATED * self.leg_limit
+            self.saturated_sum += np.where(live, at_limit.mean(axis=1), 0.0)
         self._targets.append(target[:, self.leg_mask].astype(np.float32))
         self._live.append(live.copy())
         self.steps += live
@@ -129,7 +146,7 @@ class GaitRecorder:
     @classmethod
     def for_mjdata(cls, robot: Robot, d: mujoco.MjData, control_dt: float) -> GaitRecorder:
         """A recorder for one MjData at its home pose (the standing sole heights read from it)."""
-        return cls(1, control_dt, robot.leg_mask, mjdata_feet(robot, d)[1][0, :, 2])
+        return cls(1, control_dt, robot.leg_mask, mjdata_feet(robot, d)[1][0, :, 2], robot.torque_limit)
 
     def record_mjdata(self, robot: Robot, d: mujoco.MjData, target: np.ndarray) -> None:
         """One control step of one MjData (`target` the joint targets sent)."""
@@ -158,6 +175,8 @@ class GaitRecorder:
             "cost_of_transport": cot,
             "high_freq_share": self.high_freq_share(),
             "leg_torque_norm": self.leg_torque_sum / np.maximum(self.steps, 1),
+            # share of the leg joints' time at their torque limit; NaN where the limits were not given
+            "torque_saturated": self.saturated_sum / steps if self.leg_limit is not None else np.full(self.n, np.nan),
         }
 
     def high_freq_share(self, cutoff_hz: float = HIGH_FREQ_HZ) -> np.ndarray:

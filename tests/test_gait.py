@@ -131,6 +131,7 @@ def test_walk_metrics_judge_the_means_and_each_episode():
         "cost_of_transport": np.array([1.0, np.nan]),
         "high_freq_share": np.array([0.1, 0.3]),
         "leg_torque_norm": np.array([1.0, 2.0]),
+        "torque_saturated": np.array([0.2, 0.4]),
         "single": np.array([0.5, 0.5]),
         "double": np.array([0.5, 0.5]),
         "flight": np.zeros(2),
@@ -141,6 +142,22 @@ def test_walk_metrics_judge_the_means_and_each_episode():
     assert m["steps_per_s"] == pytest.approx(7.5) and m["failed"] == ["step_frequency"]
     assert m["cost_of_transport"] == pytest.approx(1.0)  # undefined episodes left out
     assert m["foot_slip_share"] == pytest.approx(0.015 / 0.15)
+    assert m["leg_torque_saturated_share"] == pytest.approx(0.3)
+
+
+def test_servos_at_their_limit_count_as_saturated_by_the_share_of_leg_joints_and_time():
+    # 4 joints, legs 0 and 1 with limits 1 and 2 N m: leg 0 at 0.96 N m (saturated) on even steps, 0.5 on odd ones;
+    # leg 1 at 1.8 N m (90 %, not saturated); the arms' torques never count
+    legs = np.array([True, True, False, False])
+    rec = GaitRecorder(1, DT, legs, np.array([GROUND, GROUND]), torque_limit=np.array([1.0, 2.0, 0.1, 0.1]))
+    pos, vel = np.full((1, 2, 3), GROUND), np.zeros((1, 2, 3))
+    for k in range(10):
+        tau = np.array([[0.96 if k % 2 == 0 else 0.5, -1.8, 5.0, 5.0]])
+        rec.record(np.ones(1, bool), np.ones((1, 2), bool), pos, vel, tau, np.zeros((1, 4)), np.zeros((1, 4)))
+    m = rec.metrics(np.array([0.0]), weight=10.0)
+    assert m["torque_saturated"][0] == pytest.approx(0.5 * 0.5)  # one leg joint of two, half of the time
+    no_limits = GaitRecorder(1, DT, legs, np.array([GROUND, GROUND]))
+    assert np.isnan(no_limits.metrics(np.array([0.0]), weight=10.0)["torque_saturated"][0])
 
 
 def test_the_walk_target_needs_every_criterion():
