@@ -2,7 +2,8 @@
 
 Walk: fall rate, mean forward speed (net displacement, not stepping in place) against the command, lateral and
 yaw drift, net distance over path length, the contact pattern and the gait figures of `spotter.gait` (step
-frequency, single support, foot slip, swing clearance, cost of transport, high-frequency share, leg torque).
+frequency, single support, foot slip, swing clearance, cost of transport, high-frequency share, leg torque and
+the share of the leg servos' time at their torque limit).
 An episode succeeds when it is a gait (`spotter.gait.walk_criteria`): no fall, speed within 25 % of the
 command, a natural step frequency, feet that do not slide, swings that clear the floor.
 """

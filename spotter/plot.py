@@ -113,7 +113,7 @@ def plot_run_torques(
     if len(log.time) == 0:
         raise SpotterError(f"the policy of {run} ended its episode at once: no torques to plot")
     fig = plot_torques({f"{cfg.robot.source().stem} {cfg.skill.name}": log}, run / "plots" / "torques.png", run.name)
-    table = torque_averages(log) | {
+    table = torque_averages(log, policy.robot.torque_limit) | {
         "command": list(command),
         "fell_at_s": log.fell_at,
         "checkpoint": str(checkpoint or run),

@@ -30,6 +30,10 @@ def test_torque_averages_of_a_constant_log():
     assert avg["torque_abs_total"] == pytest.approx(19.0)
     assert avg["torque_abs_legs"] == pytest.approx(7.0)
     assert avg["legs_share"] == pytest.approx(5.0 / 13.0)
+    assert "legs_saturated_share" not in avg  # no limits given
+    # limits 3.1 and 5 N m: the hip at 97 % of its limit is saturated, the knee at 80 % is not; the elbow not a leg
+    limited = torque_averages(TorqueLog(t, tau, ["hip", "knee", "elbow"], np.array([True, True, False])), [3.1, 5, 1])
+    assert limited["legs_saturated_share"] == pytest.approx(0.5)
     with pytest.raises(ValueError):
         TorqueLog(t, tau, ["hip", "knee"], np.array([True, True]))
 

@@ -51,7 +51,8 @@ def gait_line(g: dict) -> str:
         f"{g['step_frequency_band'][1]:.2f}), single support {f('single_support_s', '.3f')} s, slip "
         f"{f('foot_slip_m_per_s', '.3f')} m/s, clearance {f('swing_clearance_m', '.3f')} m, CoT "
         f"{f('cost_of_transport', '.2f')}, >5 Hz {f('high_freq_share', '.1%')}, leg torque "
-        f"{f('leg_torque_norm_nm', '.2f')} N m; criteria failed: {failed}"
+        f"{f('leg_torque_norm_nm', '.2f')} N m ({f('leg_torque_saturated_share', '.0%')} at the limit); criteria "
+        f"failed: {failed}"
     )
 
 

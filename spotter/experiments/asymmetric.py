@@ -48,6 +48,8 @@ def run(settings: Settings, out: Path) -> ExperimentResult:
         result["speed_cmd"],
         result["success_rate"],
         result["steps_per_s"],
+        result["foot_slip_m_per_s"],
+        result["swing_clearance_m"],
         result["meets_target"],
     ]
     return ExperimentResult(
@@ -62,12 +64,14 @@ def run(settings: Settings, out: Path) -> ExperimentResult:
             "command [m/s]",
             "success",
             "steps/s",
+            "foot slip [m/s]",
+            "clearance [m]",
             "meets walk target",
         ],
         rows=[row],
         notes=[
-            f"{result['episodes']} unassisted episodes of {result['duration_s']:g} s at {settings.speed} m/s; the issue's bar: "
-            "at most 20 % falls.",
+            f"{result['episodes']} unassisted episodes of {result['duration_s']:g} s at {settings.speed} m/s; the walk "
+            "target: at most 10 % falls and a gait (criteria failed: " + (", ".join(result["failed"]) or "none") + ").",
             f"welded joints (locked and held still by the skill): {locked}",
             f"policy: {ckpt}",
         ],

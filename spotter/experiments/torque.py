@@ -58,7 +58,8 @@ def common_joints(a: TorqueLog, b: TorqueLog, start_s: float) -> tuple[TorqueLog
 def run(settings: Settings, out: Path) -> ExperimentResult:
     from spotter.train.checkpoint import load_policy
 
-    base_log, base_walk = baseline_torque_log(settings.load_robot(), settings.speed, settings.duration)
+    robot = settings.load_robot()
+    base_log, base_walk = baseline_torque_log(robot, settings.speed, settings.duration)
     ckpt = policy_for(settings)
     policy = load_policy(str(ckpt))
     learned_log = record_policy_torques(
@@ -67,7 +68,11 @@ def run(settings: Settings, out: Path) -> ExperimentResult:
     base_cut, learned_cut = common_joints(base_log, learned_log, start_s=1.0)
     if len(learned_cut.time) == 0 or len(base_cut.time) == 0:
         raise SpotterError("a controller fell within the first second: no torques to compare")
-    avg = {"model-based (capture point)": torque_averages(base_cut), "learned policy": torque_averages(learned_cut)}
+    limit = robot.torque_limit[[list(robot.joint_names).index(n) for n in base_cut.joint_names]]
+    avg = {
+        "model-based (capture point)": torque_averages(base_cut, limit),
+        "learned policy": torque_averages(learned_cut, limit),
+    }
     figure = plot_torques(
         {"capture point": base_cut, "learned": learned_cut},
         out / "torques.png",
@@ -82,6 +87,7 @@ def run(settings: Settings, out: Path) -> ExperimentResult:
             a["legs_share"],
             a["torque_abs_total"],
             a["torque_abs_legs"],
+            a["legs_saturated_share"],
             a["duration_s"],
             "none" if falls[name] is None else f"at {falls[name]:.1f} s",
         ]
@@ -98,13 +104,14 @@ def run(settings: Settings, out: Path) -> ExperimentResult:
             lp["torque_abs_legs"] / b["torque_abs_legs"],
             None,
             None,
+            None,
         ]
     )
     notes = [
         f"{settings.robot} walking at {settings.speed} m/s for {settings.duration:g} s; averages from 1 s on over the "
         f"{len(base_cut.joint_names)} joints both controllers simulate ({int(base_cut.leg_mask.sum())} leg joints).",
         "norm = time mean of the Euclidean norm of the joint torque vector; abs = time mean of the sum of absolute "
-        "joint torques (N m).",
+        "joint torques (N m); legs at the limit: the share of the leg joints' time within 5 % of their torque limit.",
         f"learned policy: {ckpt}",
     ]
     if settings.robot == "jaxon":
@@ -122,6 +129,7 @@ def run(settings: Settings, out: Path) -> ExperimentResult:
             "legs share",
             "abs total [N m]",
             "abs legs [N m]",
+            "legs at the limit",
             "averaged over [s]",
             "fall",
         ],

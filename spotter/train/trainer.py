@@ -299,7 +299,13 @@ class Trainer:
             self.first_success = {"iteration": self.iteration, "env_steps": self.env_steps, "wall_s": self.wall_s}
         with open(self.run_dir / "evals.jsonl", "a") as f:
             f.write(json.dumps(result) + "\n")
-        gait = ("foot_slip_m_per_s", "swing_clearance_m", "high_freq_share", "leg_torque_norm_nm")
+        gait = (
+            "foot_slip_m_per_s",
+            "swing_clearance_m",
+            "high_freq_share",
+            "leg_torque_norm_nm",
+            "leg_torque_saturated_share",
+        )
         for key in ("fall_rate", "success_rate", "speed_mean", "steps_per_s", *gait):
             if result.get(key) is not None:
                 self.writer.add_scalar(f"Eval/{key}", result[key], self.env_steps)
