@@ -103,11 +103,16 @@ def energy(ctx: RewardContext) -> Any:
 # and the high-frequency share hardly see swings them from limit to limit: the learned kxr walks and jumps held
 # their leg servos at the limit 38-41 % of the time (the capture-point controller: 9 %). Eq. 3's |tau . qdot|
 # misses it: a saturated servo that barely moves draws little power.
-def torque_load(ctx: RewardContext) -> Any:
+# `after_landing` (jumps): paid only once a flight has landed and while the robot stands, so that the push-off,
+# which needs the servos' full torque, costs nothing.
+def torque_load(ctx: RewardContext, after_landing: bool = False) -> Any:
     if ctx.torque_limit is None:
         return ctx.per_env(0.0)
     load = ctx.state.torque / ctx.torque_limit
-    return ctx.xp.mean(load * load, axis=1)
+    value = ctx.xp.mean(load * load, axis=1)
+    if after_landing and ctx.flight is not None:
+        value = value * ((ctx.flight.flights > 0) & ~ctx.flight.airborne)
+    return value
 
 
 # eq. 4: foot parallel to the ground during contact, exp(-k |zeta_f|^2) summed over feet in contact
