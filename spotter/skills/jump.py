@@ -26,7 +26,8 @@ def _common_terms() -> dict[str, RewardTerm]:
     return {
         "action_smoothness": RewardTerm("action_smoothness", -0.02),
         "energy": RewardTerm("energy", -0.01),
-        "torque_load": RewardTerm("torque_load", 0.0),  # off by default; kxr's preset weights it
+        "torque_load": RewardTerm("torque_load", 0.0),  # off: measured levers against the servos' chatter
+        "action_jerk": RewardTerm("action_jerk", 0.0),
         "foot_parallel": RewardTerm("foot_parallel", 0.1),
         "contact_switch": RewardTerm("contact_switch", -0.01),
         "foot_slip": RewardTerm("foot_slip", -0.1),
