@@ -18,8 +18,9 @@ REMOVED_TASK_FIELDS = ("action_noise_std", "assist_init_support", "assist", "cur
 # kxr's walk (7a63d79), jaxon's gait weights (results/gait/README.md, "jaxon's gait"), also atlas's ("atlas with
 # jaxon's gait settings")
 ADDED_TASK_FIELDS = ("command_mirror",)
-# reward terms added since, off unless CHANGED_REWARD_WEIGHTS gives a preset's weight: the servo load (the chatter)
-ADDED_REWARD_TERMS = ("torque_load", "action_jerk")
+# reward terms added since, off unless CHANGED_REWARD_WEIGHTS gives a preset's weight: the targets' second
+# difference (the chatter)
+ADDED_REWARD_TERMS = ("action_jerk",)
 SYMMETRY_ON = ("walk/kxr",)
 JAXON_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -1.0}
 # walk_clock/R extends walk/R

@@ -82,26 +82,6 @@ def test_energy_eq3_is_abs_of_power_over_weight_leg():
     np.testing.assert_allclose(R.energy(ctx(s)), [2.0 / (20.0 * 0.2), 0.0])
 
 
-def test_torque_load_is_the_mean_squared_share_of_each_servos_limit():
-    s = FakeState()
-    s.torque[0] = [1.0, -1.0, 0.0]  # at the limit, at half of it, idle
-    s.torque[1] = [-1.0, 2.0, 0.5]  # every servo at its limit
-    limit = np.array([1.0, 2.0, 0.5])
-    np.testing.assert_allclose(R.torque_load(ctx(s, torque_limit=limit)), [(1 + 0.25 + 0) / 3, 1.0])
-    np.testing.assert_allclose(R.torque_load(ctx(s)), [0.0, 0.0])  # no limits given: nothing to weigh
-    # after_landing: nothing before a flight nor in the air; the full load standing after one
-    flight = FlightTracker(2, home_com_z=0.2, dt=0.02)
-    c = ctx(s, torque_limit=limit, flight=flight)
-    np.testing.assert_allclose(R.torque_load(c, after_landing=True), [0.0, 0.0])
-    s.foot_contact[:] = False
-    for _ in range(3):  # 0.06 s in the air
-        flight.update(s)
-    np.testing.assert_allclose(R.torque_load(c, after_landing=True), [0.0, 0.0])
-    s.foot_contact[:] = True
-    flight.update(s)
-    np.testing.assert_allclose(R.torque_load(c, after_landing=True), [1.25 / 3, 1.0])
-
-
 def test_foot_parallel_eq4_only_in_contact():
     s = FakeState()
     s.foot_tilt[0] = [0.1, 0.2]

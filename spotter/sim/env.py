@@ -112,7 +112,6 @@ class SpotterEnv(VecEnv):
         n = self.num_envs
         self.home = a.constant(robot.home_joint_pos)
         self.lo, self.hi = a.constant(robot.joint_range[:, 0]), a.constant(robot.joint_range[:, 1])
-        self.torque_limit = a.constant(robot.torque_limit)
         # servo speed limit per control step [rad]
         self.max_target_step = a.constant(robot.velocity_limit * self.dt)
         self.target = a.xp.tile(self.home, (n, 1))
@@ -246,7 +245,6 @@ class SpotterEnv(VecEnv):
             episode_time=self._episode_time(),
             filtered_velocity=self.filtered_velocity,
             assist_cap=self.assistant.largest_force(),
-            torque_limit=self.torque_limit,
         )
         total = self.arrays.zeros(self.num_envs)
         terms = {}

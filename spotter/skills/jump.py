@@ -26,8 +26,7 @@ def _common_terms() -> dict[str, RewardTerm]:
     return {
         "action_smoothness": RewardTerm("action_smoothness", -0.02),
         "energy": RewardTerm("energy", -0.01),
-        "torque_load": RewardTerm("torque_load", 0.0),  # off: measured levers against the servos' chatter
-        "action_jerk": RewardTerm("action_jerk", 0.0),
+        "action_jerk": RewardTerm("action_jerk", 0.0),  # off: a measured lever against the chatter
         "foot_parallel": RewardTerm("foot_parallel", 0.1),
         "contact_switch": RewardTerm("contact_switch", -0.01),
         "foot_slip": RewardTerm("foot_slip", -0.1),

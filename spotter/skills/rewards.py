@@ -46,7 +46,6 @@ class RewardContext:
     feet: "FootTimer | None" = None  # per-foot swing times (walking)
     episode_time: Any | None = None  # (N,) [s] since the episode began
     assist_cap: Any | None = None  # (N,) the largest |F1| + |F2| the assistance cap allows now [N]
-    torque_limit: Any | None = None  # (nu,) the servos' torque limits [N m]
     prev2_target: Any | None = None  # (N, nu) joint targets two steps back [rad]
 
     @functools.cached_property
@@ -107,23 +106,6 @@ def energy(ctx: RewardContext) -> Any:
     s, xp = ctx.state, ctx.xp
     power = xp.abs(xp.sum(s.torque * s.joint_vel, axis=1))
     return power / (ctx.scale.weight * ctx.scale.leg_length)
-
-
-# not in the seed: servo load, the mean over the servos of (tau / tau_max)^2 (1 for a servo at its limit). Reason:
-# kxr's servos reach their limit at 1.5 degrees of position error, so a target ripple that the action smoothness
-# and the high-frequency share hardly see swings them from limit to limit: the learned kxr walks and jumps held
-# their leg servos at the limit 38-41 % of the time (the capture-point controller: 9 %). Eq. 3's |tau . qdot|
-# misses it: a saturated servo that barely moves draws little power.
-# `after_landing` (jumps): paid only once a flight has landed and while the robot stands, so that the push-off,
-# which needs the servos' full torque, costs nothing.
-def torque_load(ctx: RewardContext, after_landing: bool = False) -> Any:
-    if ctx.torque_limit is None:
-        return ctx.per_env(0.0)
-    load = ctx.state.torque / ctx.torque_limit
-    value = ctx.xp.mean(load * load, axis=1)
-    if after_landing and ctx.flight is not None:
-        value = value * ((ctx.flight.flights > 0) & ~ctx.flight.airborne)
-    return value
 
 
 # eq. 4: foot parallel to the ground during contact, exp(-k |zeta_f|^2) summed over feet in contact
@@ -305,7 +287,6 @@ TERMS = {
         action_smoothness,
         action_jerk,
         energy,
-        torque_load,
         foot_parallel,
         contact_switch,
         foot_slip,
