@@ -18,9 +18,6 @@ REMOVED_TASK_FIELDS = ("action_noise_std", "assist_init_support", "assist", "cur
 # kxr's walk (7a63d79), jaxon's gait weights (results/gait/README.md, "jaxon's gait"), also atlas's ("atlas with
 # jaxon's gait settings")
 ADDED_TASK_FIELDS = ("command_mirror",)
-# reward terms added since, off unless CHANGED_REWARD_WEIGHTS gives a preset's weight: the targets' second
-# difference (the chatter)
-ADDED_REWARD_TERMS = ("action_jerk",)
 SYMMETRY_ON = ("walk/kxr",)
 JAXON_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -1.0}
 # walk_clock/R extends walk/R
@@ -54,12 +51,8 @@ def test_presets_reproduce_the_defaults_of_c8590f0(key):
     assert new_task.pop("params") == plain(to_dict(cfg.skill.params))
     for name in ADDED_TASK_FIELDS:
         new_task.pop(name)
-    changed = CHANGED_REWARD_WEIGHTS.get(key, {})
-    for term in ADDED_REWARD_TERMS:
-        assert new_task["rewards"].pop(term)["weight"] == changed.get(term, 0.0)
-    for term, weight in changed.items():
-        if term not in ADDED_REWARD_TERMS:
-            old_task["rewards"][term]["weight"] = weight
+    for term, weight in CHANGED_REWARD_WEIGHTS.get(key, {}).items():
+        old_task["rewards"][term]["weight"] = weight
     assert new_task == {k: v for k, v in old_task.items() if k not in REMOVED_TASK_FIELDS}
     old_curriculum = dict(old_train["curriculum"])
     old_assist = old_train["assist"] | {"mode": old_curriculum.pop("mode")}

@@ -67,14 +67,6 @@ def test_action_smoothness_eq2():
     np.testing.assert_allclose(R.action_smoothness(c), [0.5, 0.0])
 
 
-def test_action_jerk_is_the_targets_second_difference():
-    prev2 = np.array([[0.0, 0.1, 0.0], [0.0, 0.0, 0.0]])
-    prev = np.array([[0.1, 0.0, 0.0], [0.1, 0.1, 0.1]])
-    target = np.array([[0.0, 0.1, 0.0], [0.2, 0.2, 0.2]])  # alternating; a constant rate
-    c = ctx(FakeState(), target=target, prev_target=prev, prev2_target=prev2)
-    np.testing.assert_allclose(R.action_jerk(c), [math.hypot(0.2, 0.2), 0.0], atol=1e-12)
-
-
 def test_energy_eq3_is_abs_of_power_over_weight_leg():
     s = FakeState()
     s.torque[0] = [1.0, -2.0, 0.5]

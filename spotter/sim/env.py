@@ -117,7 +117,6 @@ class SpotterEnv(VecEnv):
         self.target = a.xp.tile(self.home, (n, 1))
         self.target_filter = TargetFilter(n, self.home, task.target_filter_s, self.dt)
         self.prev_target = a.copy(self.target)
-        self.prev2_target = a.copy(self.target)  # two steps back: the targets' second difference
         self.last_action = a.zeros((n, self.num_joint_actions))  # joint part only: what a deployed policy sees
         self.command = a.zeros((n, len(task.command_names)))
         self.assist_force = a.zeros((n, 2, 3))
@@ -173,7 +172,6 @@ class SpotterEnv(VecEnv):
         a = self.arrays.from_torch(actions)
         a = xp.where(xp.isfinite(a), a, 0.0)  # a NaN action (a diverged policy) holds the home pose
         a = xp.clip(a, -self.env_cfg.action_clip, self.env_cfg.action_clip)
-        self.prev2_target = self.prev_target
         self.prev_target = self.target
         self.target = self._joint_targets(a[:, : self.num_joint_actions])
         self.sim.ctrl[:] = self.robust.delay(self.target)
@@ -234,7 +232,6 @@ class SpotterEnv(VecEnv):
             prev_foot_contact=self.prev_foot_contact,
             target=self.target,
             prev_target=self.prev_target,
-            prev2_target=self.prev2_target,
             command=self.command,
             command_scale=self._command_scale,
             assist_force=self.assist_force,
@@ -276,7 +273,6 @@ class SpotterEnv(VecEnv):
         self.target[ids] = self.home
         self.target_filter.reset(ids)
         self.prev_target[ids] = self.home
-        self.prev2_target[ids] = self.home
         self.last_action[ids] = 0.0
         self.assist_force[ids] = 0.0
         self.episode_step[ids] = 0

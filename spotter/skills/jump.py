@@ -26,7 +26,6 @@ def _common_terms() -> dict[str, RewardTerm]:
     return {
         "action_smoothness": RewardTerm("action_smoothness", -0.02),
         "energy": RewardTerm("energy", -0.01),
-        "action_jerk": RewardTerm("action_jerk", 0.0),  # off: a measured lever against the chatter
         "foot_parallel": RewardTerm("foot_parallel", 0.1),
         "contact_switch": RewardTerm("contact_switch", -0.01),
         "foot_slip": RewardTerm("foot_slip", -0.1),

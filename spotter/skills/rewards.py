@@ -46,7 +46,6 @@ class RewardContext:
     feet: "FootTimer | None" = None  # per-foot swing times (walking)
     episode_time: Any | None = None  # (N,) [s] since the episode began
     assist_cap: Any | None = None  # (N,) the largest |F1| + |F2| the assistance cap allows now [N]
-    prev2_target: Any | None = None  # (N, nu) joint targets two steps back [rad]
 
     @functools.cached_property
     def xp(self) -> Any:
@@ -89,16 +88,6 @@ def command_tracking(ctx: RewardContext, kernel: float = 4.0, axes: tuple[int, .
 # eq. 2: action smoothness |theta_d - theta_d_prev| [rad]
 def action_smoothness(ctx: RewardContext) -> Any:
     return vector_norm(ctx.target - ctx.prev_target, axis=1)
-
-
-# not in the seed: the targets' second difference |theta_d - 2 theta_d_prev + theta_d_prev2| [rad]. Reason: the
-# learned kxr policies alternate their targets every control step (a 25 Hz ripple of about 0.1 rad, which
-# saturates kxr's servos) while the gait moves them smoothly; the second difference weighs the alternation
-# (4 x its amplitude) about twice as much against a gait's motion as eq. 2's first difference does.
-def action_jerk(ctx: RewardContext) -> Any:
-    if ctx.prev2_target is None:
-        return ctx.per_env(0.0)
-    return vector_norm(ctx.target - 2.0 * ctx.prev_target + ctx.prev2_target, axis=1)
 
 
 # eq. 3: energy |tau . qdot| [W], per unit of m g times leg length per second (dimensionless)
@@ -285,7 +274,6 @@ TERMS = {
     for f in (
         command_tracking,
         action_smoothness,
-        action_jerk,
         energy,
         foot_parallel,
         contact_switch,

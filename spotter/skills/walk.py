@@ -39,7 +39,6 @@ def walk_task(robot: Robot, max_forward_speed: float | None = None) -> TaskConfi
             "yaw_tracking": RewardTerm("command_tracking", 1.0, {"kernel": 4.0, "axes": (2,)}),
             "action_smoothness": RewardTerm("action_smoothness", -0.05),
             "energy": RewardTerm("energy", -0.02),
-            "action_jerk": RewardTerm("action_jerk", 0.0),
             "foot_parallel": RewardTerm("foot_parallel", 0.1),
             "contact_switch": RewardTerm("contact_switch", -0.05),
             # eq. 6 weighted so that it matters: at -0.1 the walks slid their feet as fast as they moved
