@@ -175,6 +175,13 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
     }
 
 
+def finite_mean(x: np.ndarray, mask: np.ndarray | None = None) -> float | None:
+    """Mean of the finite entries of `x` (those under `mask`); None when there are none."""
+    x = np.asarray(x, dtype=float) if mask is None else np.asarray(x, dtype=float)[mask]
+    x = x[np.isfinite(x)]
+    return float(np.mean(x)) if len(x) else None
+
+
 def walk_metrics(ep: dict[str, np.ndarray], command: tuple[float, ...], leg_length: float) -> dict:
     """An evaluation's walk figures from per-episode arrays (`_rollout`, `spotter play`, the baseline harness):
     means over the episodes, the success criteria by name (`criteria`, on the means; `failed` names the unmet
@@ -200,23 +207,18 @@ def walk_metrics(ep: dict[str, np.ndarray], command: tuple[float, ...], leg_leng
     ]
     success = np.array([all(c.values()) for c in per_episode])
 
-    def mean(x: np.ndarray, mask: np.ndarray | None = None) -> float | None:
-        x = np.asarray(x, dtype=float) if mask is None else np.asarray(x, dtype=float)[mask]
-        x = x[np.isfinite(x)]
-        return float(np.mean(x)) if len(x) else None
-
     # a gait is judged on the episodes that walked to the end (a fall's last second is not a gait)
     on = surv if surv.any() else np.ones_like(surv)
-    speed_mean = mean(speed, on)
+    speed_mean = finite_mean(speed, on)
     figures = {
-        "steps_per_s": mean(ep["steps_per_s"], on),
-        "single_support_s": mean(ep["single_support_s"], on),
-        "foot_slip_m_per_s": mean(ep["slip"], on),
-        "swing_clearance_m": mean(ep["clearance"], on),
-        "cost_of_transport": mean(ep["cost_of_transport"], on),
-        "high_freq_share": mean(ep["high_freq_share"], on),
-        "leg_torque_norm_nm": mean(ep["leg_torque_norm"], on),
-        "leg_torque_saturated_share": mean(ep["torque_saturated"], on),
+        "steps_per_s": finite_mean(ep["steps_per_s"], on),
+        "single_support_s": finite_mean(ep["single_support_s"], on),
+        "foot_slip_m_per_s": finite_mean(ep["slip"], on),
+        "swing_clearance_m": finite_mean(ep["clearance"], on),
+        "cost_of_transport": finite_mean(ep["cost_of_transport"], on),
+        "high_freq_share": finite_mean(ep["high_freq_share"], on),
+        "leg_torque_norm_nm": finite_mean(ep["leg_torque_norm"], on),
+        "leg_torque_saturated_share": finite_mean(ep["torque_saturated"], on),
     }
     fall_rate = float(1.0 - surv.mean())
     criteria = walk_criteria(
@@ -241,19 +243,19 @@ def walk_metrics(ep: dict[str, np.ndarray], command: tuple[float, ...], leg_leng
         "criteria_share": {k: float(np.mean([c[k] for c in per_episode])) for k in criteria},
         "speed_cmd": float(vx_cmd),
         "speed_mean": speed_mean,
-        "speed_mean_all": mean(speed),
+        "speed_mean_all": finite_mean(speed),
         "speed_error_rel": abs(speed_mean - vx_cmd) / abs(vx_cmd) if (vx_cmd and surv.any()) else None,
-        "lateral_drift_m_per_s": mean(np.abs(ep["dy"]) / t),
-        "yaw_drift_rad": mean(np.abs(ep["yaw"] - wz_cmd * t)),
+        "lateral_drift_m_per_s": finite_mean(np.abs(ep["dy"]) / t),
+        "yaw_drift_rad": finite_mean(np.abs(ep["yaw"] - wz_cmd * t)),
         **figures,
         "foot_slip_share": slip / abs(speed_mean) if slip is not None and speed_mean else None,
         "swing_clearance_share": clearance / leg_length if clearance is not None else None,
         "step_frequency_band": list(cadence_band(leg_length)),
-        "net_over_path": mean(net / np.maximum(ep["path"], 1e-6)),
-        "single_support": mean(ep["single"]),
-        "double_support": mean(ep["double"]),
-        "flight": mean(ep["flight"]),
-        "mean_survival_s": mean(ep["time"]),
+        "net_over_path": finite_mean(net / np.maximum(ep["path"], 1e-6)),
+        "single_support": finite_mean(ep["single"]),
+        "double_support": finite_mean(ep["double"]),
+        "flight": finite_mean(ep["flight"]),
+        "mean_survival_s": finite_mean(ep["time"]),
     }
 
 
@@ -280,13 +282,9 @@ def _jump_metrics(
         "flights_mean": float(ep["flights"].mean()),
         "mean_survival_s": float(ep["time"].mean()),
         # the chatter of the joint targets and the torque it costs (the walk's figures, on every skill)
-        "high_freq_share": float(np.nanmean(ep["high_freq_share"]))
-        if np.isfinite(ep["high_freq_share"]).any()
-        else None,
+        "high_freq_share": finite_mean(ep["high_freq_share"]),
         "leg_torque_norm_nm": float(ep["leg_torque_norm"].mean()),
-        "leg_torque_saturated_share": float(np.nanmean(ep["torque_saturated"]))
-        if np.isfinite(ep["torque_saturated"]).any()
-        else None,
+        "leg_torque_saturated_share": finite_mean(ep["torque_saturated"]),
     }
     if skill == "jump":
         success = flew & apex_ok & stood

@@ -36,6 +36,11 @@ MAX_FALL_RATE = 0.10  # the walk target: falls in at most this share of the epis
 SATURATED = 0.95
 
 
+def at_torque_limit(torque: np.ndarray, limit: np.ndarray) -> np.ndarray:
+    """bool, torque's shape: each |tau| within 5 % of its servo's limit (`SATURATED`; limits broadcast)."""
+    return np.abs(torque) >= SATURATED * np.asarray(limit, dtype=float)
+
+
 def cadence_band(leg_length: float) -> tuple[float, float]:
     """Natural step frequencies [steps/s] of a leg of `leg_length` [m]."""
     w = math.sqrt(GRAVITY / leg_length)
@@ -136,8 +141,8 @@ class GaitRecorder:
         self.power_sum += np.where(live, np.abs(torque * joint_vel).sum(axis=1), 0.0)
         self.leg_torque_sum += np.where(live, np.linalg.norm(torque[:, self.leg_mask], axis=1), 0.0)
         if self.leg_limit is not None and len(self.leg_limit):
-            at_limit = np.abs(torque[:, self.leg_mask]) >= SATURATED * self.leg_limit
-            self.saturated_sum += np.where(live, at_limit.mean(axis=1), 0.0)
+            at_limit = at_torque_limit(torque[:, self.leg_mask], self.leg_limit).mean(axis=1)
+            self.saturated_sum += np.where(live, at_limit, 0.0)
         self._targets.append(target[:, self.leg_mask].astype(np.float32))
         self._live.append(live.copy())
         self.steps += live

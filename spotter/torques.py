@@ -5,7 +5,7 @@ Averages over a torque log tau (T steps x n joints), in N m:
   norm  = mean over time of ||tau_t||_2 (the Euclidean norm of the joint torque vector);
   abs   = mean over time of sum_j |tau_t,j| (the sum-of-absolute-values variant);
 each for all joints and for the leg joints only, and the legs' share norm_legs / norm_total; given the servos'
-limits, also the share of the leg joints' time at their limit (`spotter.gait.SATURATED`).
+limits, also the share of the leg joints' time at their limit (`spotter.gait.at_torque_limit`).
 """
 
 from __future__ import annotations
@@ -14,6 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from spotter.gait import at_torque_limit
 
 
 @dataclass
@@ -37,8 +39,6 @@ class TorqueLog:
 def torque_averages(log: TorqueLog, limit: np.ndarray | None = None) -> dict[str, float]:
     """The time means defined in the module docstring (N m); `limit` (n,) the servos' torque limits [N m] in the
     log's joint order, for `legs_saturated_share`."""
-    from spotter.gait import SATURATED
-
     tau, legs = log.torque, np.asarray(log.leg_mask, dtype=bool)
     if len(tau) == 0:
         raise ValueError("empty torque log")
@@ -46,8 +46,7 @@ def torque_averages(log: TorqueLog, limit: np.ndarray | None = None) -> dict[str
     norm_legs = float(np.linalg.norm(tau[:, legs], axis=1).mean()) if legs.any() else 0.0
     saturated = {}
     if limit is not None and legs.any():
-        at_limit = np.abs(tau[:, legs]) >= SATURATED * np.asarray(limit, dtype=float)[legs]
-        saturated = {"legs_saturated_share": float(at_limit.mean())}
+        saturated = {"legs_saturated_share": float(at_torque_limit(tau[:, legs], np.asarray(limit)[legs]).mean())}
     return saturated | {
         "torque_norm_total": norm_total,
         "torque_norm_legs": norm_legs,
