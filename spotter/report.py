@@ -42,6 +42,17 @@ def write_report(root: Path, run_missing: bool = False) -> Path:
     return out
 
 
+def _budget_words(meta: dict) -> str:
+    """The training budget an experiment's policies had: its flags', the preset's, or (results written before the
+    presets budgeted iterations) a number of minutes."""
+    if "train_minutes_budget" in meta:
+        return f"a budget of {meta['train_minutes_budget']:g} min"
+    budget = meta.get("train_budget")
+    if not budget:
+        return "the preset's budget"
+    return " or ".join(f"{v:g} min" if k == "minutes" else f"{v} {k}" for k, v in budget.items())
+
+
 def _section(name: str, r: dict) -> str:
     from spotter.experiments.common import ExperimentResult
 
@@ -54,7 +65,7 @@ def _section(name: str, r: dict) -> str:
         + (
             f"the trained policy or run given: `{meta['policy_given']}`."
             if meta.get("policy_given")
-            else f"policies trained (or reused) within {meta.get('train_minutes_budget', '?')} min."
+            else f"policies trained (or reused) with {_budget_words(meta)}."
         )
     )
     lines += ["", res.markdown(), ""]

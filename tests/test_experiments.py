@@ -232,7 +232,7 @@ def test_experiments_train_a_robot_file_with_its_config(tmp_path, monkeypatch):
 
     def fake_resolve(preset, **kwargs):
         calls.append((preset, kwargs))
-        return SimpleNamespace(preset=preset)
+        return SimpleNamespace(preset=preset, budget=run_config.BudgetConfig(**(kwargs["budget"] or {"iterations": 9})))
 
     def fake_trainer(cfg, run, resume=False):
         (run / "checkpoints").mkdir(parents=True)
@@ -242,12 +242,38 @@ def test_experiments_train_a_robot_file_with_its_config(tmp_path, monkeypatch):
     monkeypatch.setattr(run_config, "resolve_run", fake_resolve)
     monkeypatch.setattr(trainer, "Trainer", fake_trainer)
     monkeypatch.setattr(trainer, "run_trainer", lambda t: {"stopped_early": False})
-    ckpt = common.learned_policy(tmp_path, "robots/bot.xml", "walk", None, 1.0, robot_config="bot.json")
+    ckpt = common.learned_policy(tmp_path, "robots/bot.xml", "walk", None, {"minutes": 1.0}, robot_config="bot.json")
     assert ckpt == tmp_path / "bot-walk" / "checkpoints" / "latest.pt"
     preset, kwargs = calls[0]
     assert preset == "walk" and (kwargs["robot"], kwargs["robot_config"]) == ("robots/bot.xml", "bot.json")
     assert kwargs["budget"] == {"minutes": 1.0}
+    common.learned_policy(tmp_path, "jaxon", "walk", None)  # no budget given: the preset's (a budget of iterations)
+    assert calls[1][1]["budget"] is None
     parser = build_parser()
     for name in ("torque", "push", "terrain", "asymmetric", "assist-trend"):
         args = parser.parse_args(["experiment", name, "--robot", "bot.xml", "--robot-config", "bot.json"])
         assert (args.robot, args.robot_config) == ("bot.xml", "bot.json")
+
+
+def test_an_experiment_trains_with_the_presets_budget_unless_told():
+    """No budget flag: the preset's PPO iterations (asymmetric: the 4000 its locked-knee gait needed); the flags
+    give iterations, minutes or both (the first reached stops)."""
+    from spotter.cli import build_parser
+    from spotter.cli.experiment import settings_from_args
+    from spotter.experiments import EXPERIMENTS
+
+    parser = build_parser()
+
+    def budget(*argv: str) -> dict:
+        args = parser.parse_args(["experiment", *argv])
+        return settings_from_args(EXPERIMENTS[argv[0]].module.Settings, args, policies="p").budget()
+
+    assert budget("torque") == {} and budget("push") == {}
+    assert budget("asymmetric") == {"iterations": 4000}
+    assert budget("torque", "--iterations", "10", "--minutes", "2") == {"iterations": 10, "minutes": 2.0}
+    assert budget("asymmetric", "--minutes", "5") == {"iterations": 4000, "minutes": 5.0}
+    from spotter.report import _budget_words
+
+    assert _budget_words({"train_budget": {"iterations": 4000, "minutes": 5.0}}) == "4000 iterations or 5 min"
+    assert _budget_words({"train_budget": {}}) == "the preset's budget"
+    assert _budget_words({"train_minutes_budget": 40.0}) == "a budget of 40 min"  # results written before

@@ -80,7 +80,7 @@ def learned_policy(
     robot: str,
     skill: str,
     policy: str | None,
-    minutes: float,
+    budget: dict[str, float] | None = None,
     lock_joints: tuple[str, ...] = (),
     robust: bool = False,
     tag: str = "",
@@ -88,8 +88,8 @@ def learned_policy(
 ) -> Path:
     """A checkpoint of `skill` on `robot`: `policy` when given; else the training run `policies/ROBOT-SKILL[-lock-
     JOINTS][-TAG]/` that experiments share (torque and push use one jaxon walk), trained here (the skill's preset
-    for the robot, `minutes` of wall time; `robust`: with the seed's noise, pushes and randomisation) unless it
-    already holds a finished run. From a run folder the checkpoint of its best periodic unassisted evaluation
+    for the robot and its budget, or `budget` where given, e.g. {"minutes": 40}; `robust`: with the seed's noise,
+    pushes and randomisation) unless it already holds a finished run; a run stopped half-way is resumed. From a run folder the checkpoint of its best periodic unassisted evaluation
     (`best_checkpoint`)."""
     from dataclasses import replace
 
@@ -109,7 +109,9 @@ def learned_policy(
     if resume:
         from spotter.config.legacy import require_resumable
 
-        cfg = replace(load_run_config(run), budget=BudgetConfig(minutes=minutes))
+        cfg = load_run_config(run)
+        if budget:
+            cfg = replace(cfg, budget=BudgetConfig(**budget))
         require_resumable(cfg)
     else:
         from spotter.robustness import RobustnessConfig
@@ -122,10 +124,10 @@ def learned_policy(
             robustness=RobustnessConfig.seed_defaults() if robust else None,
             # a joint locked on one side leaves the robot without a mirror
             sets=("ppo.symmetry=false",) if lock_joints else (),
-            budget={"minutes": minutes},
+            budget=budget or None,
         )
     print(
-        f"no --policy given: training {robot} {skill} for {minutes:g} min (preset {cfg.preset}) in {run}",
+        f"no --policy given: training {robot} {skill} for {describe_budget(cfg.budget)} (preset {cfg.preset}) in {run}",
         file=sys.stderr,
         flush=True,
     )
@@ -147,8 +149,18 @@ class ExperimentSetup:
     policy: str | None = checked(
         None, help="a checkpoint, or a run folder (its best evaluated checkpoint); default: train one, or reuse"
     )
-    minutes: float = checked(40.0, gt=0, help="training budget when no policy is given (reused once trained)")
+    # the presets budget PPO iterations (what the measured seeds ran); wall time would make a run's outcome depend
+    # on the machine's speed
+    iterations: int | None = checked(
+        None, gt=0, help="training budget in PPO iterations when no policy is given (default: the preset's)"
+    )
+    minutes: float | None = checked(None, gt=0, help="training budget in minutes when no policy is given")
     policies: str = checked("experiments/policies", help="")  # set from --out by the command
+
+    def budget(self) -> dict[str, float]:
+        """The training budget given by the flags ({}: the preset's)."""
+        given = {"iterations": self.iterations, "minutes": self.minutes}
+        return {k: v for k, v in given.items() if v is not None}
 
     def load_robot(self):
         from spotter.robots import load_robot
@@ -158,11 +170,23 @@ class ExperimentSetup:
 
 def policy_for(setup: ExperimentSetup, skill: str = "walk", **overrides) -> Path:
     """`learned_policy` for an experiment's settings: its robot (file, config, locked joints), policy, policies
-    folder and minutes; `overrides` replace any of learned_policy's keyword arguments."""
+    folder and budget; `overrides` replace any of learned_policy's keyword arguments."""
     kwargs = {"policy": setup.policy, "lock_joints": tuple(setup.lock_joint), "robot_config": setup.robot_config}
     kwargs |= overrides
     policy = kwargs.pop("policy")
-    return learned_policy(Path(setup.policies), setup.robot, skill, policy, setup.minutes, **kwargs)
+    return learned_policy(Path(setup.policies), setup.robot, skill, policy, setup.budget(), **kwargs)
+
+
+def describe_budget(budget) -> str:
+    """'2000 iterations', '40 min', or both joined by 'or' (training stops at the first reached)."""
+    parts = []
+    if budget.iterations is not None:
+        parts.append(f"{budget.iterations} iterations")
+    if budget.env_steps is not None:
+        parts.append(f"{budget.env_steps:,} samples")
+    if budget.minutes is not None:
+        parts.append(f"{budget.minutes:g} min")
+    return " or ".join(parts)
 
 
 def _chosen(run: Path) -> Path:
