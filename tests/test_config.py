@@ -24,16 +24,17 @@ JAXON_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -1.0}
 CHANGED_REWARD_WEIGHTS = {
     key: JAXON_GAIT_WEIGHTS for key in ("walk/jaxon", "walk_clock/jaxon", "walk/atlas", "walk_clock/atlas")
 }
-CHANGED_REWARD_WEIGHTS["jump/kxr"] = {"action_smoothness": -0.1}  # the chatter ("The jumps' chatter")
+# the chatter ("The jumps' chatter", "atlas's jump with the weight")
+CHANGED_REWARD_WEIGHTS["jump/kxr"] = CHANGED_REWARD_WEIGHTS["jump/atlas"] = {"action_smoothness": -0.1}
 # jaxon's and atlas's walks train with the seed's disturbances (--robust), as jaxon's push target needs; walk_clock
 # extends them
 ROBUST_ON = ("walk/jaxon", "walk_clock/jaxon", "walk/atlas", "walk_clock/atlas")
-# the walks of the built-in robots and kxr's jump budget PPO iterations (what their measured seeds ran), not 30
+# the walks of the built-in robots and kxr's and atlas's jumps budget PPO iterations (what their measured seeds ran), not 30
 # minutes; walk_clock extends the walks
 CHANGED_BUDGETS = {"walk/kxr": {"iterations": 2000}, "walk_clock/kxr": {"iterations": 2000}}
 CHANGED_BUDGETS |= {"walk/jaxon": {"iterations": 3600}, "walk_clock/jaxon": {"iterations": 3600}}
 CHANGED_BUDGETS |= {"walk/atlas": {"iterations": 2600}, "walk_clock/atlas": {"iterations": 2600}}
-CHANGED_BUDGETS["jump/kxr"] = {"iterations": 2300}
+CHANGED_BUDGETS["jump/kxr"] = CHANGED_BUDGETS["jump/atlas"] = {"iterations": 2300}
 
 
 def plain(x):
@@ -210,7 +211,7 @@ def test_a_budget_from_flags_replaces_the_presets_whole_budget():
     assert resolve_run("walk/kxr").budget == BudgetConfig(iterations=2000)
     assert resolve_run("walk/kxr", budget={"minutes": 5}).budget == BudgetConfig(minutes=5)
     assert resolve_run("walk/kxr", sets=("budget.minutes=5",)).budget == BudgetConfig(iterations=2000, minutes=5)
-    assert resolve_run("jump", robot="atlas").budget == BudgetConfig(minutes=30.0)  # none in its files: 30 minutes
+    assert resolve_run("jump", robot="jaxon").budget == BudgetConfig(minutes=30.0)  # none in its files: 30 minutes
 
 
 def test_a_robustness_flag_switches_its_part_on_and_leaves_the_presets_others():
