@@ -29,8 +29,8 @@ CHANGED_REWARD_WEIGHTS["jump/kxr"] = CHANGED_REWARD_WEIGHTS["jump/atlas"] = {"ac
 # jaxon's and atlas's walks train with the seed's disturbances (--robust), as jaxon's push target needs; walk_clock
 # extends them
 ROBUST_ON = ("walk/jaxon", "walk_clock/jaxon", "walk/atlas", "walk_clock/atlas")
-# the walks of the built-in robots and kxr's and atlas's jumps budget PPO iterations (what their measured seeds ran), not 30
-# minutes; walk_clock extends the walks
+# the walks of the built-in robots and kxr's and atlas's jumps budget PPO iterations (what their measured seeds
+# ran), not 30 minutes; walk_clock extends the walks
 CHANGED_BUDGETS = {"walk/kxr": {"iterations": 2000}, "walk_clock/kxr": {"iterations": 2000}}
 CHANGED_BUDGETS |= {"walk/jaxon": {"iterations": 3600}, "walk_clock/jaxon": {"iterations": 3600}}
 CHANGED_BUDGETS |= {"walk/atlas": {"iterations": 2600}, "walk_clock/atlas": {"iterations": 2600}}

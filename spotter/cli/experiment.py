@@ -30,7 +30,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     meta = machine_meta() | {
         "wall_s": round(time.perf_counter() - t0, 1),
         "policy_given": getattr(settings, "policy", None) or getattr(settings, "run", None),
-        "train_budget": settings.budget() if hasattr(settings, "budget") else None,
+        "train_budget": settings.budget(),
     }
     path = write_result(result, out, meta)
     if args.json:

@@ -89,8 +89,8 @@ def learned_policy(
     """A checkpoint of `skill` on `robot`: `policy` when given; else the training run `policies/ROBOT-SKILL[-lock-
     JOINTS][-TAG]/` that experiments share (torque and push use one jaxon walk), trained here (the skill's preset
     for the robot and its budget, or `budget` where given, e.g. {"minutes": 40}; `robust`: with the seed's noise,
-    pushes and randomisation) unless it already holds a finished run; a run stopped half-way is resumed. From a run folder the checkpoint of its best periodic unassisted evaluation
-    (`best_checkpoint`)."""
+    pushes and randomisation) unless it already holds a finished run; a run stopped half-way is resumed. From a run
+    folder the checkpoint of its best periodic unassisted evaluation (`best_checkpoint`)."""
     from dataclasses import replace
 
     from spotter.config.run import BudgetConfig, load_run_config, resolve_run
