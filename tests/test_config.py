@@ -19,11 +19,11 @@ REMOVED_TASK_FIELDS = ("action_noise_std", "assist_init_support", "assist", "cur
 # jaxon's gait settings")
 ADDED_TASK_FIELDS = ("command_mirror",)
 SYMMETRY_ON = ("walk/kxr",)
-JAXON_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -1.0}
+JAXON_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -2.0}  # contact switching -1 until "at -2"
+ATLAS_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -1.0}  # jaxon's as atlas's seed ran them
 # walk_clock/R extends walk/R
-CHANGED_REWARD_WEIGHTS = {
-    key: JAXON_GAIT_WEIGHTS for key in ("walk/jaxon", "walk_clock/jaxon", "walk/atlas", "walk_clock/atlas")
-}
+CHANGED_REWARD_WEIGHTS = {key: JAXON_GAIT_WEIGHTS for key in ("walk/jaxon", "walk_clock/jaxon")}
+CHANGED_REWARD_WEIGHTS |= {key: ATLAS_GAIT_WEIGHTS for key in ("walk/atlas", "walk_clock/atlas")}
 # the chatter ("The jumps' chatter", "atlas's jump with the weight")
 CHANGED_REWARD_WEIGHTS["jump/kxr"] = CHANGED_REWARD_WEIGHTS["jump/atlas"] = {"action_smoothness": -0.1}
 # jaxon's and atlas's walks train with the seed's disturbances (--robust), as jaxon's push target needs; walk_clock
