@@ -47,10 +47,11 @@ def _budget_words(meta: dict) -> str:
     presets budgeted iterations) a number of minutes."""
     if "train_minutes_budget" in meta:
         return f"a budget of {meta['train_minutes_budget']:g} min"
+    from spotter.config.run import BudgetConfig
+    from spotter.experiments.common import describe_budget
+
     budget = meta.get("train_budget")
-    if not budget:
-        return "the preset's budget"
-    return " or ".join(f"{v:g} min" if k == "minutes" else f"{v} {k}" for k, v in budget.items())
+    return describe_budget(BudgetConfig(**budget)) if budget else "the preset's budget"
 
 
 def _section(name: str, r: dict) -> str:
