@@ -7,6 +7,7 @@ import torch
 from spotter.sim.env import EnvConfig, SpotterEnv
 from spotter.sim.policy_io import HeadingTracker
 from spotter.skills import make_task
+from spotter.skills import rewards as R
 
 
 def make_env(robot, num_envs=8, seed=0):
@@ -103,6 +104,25 @@ def test_joint_target_filter_low_passes_the_policy_targets(robots):
         env.step(a)
         np.testing.assert_allclose(env.target[:, j] - env.home[j], want * (1 - (1 - alpha) ** k), rtol=1e-6)
     assert make_task("walk", robot).target_filter_s > 0  # the walk's own filter
+
+
+def test_smoothness_before_the_filter_sees_the_policys_alternation(robots):
+    # an action alternating +-0.05 every step: the policy's targets step by 0.1 x scale on each driven joint, the
+    # filtered ones by alpha / (2 - alpha) of it once settled; eq. 2 with before_filter reads the first
+    robot = robots["kxr"]
+    env = SpotterEnv(robot, make_task("walk", robot), EnvConfig(num_envs=2))
+    a = torch.zeros(2, env.num_actions)
+    for k in range(40):
+        a[:, : env.num_joint_actions] = 0.05 * (-1) ** k
+        env.step(a)
+    ctx = type("Ctx", (), {})()
+    ctx.target, ctx.prev_target = env.target, env.prev_target
+    ctx.policy_target, ctx.prev_policy_target = env.policy_target, env.prev_policy_target
+    n = len(env.action_index)
+    raw = R.action_smoothness(ctx, before_filter=True)
+    np.testing.assert_allclose(raw, 0.1 * env.task.action_scale * np.sqrt(n), rtol=1e-6)
+    alpha = env.dt / (env.task.target_filter_s + env.dt)
+    np.testing.assert_allclose(R.action_smoothness(ctx), raw * alpha / (2 - alpha), rtol=1e-3)
 
 
 def test_gymnasium_registration():

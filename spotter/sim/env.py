@@ -117,6 +117,7 @@ class SpotterEnv(VecEnv):
         self.target = a.xp.tile(self.home, (n, 1))
         self.target_filter = TargetFilter(n, self.home, task.target_filter_s, self.dt)
         self.prev_target = a.copy(self.target)
+        self.policy_target, self.prev_policy_target = a.copy(self.target), a.copy(self.target)
         self.last_action = a.zeros((n, self.num_joint_actions))  # joint part only: what a deployed policy sees
         self.command = a.zeros((n, len(task.command_names)))
         self.assist_force = a.zeros((n, 2, 3))
@@ -172,7 +173,7 @@ class SpotterEnv(VecEnv):
         a = self.arrays.from_torch(actions)
         a = xp.where(xp.isfinite(a), a, 0.0)  # a NaN action (a diverged policy) holds the home pose
         a = xp.clip(a, -self.env_cfg.action_clip, self.env_cfg.action_clip)
-        self.prev_target = self.target
+        self.prev_target, self.prev_policy_target = self.target, self.policy_target
         self.target = self._joint_targets(a[:, : self.num_joint_actions])
         self.sim.ctrl[:] = self.robust.delay(self.target)
         self.sim.xfrc_applied[:] = 0.0
@@ -216,8 +217,8 @@ class SpotterEnv(VecEnv):
 
     # ----- pieces -----
     def _joint_targets(self, a):
-        desired = joint_targets(a, self.home, self.action_index, self.task.action_scale, self.lo, self.hi)
-        return servo_slew(self.prev_target, self.target_filter(desired), self.max_target_step)
+        self.policy_target = joint_targets(a, self.home, self.action_index, self.task.action_scale, self.lo, self.hi)
+        return servo_slew(self.prev_target, self.target_filter(self.policy_target), self.max_target_step)
 
     def _read(self) -> SimState:
         return self.reader.read(self.sim.sensordata, self.sim.qpos, self.sim.qvel, self.sim.actuator_force)
@@ -232,6 +233,8 @@ class SpotterEnv(VecEnv):
             prev_foot_contact=self.prev_foot_contact,
             target=self.target,
             prev_target=self.prev_target,
+            policy_target=self.policy_target,
+            prev_policy_target=self.prev_policy_target,
             command=self.command,
             command_scale=self._command_scale,
             assist_force=self.assist_force,
@@ -273,6 +276,8 @@ class SpotterEnv(VecEnv):
         self.target[ids] = self.home
         self.target_filter.reset(ids)
         self.prev_target[ids] = self.home
+        self.policy_target[ids] = self.home
+        self.prev_policy_target[ids] = self.home
         self.last_action[ids] = 0.0
         self.assist_force[ids] = 0.0
         self.episode_step[ids] = 0

@@ -46,6 +46,9 @@ class RewardContext:
     feet: "FootTimer | None" = None  # per-foot swing times (walking)
     episode_time: Any | None = None  # (N,) [s] since the episode began
     assist_cap: Any | None = None  # (N,) the largest |F1| + |F2| the assistance cap allows now [N]
+    # (N, nu) the policy's own targets this step and the last, before the joint-target filter and the servo's slew
+    policy_target: Any | None = None
+    prev_policy_target: Any | None = None
 
     @functools.cached_property
     def xp(self) -> Any:
@@ -85,8 +88,11 @@ def command_tracking(ctx: RewardContext, kernel: float = 4.0, axes: tuple[int, .
     return xp.exp(-kernel * xp.sum(err * err, axis=1))
 
 
-# eq. 2: action smoothness |theta_d - theta_d_prev| [rad]
-def action_smoothness(ctx: RewardContext) -> Any:
+# eq. 2: action smoothness |theta_d - theta_d_prev| [rad]. `before_filter`: of the policy's own targets; the walk's
+# joint-target filter passes a step-to-step alternation at a fifth of its size, so the sent targets hide it
+def action_smoothness(ctx: RewardContext, before_filter: bool = False) -> Any:
+    if before_filter and ctx.policy_target is not None:
+        return vector_norm(ctx.policy_target - ctx.prev_policy_target, axis=1)
     return vector_norm(ctx.target - ctx.prev_target, axis=1)
 
 
