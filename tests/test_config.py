@@ -26,6 +26,9 @@ CHANGED_REWARD_WEIGHTS = {key: JAXON_GAIT_WEIGHTS for key in ("walk/jaxon", "wal
 CHANGED_REWARD_WEIGHTS |= {key: ATLAS_GAIT_WEIGHTS for key in ("walk/atlas", "walk_clock/atlas")}
 # the chatter ("The jumps' chatter", "atlas's jump with the weight")
 CHANGED_REWARD_WEIGHTS["jump/kxr"] = CHANGED_REWARD_WEIGHTS["jump/atlas"] = {"action_smoothness": -0.1}
+# kxr's walk: eq. 2 on the policy's own targets ("Eq. 2 before the filter"); walk_clock/kxr extends it
+CHANGED_REWARD_PARAMS = {key: {"action_smoothness": {"before_filter": True}} for key in ("walk/kxr", "walk_clock/kxr")}
+CHANGED_REWARD_WEIGHTS |= {key: {"action_smoothness": -0.5} for key in ("walk/kxr", "walk_clock/kxr")}
 # jaxon's and atlas's walks train with the seed's disturbances (--robust), as jaxon's push target needs; walk_clock
 # extends them
 ROBUST_ON = ("walk/jaxon", "walk_clock/jaxon", "walk/atlas", "walk_clock/atlas")
@@ -54,6 +57,8 @@ def test_presets_reproduce_the_defaults_of_c8590f0(key):
         new_task.pop(name)
     for term, weight in CHANGED_REWARD_WEIGHTS.get(key, {}).items():
         old_task["rewards"][term]["weight"] = weight
+    for term, params in CHANGED_REWARD_PARAMS.get(key, {}).items():
+        old_task["rewards"][term]["params"] |= params
     assert new_task == {k: v for k, v in old_task.items() if k not in REMOVED_TASK_FIELDS}
     old_curriculum = dict(old_train["curriculum"])
     old_assist = old_train["assist"] | {"mode": old_curriculum.pop("mode")}

@@ -55,6 +55,10 @@ def test_the_kxr_walk_trains_its_first_iterations_as_before(tmp_path):
                 "eval.every=0",
                 "--set",
                 "ppo.symmetry=false",  # the design of c8590f0, before the symmetry augmentation
+                "--set",
+                "skill.rewards.action_smoothness.weight=-0.05",  # and before eq. 2 read the policy's own targets
+                "--set",
+                "skill.rewards.action_smoothness.params.before_filter=false",
                 "--runs",
                 str(tmp_path),
                 "--name",
