@@ -1,4 +1,5 @@
 from dataclasses import replace
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -115,9 +116,12 @@ def test_smoothness_before_the_filter_sees_the_policys_alternation(robots):
     for k in range(40):
         a[:, : env.num_joint_actions] = 0.05 * (-1) ** k
         env.step(a)
-    ctx = type("Ctx", (), {})()
-    ctx.target, ctx.prev_target = env.target, env.prev_target
-    ctx.policy_target, ctx.prev_policy_target = env.policy_target, env.prev_policy_target
+    ctx = SimpleNamespace(
+        target=env.target,
+        prev_target=env.prev_target,
+        policy_target=env.policy_target,
+        prev_policy_target=env.prev_policy_target,
+    )
     n = len(env.action_index)
     raw = R.action_smoothness(ctx, before_filter=True)
     np.testing.assert_allclose(raw, 0.1 * env.task.action_scale * np.sqrt(n), rtol=1e-6)
