@@ -91,7 +91,7 @@ def command_tracking(ctx: RewardContext, kernel: float = 4.0, axes: tuple[int, .
 # eq. 2: action smoothness |theta_d - theta_d_prev| [rad]. `before_filter`: of the policy's own targets; the walk's
 # joint-target filter passes a step-to-step alternation at a fifth of its size, so the sent targets hide it
 def action_smoothness(ctx: RewardContext, before_filter: bool = False) -> Any:
-    if before_filter and ctx.policy_target is not None:
+    if before_filter:
         return vector_norm(ctx.policy_target - ctx.prev_policy_target, axis=1)
     return vector_norm(ctx.target - ctx.prev_target, axis=1)
 
