@@ -89,8 +89,9 @@ def _compare_step(env: SpotterEnv, twin: SpotterEnv, actions: np.ndarray) -> int
     _close(f_np, f_t, "assist forces")
     _close(env.sim.xfrc_applied, twin.sim.xfrc_applied, "xfrc_applied")
     env.assist_force, twin.assist_force = f_np, f_t
-    targets_np = env._joint_targets(actions[:, :joint])
-    targets_t = twin._joint_targets(torch.from_numpy(actions[:, :joint].copy()))
+    policy_np, targets_np = env._joint_targets(actions[:, :joint])
+    policy_t, targets_t = twin._joint_targets(torch.from_numpy(actions[:, :joint].copy()))
+    _close(policy_np, policy_t, "policy targets")
     _close(targets_np, targets_t, "joint targets")
     total_np, terms_np = env._rewards()
     total_t, terms_t = twin._rewards()

@@ -174,7 +174,7 @@ class SpotterEnv(VecEnv):
         a = xp.where(xp.isfinite(a), a, 0.0)  # a NaN action (a diverged policy) holds the home pose
         a = xp.clip(a, -self.env_cfg.action_clip, self.env_cfg.action_clip)
         self.prev_target, self.prev_policy_target = self.target, self.policy_target
-        self.target = self._joint_targets(a[:, : self.num_joint_actions])
+        self.policy_target, self.target = self._joint_targets(a[:, : self.num_joint_actions])
         self.sim.ctrl[:] = self.robust.delay(self.target)
         self.sim.xfrc_applied[:] = 0.0
         self.assist_force = self.assistant.forces(a[:, self.num_joint_actions :], self)
@@ -216,9 +216,10 @@ class SpotterEnv(VecEnv):
         return self._obs, to_torch(reward), to_torch(done, torch.int64), extras
 
     # ----- pieces -----
-    def _joint_targets(self, a):
-        self.policy_target = joint_targets(a, self.home, self.action_index, self.task.action_scale, self.lo, self.hi)
-        return servo_slew(self.prev_target, self.target_filter(self.policy_target), self.max_target_step)
+    def _joint_targets(self, a) -> tuple[Array, Array]:
+        """The policy's own targets and the ones sent to the servos (low-passed, then slewed)."""
+        policy = joint_targets(a, self.home, self.action_index, self.task.action_scale, self.lo, self.hi)
+        return policy, servo_slew(self.prev_target, self.target_filter(policy), self.max_target_step)
 
     def _read(self) -> SimState:
         return self.reader.read(self.sim.sensordata, self.sim.qpos, self.sim.qvel, self.sim.actuator_force)
