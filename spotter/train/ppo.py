@@ -36,6 +36,9 @@ class PPOConfig:
     # rsl-rl-lib's symmetry augmentation: every mini-batch also holds its left-right mirror (`spotter.sim.mirror`),
     # so the policy and value learn both sides of each gait from one side's samples (the skill must have a mirror)
     symmetry: bool = False
+    # the gradient penalty of Lipschitz-constrained policies (`spotter.train.lipschitz`): coef x E ||d mu/d o||_F^2
+    # on the joint actions, over the normalised observation; 0 trains without it
+    lipschitz_coef: float = checked(0.0, ge=0)
 
 
 def rsl_config(p: PPOConfig) -> dict:

@@ -33,6 +33,7 @@ from spotter.robots import Robot
 from spotter.sim.env import SpotterEnv
 from spotter.skills.base import TaskConfig
 from spotter.train.distributed import Processes
+from spotter.train.lipschitz import GradientPenalty
 from spotter.train.ppo import make_ppo
 
 
@@ -109,6 +110,11 @@ class Trainer:
         self.alg = make_ppo(self.env, cfg.ppo, self.procs.ppo_config(), device=self.env.device)
         if self.env.num_actions > self.env.num_joint_actions and not resume:
             self._init_assist_outputs()
+        self.lipschitz = (
+            GradientPenalty(self.alg, cfg.ppo.lipschitz_coef, self.env.num_joint_actions)
+            if cfg.ppo.lipschitz_coef > 0
+            else None
+        )
         self.iteration = 0
         self.env_steps = 0
         self.wall_s = 0.0
@@ -224,6 +230,8 @@ class Trainer:
                     alg.compute_returns(obs)
                 collect_s = time.perf_counter() - t0
                 losses = alg.update()
+                if self.lipschitz is not None:
+                    losses["lipschitz"] = self.lipschitz.pop_mean()
                 iter_s = time.perf_counter() - t0
                 self.iteration += 1
                 self.env_steps += steps_per_iter
