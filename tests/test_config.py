@@ -19,6 +19,8 @@ REMOVED_TASK_FIELDS = ("action_noise_std", "assist_init_support", "assist", "cur
 # jaxon's gait settings")
 ADDED_TASK_FIELDS = ("command_mirror",)
 SYMMETRY_ON = ("walk/kxr",)
+# PPO's Lipschitz gradient penalty (added since; off where not named): kxr's jump ("A Lipschitz-constrained jump")
+LIPSCHITZ_COEF = {"jump/kxr": 0.02}
 JAXON_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -2.0}  # contact switching -1 until "at -2"
 ATLAS_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -1.0}  # jaxon's as atlas's seed ran them
 # walk_clock/R extends walk/R
@@ -73,6 +75,7 @@ def test_presets_reproduce_the_defaults_of_c8590f0(key):
     }
     new_ppo = plain(asdict(cfg.ppo))
     assert new_ppo.pop("symmetry") == (key in SYMMETRY_ON)
+    assert new_ppo.pop("lipschitz_coef") == LIPSCHITZ_COEF.get(key, 0.0)
     assert new_ppo == ppo
     env = dict(old_train["env"])
     assert (env.pop("observe_heading"), env.pop("target_filter_s")) == (

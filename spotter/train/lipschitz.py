@@ -47,7 +47,9 @@ class GradientPenalty:
             value = self.penalty(self._mini_batch())
             grads = torch.autograd.grad(self.coef * value, self.params, allow_unused=True)
         if self.alg.is_multi_gpu:  # PPO's gradients are averaged over the processes already: so are these
-            flat = torch.cat([(g if g is not None else torch.zeros_like(p)).flatten() for g, p in zip(grads, self.params)])
+            flat = torch.cat(
+                [(g if g is not None else torch.zeros_like(p)).flatten() for g, p in zip(grads, self.params)]
+            )
             torch.distributed.all_reduce(flat, op=torch.distributed.ReduceOp.SUM)
             flat /= self.alg.gpu_world_size
             grads = torch.split(flat, [p.numel() for p in self.params])

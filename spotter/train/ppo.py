@@ -37,7 +37,8 @@ class PPOConfig:
     # so the policy and value learn both sides of each gait from one side's samples (the skill must have a mirror)
     symmetry: bool = False
     # the gradient penalty of Lipschitz-constrained policies (`spotter.train.lipschitz`): coef x E ||d mu/d o||_F^2
-    # on the joint actions, over the normalised observation; 0 trains without it
+    # on the joint actions, over the normalised observation; 0 trains without it. 0.02 in kxr's jump, where it
+    # ended the targets' step-to-step alternation that held the servos at their limit (results/gait/README.md)
     lipschitz_coef: float = checked(0.0, ge=0)
 
 
