@@ -9,7 +9,8 @@ between the limits. The penalty bounds that gain without a reward term, so it ca
 
 rsl-rl-lib's PPO has no hook for an extra loss term; the penalty's gradient is added to the PPO gradient in an
 optimizer step pre-hook, for a mini-batch drawn from the same rollout, so each Adam step sees both (the joint loss
-of the paper, with its own sample of the rollout). The Frobenius norm is estimated with one random projection a
+of the paper, with its own sample of the rollout). PPO clips its own gradient's norm before the step, so the
+penalty's gradient is not clipped with it. The Frobenius norm is estimated with one random projection a
 sample: E_v ||d(v . mu)/d o||^2 = ||J||_F^2 for v ~ N(0, I).
 """
 
