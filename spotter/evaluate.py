@@ -137,7 +137,7 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
     path = np.zeros(n)
     gait = GaitRecorder(n, dt, env.robot.leg_mask, env.state.foot_pos[0, :, 2], env.robot.torque_limit)
     yaw = np.zeros(n)
-    flights, apex, yaw_air = np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n)
+    flights, apex, yaw_air, flight_yaw = np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n), np.zeros(n)
     since_landing = np.full(n, np.inf)
     for k, done, extras in policy_steps(policy, env, steps):
         s = env.state  # note: for an env that just ended, this is already its reset state
@@ -155,6 +155,7 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
         flights[live] = f.flights[live]
         apex[live] = np.maximum(apex[live], np.where(f.airborne, f.rise, 0.0)[live])
         yaw_air[live] = f.yaw_in_air[live]
+        flight_yaw[live] = f.max_flight_yaw[live]
         since_landing[live] = f.since_landing[live]
         alive &= ~fell_or_diverged
         alive &= ~ended
@@ -171,6 +172,7 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
         "flights": flights,
         "apex": apex,
         "yaw_in_air": yaw_air,
+        "max_flight_yaw": flight_yaw,
         "since_landing": since_landing,
     }
 
@@ -298,5 +300,13 @@ def _jump_metrics(
             "landed_yaw_error_deg": float(np.degrees(yaw_err[flew].mean())) if flew.any() else None,
             "yaw_in_air_mean_deg": float(np.degrees(ep["yaw_in_air"].mean())),
         }
+        if skill != "spin_jump_continuous":
+            # the turn summed over the flights counts five 36-degree hops as a 180-degree rotation jump; these say
+            # whether one flight made the turn (the largest turn of a single flight, towards the command)
+            one_flight = np.sign(turn) * ep["max_flight_yaw"]
+            out |= {
+                "largest_flight_turn_deg": float(np.degrees(one_flight[flew].mean())) if flew.any() else None,
+                "one_flight_success_rate": float((success & (np.abs(one_flight - abs(turn)) <= yaw_tolerance)).mean()),
+            }
     out["success_rate"] = float(success.mean())
     return out

@@ -38,6 +38,9 @@ class FlightTracker:
         self.rise = a.zeros(num_envs)  # [m] current CoM height over the home CoM height
         self.apex = a.zeros(num_envs)  # [m] highest rise in the current or last flight
         self.yaw_in_air = a.zeros(num_envs)  # [rad] yaw turned during all flights of the episode
+        # a rotation jump turns in one flight; the sum above cannot tell it from a turn split over several hops
+        self.flight_yaw = a.zeros(num_envs)  # [rad] yaw turned in the current or last flight
+        self.max_flight_yaw = a.zeros(num_envs)  # [rad] the completed flight that turned most (signed)
         self.since_landing = a.full(num_envs, math.inf)  # [s] since the last completed flight's landing
         self.just_landed = a.bools(num_envs)  # a completed flight landed this step
 
@@ -51,8 +54,12 @@ class FlightTracker:
         self.air_time = xp.where(took_off, 0.0, self.air_time)
         self.air_time = xp.where(airborne, self.air_time + self.dt, self.air_time)
         self.apex = xp.where(airborne, xp.maximum(self.apex, self.rise), self.apex)
-        self.yaw_in_air += xp.where(airborne, s.yaw_rate * self.dt, 0.0)
+        turned = xp.where(airborne, s.yaw_rate * self.dt, 0.0)
+        self.yaw_in_air += turned
+        self.flight_yaw = xp.where(took_off, 0.0, self.flight_yaw) + turned
         self.just_landed = landed & (self.air_time >= self.min_flight_s - 1e-9)
+        most = self.just_landed & (xp.abs(self.flight_yaw) > xp.abs(self.max_flight_yaw))
+        self.max_flight_yaw = xp.where(most, self.flight_yaw, self.max_flight_yaw)
         self.flights += self.just_landed
         self.jump_apex = xp.where(self.just_landed, xp.maximum(self.jump_apex, self.apex), self.jump_apex)
         self.since_landing = xp.where(self.just_landed, 0.0, self.since_landing + self.dt)
@@ -66,6 +73,8 @@ class FlightTracker:
         self.jump_apex[ids] = 0.0
         self.rise[ids] = 0.0
         self.yaw_in_air[ids] = 0.0
+        self.flight_yaw[ids] = 0.0
+        self.max_flight_yaw[ids] = 0.0
         self.since_landing[ids] = math.inf
         self.just_landed[ids] = False
 
