@@ -168,3 +168,28 @@ def test_the_walk_target_needs_every_criterion():
     assert not meets_target(result | {"criteria": {"no_fall": True, "step_frequency": False}})
     assert not meets_target(result | {"fall_rate": 0.2})
     assert not meets_target({"skill": "walk", "fall_rate": 0.0, "speed_cmd": 0.15})  # evaluated before criteria
+
+
+def test_spin_jump_metrics_tell_one_flight_from_a_turn_over_hops():
+    from spotter.evaluate import _jump_metrics
+
+    deg = math.radians
+    ep = {
+        # one 180-degree flight; three hops summing 170 (the largest 60); one flight, then a fall; no flight
+        "survived": np.array([True, True, False, True]),
+        "flights": np.array([1, 3, 1, 0]),
+        "yaw_in_air": np.array([deg(180), deg(170), deg(180), 0.0]),
+        "max_flight_yaw": np.array([deg(180), deg(60), deg(180), 0.0]),
+        "since_landing": np.array([3.0, 2.5, 0.5, np.inf]),
+        "apex": np.array([0.03, 0.02, 0.03, 0.0]),
+        "time": np.array([6.0, 6.0, 2.0, 6.0]),
+        "high_freq_share": np.full(4, 0.1),
+        "leg_torque_norm": np.ones(4),
+        "torque_saturated": np.zeros(4),
+    }
+    out = _jump_metrics(ep, "spin_jump", (0.03, math.pi))
+    assert out["success_rate"] == 0.5  # the summed turn counts the hops
+    assert out["one_flight_success_rate"] == 0.25
+    assert out["largest_flight_turn_deg"] == pytest.approx((180 + 60 + 180) / 3)
+    assert out["landed_yaw_error_deg"] == pytest.approx(10 / 3)
+    assert "one_flight_success_rate" not in _jump_metrics(ep, "spin_jump_continuous", (0.03, math.pi))

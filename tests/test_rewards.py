@@ -245,3 +245,31 @@ def test_unknown_term_name_is_rejected():
 
     with pytest.raises(ValueError, match="unknown reward term"):
         RewardTerm("no_such_term", 1.0)
+
+
+def test_the_flight_tracker_keeps_the_turn_of_each_flight():
+    # env 0 turns 180 degrees in one 0.1 s flight; env 1 turns 90 degrees in each of two flights: the summed turn
+    # (and eq. 1 on it) cannot tell them apart, the largest single flight's turn can
+    flight = FlightTracker(2, home_com_z=0.2, dt=0.02)
+    s = FakeState()
+    c = ctx(s, command=np.array([[0.03, math.pi], [0.03, math.pi]]), flight=flight)
+
+    def fly(airborne: list[bool], yaw_rate: list[float], steps: int = 5) -> None:
+        s.foot_contact[:] = ~np.array(airborne)[:, None]
+        s.yaw_rate = np.array(yaw_rate)
+        for _ in range(steps):
+            flight.update(s)
+
+    fly([True, True], [math.pi / 0.1, math.pi / 2 / 0.1])
+    fly([False, False], [0.0, 0.0], steps=1)
+    np.testing.assert_allclose(flight.max_flight_yaw, [math.pi, math.pi / 2])
+    fly([False, True], [0.0, -math.pi / 2 / 0.1], steps=2)  # a turn back, in the air: the current flight's turn
+    np.testing.assert_allclose(flight.flight_yaw, [math.pi, -math.pi / 5])
+    fly([False, True], [0.0, math.pi / 2 / 0.1], steps=5)
+    fly([False, False], [0.0, 0.0], steps=1)
+    assert flight.flights.tolist() == [1, 2]
+    np.testing.assert_allclose(flight.yaw_in_air, [math.pi, math.pi * 0.8])
+    np.testing.assert_allclose(flight.max_flight_yaw, [math.pi, math.pi / 2])  # the second flight turned 0.3 pi
+    np.testing.assert_allclose(R.spin_tracking(c), [1.0, math.exp(-4.0 * 0.04)])
+    flight.reset(np.array([0, 1]))
+    assert np.all(flight.flight_yaw == 0.0) and np.all(flight.max_flight_yaw == 0.0)

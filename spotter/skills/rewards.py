@@ -225,18 +225,17 @@ def alive(ctx: RewardContext) -> Any:
 # complete, the rotation jump never found jumping (round 19 of results/README.md). `until_turned` (the rotation
 # jumps): only until the commanded turn is done; paid in every flight, the robot hopped on after turning and
 # seldom stood the 2 s that success asks for (round 20)
-def jump_height(ctx: RewardContext, kernel: float = 4.0, until_turned: bool = False, one_flight: bool = False) -> Any:
+def jump_height(ctx: RewardContext, kernel: float = 4.0, until_turned: bool = False) -> Any:
     f, xp = ctx.flight, ctx.xp
     target = xp.clip(ctx.command[:, 0], 1e-3, None)
-    short = _turn_short(ctx, one_flight) if until_turned else True
+    short = _turn_short(ctx) if until_turned else True
     return xp.exp(-kernel * ((f.rise - target) / target) ** 2) * f.airborne * short
 
 
-def _turn_short(ctx: RewardContext, one_flight: bool = False) -> Any:
-    """Whether the yaw turned in the air (in all flights, or in this one) is short of the command (column 1)."""
+def _turn_short(ctx: RewardContext) -> Any:
+    """Whether the yaw turned in the air is still short of the commanded turn (command column 1)."""
     xp = ctx.xp
-    turned = ctx.flight.flight_yaw if one_flight else ctx.flight.yaw_in_air
-    return turned * xp.sign(ctx.command[:, 1]) < xp.abs(ctx.command[:, 1])
+    return ctx.flight.yaw_in_air * xp.sign(ctx.command[:, 1]) < xp.abs(ctx.command[:, 1])
 
 
 # eq. 1 for the jump: the command is the apex rise; paid on the ground after a flight, for as long as the robot
@@ -253,24 +252,21 @@ def jump_tracking(ctx: RewardContext, kernel: float = 4.0) -> Any:
 
 
 # eq. 1 for the rotation jump: the command is the yaw turn in the air; paid on the ground after a flight,
-# for as long as the robot stays up (so landing and standing count), error relative to the command.
-# `one_flight`: the turn of the single flight that turned most, not the sum over the flights (which five
-# 36-degree hops meet as well as one rotation jump)
-def spin_tracking(ctx: RewardContext, kernel: float = 4.0, continuous: bool = False, one_flight: bool = False) -> Any:
+# for as long as the robot stays up (so landing and standing count), error relative to the command
+def spin_tracking(ctx: RewardContext, kernel: float = 4.0, continuous: bool = False) -> Any:
     f, xp = ctx.flight, ctx.xp
     target = ctx.command[:, 1] * (xp.clip(f.flights, 1, None) if continuous else 1)
-    turned = f.max_flight_yaw if one_flight else f.yaw_in_air
-    err = (turned - target) / xp.clip(xp.abs(target), 1e-3, None)
+    err = (f.yaw_in_air - target) / xp.clip(xp.abs(target), 1e-3, None)
     return xp.exp(-kernel * err * err) * (~f.airborne & (f.flights > 0))
 
 
 # not in the seed: yaw rate towards the commanded turn while airborne. Reason: the turn is paid only after
 # landing; without a dense hint the first rotation is a rare event. `until_turned`: only while the yaw turned in
 # the air is short of the command (round 18 of results/README.md, paid always, turned 270-390 degrees in 10-16 hops)
-def spin_rate(ctx: RewardContext, rate: float = 6.0, until_turned: bool = False, one_flight: bool = False) -> Any:
+def spin_rate(ctx: RewardContext, rate: float = 6.0, until_turned: bool = False) -> Any:
     f, xp = ctx.flight, ctx.xp
     direction = xp.sign(ctx.command[:, 1])
-    short = _turn_short(ctx, one_flight) if until_turned else True
+    short = _turn_short(ctx) if until_turned else True
     return xp.clip(ctx.state.yaw_rate * direction / rate, 0.0, 1.0) * f.airborne * short
 
 
