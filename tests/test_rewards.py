@@ -271,5 +271,6 @@ def test_the_flight_tracker_keeps_the_turn_of_each_flight():
     np.testing.assert_allclose(flight.yaw_in_air, [math.pi, math.pi * 0.8])
     np.testing.assert_allclose(flight.max_flight_yaw, [math.pi, math.pi / 2])  # the second flight turned 0.3 pi
     np.testing.assert_allclose(R.spin_tracking(c), [1.0, math.exp(-4.0 * 0.04)])
+    np.testing.assert_allclose(R.flight_turn(c), [1.0, math.exp(-4.0 * 0.25)])  # the largest flight: 0.5 pi
     flight.reset(np.array([0, 1]))
     assert np.all(flight.flight_yaw == 0.0) and np.all(flight.max_flight_yaw == 0.0)

@@ -260,6 +260,16 @@ def spin_tracking(ctx: RewardContext, kernel: float = 4.0, continuous: bool = Fa
     return xp.exp(-kernel * err * err) * (~f.airborne & (f.flights > 0))
 
 
+# not in the seed: eq. 1 on the turn of the single flight that turned most. Reason: `spin_tracking` pays the turn
+# summed over the flights, which a turn split into several hops meets as well as one rotation jump; paid beside
+# it (the sum gives small hops a path to the full turn: eq. 1 on one flight alone never found jumping, results/gait)
+def flight_turn(ctx: RewardContext, kernel: float = 4.0) -> Any:
+    f, xp = ctx.flight, ctx.xp
+    target = xp.abs(ctx.command[:, 1])
+    err = (f.max_flight_yaw * xp.sign(ctx.command[:, 1]) - target) / xp.clip(target, 1e-3, None)
+    return xp.exp(-kernel * err * err) * (~f.airborne & (f.flights > 0))
+
+
 # not in the seed: yaw rate towards the commanded turn while airborne. Reason: the turn is paid only after
 # landing; without a dense hint the first rotation is a rare event. `until_turned`: only while the yaw turned in
 # the air is short of the command (round 18 of results/README.md, paid always, turned 270-390 degrees in 10-16 hops)
@@ -295,6 +305,7 @@ TERMS = {
         jump_height,
         jump_tracking,
         spin_tracking,
+        flight_turn,
         spin_rate,
         tilt_rate,
     )
