@@ -124,6 +124,16 @@ def test_presets_are_data_not_robot_names_in_code():
     assert "walk/kxr" in presets.available() and "jump" in presets.skills()
 
 
+def test_the_one_flight_spin_jump_is_the_spin_jump_with_the_largest_flight_paid():
+    """spin_jump/kxr-one-flight differs from the spin jump on kxr only by the flight_turn term and its budget."""
+    spin, one_flight = to_dict(resolve_run("spin_jump", robot="kxr")), to_dict(resolve_run("spin_jump/kxr-one-flight"))
+    term = one_flight["skill"]["rewards"].pop("flight_turn")
+    assert term["func"] == "flight_turn" and term["weight"] == 3.0
+    assert one_flight.pop("budget") == {"iterations": 6000} and spin.pop("budget") != {"iterations": 6000}
+    assert (one_flight.pop("preset"), spin.pop("preset")) == ("spin_jump/kxr-one-flight", "spin_jump")
+    assert one_flight == spin
+
+
 @pytest.mark.parametrize("robot", ["kxr", "jaxon"])
 def test_a_plain_ppo_preset_differs_from_its_walk_only_by_the_spotter(robot):
     """The learning benchmark compares like with like: walk/R-plain is walk/R with assist.mode = none."""
