@@ -263,7 +263,7 @@ def spin_tracking(ctx: RewardContext, kernel: float = 4.0, continuous: bool = Fa
 # not in the seed: eq. 1 on the turn of the single flight that turned most. Reason: `spin_tracking` pays the turn
 # summed over the flights, which a turn split into several hops meets as well as one rotation jump; paid beside
 # it (the sum gives small hops a path to the full turn: eq. 1 on one flight alone never found jumping, results/gait).
-# With it kxr's hops merged into one flight of about 150 degrees (spin_jump/kxr-one-flight)
+# With it kxr's hops merged into one flight of 150-180 degrees (spin_jump/kxr-one-flight)
 def flight_turn(ctx: RewardContext, kernel: float = 4.0) -> Any:
     f, xp = ctx.flight, ctx.xp
     target = xp.abs(ctx.command[:, 1])
