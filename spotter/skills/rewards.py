@@ -238,6 +238,11 @@ def _turn_short(ctx: RewardContext) -> Any:
     return ctx.flight.yaw_in_air * xp.sign(ctx.command[:, 1]) < xp.abs(ctx.command[:, 1])
 
 
+def _landed_kernel(ctx: RewardContext, relative_error: Any, kernel: float) -> Any:
+    """Eq. 1's kernel exp(-kernel e^2) on an error relative to the command, paid on the ground after a flight."""
+    return ctx.xp.exp(-kernel * relative_error**2) * (~ctx.flight.airborne & (ctx.flight.flights > 0))
+
+
 # eq. 1 for the jump: the command is the apex rise; paid on the ground after a flight, for as long as the robot
 # stays up (landing and standing count, as for the rotation jump), error of the episode's best apex relative to
 # the command. Round 9 of results/README.md paid the rise only while airborne: the assisted policy jumped and
@@ -246,9 +251,8 @@ def _turn_short(ctx: RewardContext) -> Any:
 # policy never found jumping. With the best apex another hop can only cost (no pay in the air, the risk of a
 # fall) once a good jump is done, and trying again higher still pays while learning
 def jump_tracking(ctx: RewardContext, kernel: float = 4.0) -> Any:
-    f, xp = ctx.flight, ctx.xp
-    target = xp.clip(ctx.command[:, 0], 1e-3, None)
-    return xp.exp(-kernel * ((f.jump_apex - target) / target) ** 2) * (~f.airborne & (f.flights > 0))
+    target = ctx.xp.clip(ctx.command[:, 0], 1e-3, None)
+    return _landed_kernel(ctx, (ctx.flight.jump_apex - target) / target, kernel)
 
 
 # eq. 1 for the rotation jump: the command is the yaw turn in the air; paid on the ground after a flight,
@@ -256,8 +260,7 @@ def jump_tracking(ctx: RewardContext, kernel: float = 4.0) -> Any:
 def spin_tracking(ctx: RewardContext, kernel: float = 4.0, continuous: bool = False) -> Any:
     f, xp = ctx.flight, ctx.xp
     target = ctx.command[:, 1] * (xp.clip(f.flights, 1, None) if continuous else 1)
-    err = (f.yaw_in_air - target) / xp.clip(xp.abs(target), 1e-3, None)
-    return xp.exp(-kernel * err * err) * (~f.airborne & (f.flights > 0))
+    return _landed_kernel(ctx, (f.yaw_in_air - target) / xp.clip(xp.abs(target), 1e-3, None), kernel)
 
 
 # not in the seed: eq. 1 on the turn of the single flight that turned most. Reason: `spin_tracking` pays the turn
@@ -267,8 +270,9 @@ def spin_tracking(ctx: RewardContext, kernel: float = 4.0, continuous: bool = Fa
 def flight_turn(ctx: RewardContext, kernel: float = 4.0) -> Any:
     f, xp = ctx.flight, ctx.xp
     target = xp.abs(ctx.command[:, 1])
-    err = (f.max_flight_yaw * xp.sign(ctx.command[:, 1]) - target) / xp.clip(target, 1e-3, None)
-    return xp.exp(-kernel * err * err) * (~f.airborne & (f.flights > 0))
+    return _landed_kernel(
+        ctx, (f.max_flight_yaw * xp.sign(ctx.command[:, 1]) - target) / xp.clip(target, 1e-3, None), kernel
+    )
 
 
 # not in the seed: yaw rate towards the commanded turn while airborne. Reason: the turn is paid only after
