@@ -19,7 +19,9 @@ trainer = Trainer(cfg, sys.argv[1], quiet=True)
 run_trainer(trainer)
 params = sum(float(p.double().sum()) for p in trainer.alg.get_policy().parameters())
 obs = float(trainer.env.get_observations()["policy"].double().sum())
-print(f"RANK {os.environ['RANK']} {params!r} {obs!r}", flush=True)
+# a file per process: two processes' lines on one stdout pipe can interleave
+with open(f"{sys.argv[2]}/rank{os.environ['RANK']}.txt", "w") as out:
+    out.write(f"{params!r} {obs!r}")
 """
 
 
@@ -30,14 +32,13 @@ def test_two_processes_keep_one_policy_and_one_run_folder(tmp_path):
     script = tmp_path / "train2.py"
     script.write_text(SCRIPT)
     run = tmp_path / "run"
-    cmd = [torchrun, "--nproc_per_node", "2", "--master_port", "29517", str(script), str(run)]
+    cmd = [torchrun, "--nproc_per_node", "2", "--master_port", "29517", str(script), str(run), str(tmp_path)]
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     ranks = {}
-    for line in out.stdout.splitlines():
-        if line.startswith("RANK "):
-            _, rank, params, obs = line.split()
-            ranks[int(rank)] = (float(params), float(obs))
+    for result in tmp_path.glob("rank*.txt"):
+        params, obs = result.read_text().split()
+        ranks[int(result.stem.removeprefix("rank"))] = (float(params), float(obs))
     assert sorted(ranks) == [0, 1]
     assert ranks[0][0] == ranks[1][0]  # the same networks after two averaged updates
     assert ranks[0][1] != ranks[1][1]  # from different environments
