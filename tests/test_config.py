@@ -31,6 +31,12 @@ CHANGED_REWARD_WEIGHTS["jump/kxr"] = CHANGED_REWARD_WEIGHTS["jump/atlas"] = {"ac
 # kxr's walk: eq. 2 on the policy's own targets ("Eq. 2 before the filter"); walk_clock/kxr extends it
 CHANGED_REWARD_PARAMS = {key: {"action_smoothness": {"before_filter": True}} for key in ("walk/kxr", "walk_clock/kxr")}
 CHANGED_REWARD_WEIGHTS |= {key: {"action_smoothness": -0.5} for key in ("walk/kxr", "walk_clock/kxr")}
+# terms a preset adds: atlas's jump counts eq. 2 after the landing as well ("Eq. 2 after the landing")
+ADDED_REWARD_TERMS = {
+    "jump/atlas": {
+        "landed_smoothness": {"func": "action_smoothness", "weight": -1.0, "params": {"after_landing": True}}
+    }
+}
 # jaxon's and atlas's walks train with the seed's disturbances (--robust), as jaxon's push target needs; walk_clock
 # extends them
 ROBUST_ON = ("walk/jaxon", "walk_clock/jaxon", "walk/atlas", "walk_clock/atlas")
@@ -57,6 +63,8 @@ def test_presets_reproduce_the_defaults_of_c8590f0(key):
     assert new_task.pop("params") == plain(to_dict(cfg.skill.params))
     for name in ADDED_TASK_FIELDS:
         new_task.pop(name)
+    for name, term in ADDED_REWARD_TERMS.get(key, {}).items():
+        assert new_task["rewards"].pop(name) == term
     for term, weight in CHANGED_REWARD_WEIGHTS.get(key, {}).items():
         old_task["rewards"][term]["weight"] = weight
     for term, params in CHANGED_REWARD_PARAMS.get(key, {}).items():
