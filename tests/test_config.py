@@ -31,12 +31,6 @@ CHANGED_REWARD_WEIGHTS["jump/kxr"] = CHANGED_REWARD_WEIGHTS["jump/atlas"] = {"ac
 # kxr's walk: eq. 2 on the policy's own targets ("Eq. 2 before the filter"); walk_clock/kxr extends it
 CHANGED_REWARD_PARAMS = {key: {"action_smoothness": {"before_filter": True}} for key in ("walk/kxr", "walk_clock/kxr")}
 CHANGED_REWARD_WEIGHTS |= {key: {"action_smoothness": -0.5} for key in ("walk/kxr", "walk_clock/kxr")}
-# terms a preset adds: atlas's jump counts eq. 2 after the landing as well ("Eq. 2 after the landing")
-ADDED_REWARD_TERMS = {
-    "jump/atlas": {
-        "landed_smoothness": {"func": "action_smoothness", "weight": -1.0, "params": {"after_landing": True}}
-    }
-}
 # jaxon's and atlas's walks train with the seed's disturbances (--robust), as jaxon's push target needs; walk_clock
 # extends them
 ROBUST_ON = ("walk/jaxon", "walk_clock/jaxon", "walk/atlas", "walk_clock/atlas")
@@ -63,8 +57,6 @@ def test_presets_reproduce_the_defaults_of_c8590f0(key):
     assert new_task.pop("params") == plain(to_dict(cfg.skill.params))
     for name in ADDED_TASK_FIELDS:
         new_task.pop(name)
-    for name, term in ADDED_REWARD_TERMS.get(key, {}).items():
-        assert new_task["rewards"].pop(name) == term
     for term, weight in CHANGED_REWARD_WEIGHTS.get(key, {}).items():
         old_task["rewards"][term]["weight"] = weight
     for term, params in CHANGED_REWARD_PARAMS.get(key, {}).items():
@@ -140,6 +132,15 @@ def test_the_one_flight_spin_jump_is_the_spin_jump_with_the_largest_flight_paid(
     assert one_flight.pop("budget") == {"iterations": 6000} and spin.pop("budget") != {"iterations": 6000}
     assert (one_flight.pop("preset"), spin.pop("preset")) == ("spin_jump/kxr-one-flight", "spin_jump")
     assert one_flight == spin
+
+
+def test_the_stilled_atlas_jump_is_atlas_jump_with_eq2_counted_after_the_landing():
+    """jump/atlas-still differs from jump/atlas only by the landed_smoothness term."""
+    jump, still = to_dict(resolve_run("jump/atlas")), to_dict(resolve_run("jump/atlas-still"))
+    term = still["skill"]["rewards"].pop("landed_smoothness")
+    assert term == {"func": "action_smoothness", "weight": -1.0, "params": {"after_landing": True}}
+    assert (still.pop("preset"), jump.pop("preset")) == ("jump/atlas-still", "jump/atlas")
+    assert still == jump
 
 
 @pytest.mark.parametrize("robot", ["kxr", "jaxon"])

@@ -67,16 +67,16 @@ def test_action_smoothness_eq2():
     np.testing.assert_allclose(R.action_smoothness(c), [0.5, 0.0])
 
 
-def test_action_smoothness_after_landing_counts_only_from_the_first_landing_on():
+def test_action_smoothness_after_landing_counts_only_on_the_ground_after_a_flight():
     # env 0 stands before any flight, env 1 is in its first flight, env 2 has landed from it, env 3 hops again:
-    # the same change of 0.5 rad counts for envs 2 and 3
+    # the same change of 0.5 rad counts for env 2 alone
     flight = FlightTracker(4, home_com_z=0.2, dt=0.02)
     flight.airborne[:] = [False, True, False, True]
     flight.flights[:] = [0, 0, 1, 1]
     target = np.tile([0.3, 0.4, 0.0], (4, 1))
     c = ctx(FakeState(n=4), n=4, target=target, flight=flight)
     np.testing.assert_allclose(R.action_smoothness(c), [0.5] * 4)
-    np.testing.assert_allclose(R.action_smoothness(c, after_landing=True), [0.0, 0.0, 0.5, 0.5])
+    np.testing.assert_allclose(R.action_smoothness(c, after_landing=True), [0.0, 0.0, 0.5, 0.0])
 
 
 def test_energy_eq3_is_abs_of_power_over_weight_leg():

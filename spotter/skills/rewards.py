@@ -90,15 +90,15 @@ def command_tracking(ctx: RewardContext, kernel: float = 4.0, axes: tuple[int, .
 
 # eq. 2: action smoothness |theta_d - theta_d_prev| [rad]. `before_filter`: of the policy's own targets; the walk's
 # joint-target filter passes a step-to-step alternation at a fifth of its size, so the sent targets hide it.
-# `after_landing` (the jumps): counted only from the first landing on, where the jumps' targets chattered while
-# standing, so that a weight large enough to still them does not also slow the take-off. Another hop counts too:
-# counted on the ground only, atlas's seed 2 hopped on instead of standing (results/gait/README.md)
+# `after_landing` (the jumps, `jump/atlas-still`): counted only on the ground after a flight, where the jumps'
+# targets chattered while standing, so that a weight large enough to still them does not also slow the take-off.
+# Counted in the air too after the first landing (4eaf483), atlas's seed 2 gave up jumping (results/gait/README.md)
 def action_smoothness(ctx: RewardContext, before_filter: bool = False, after_landing: bool = False) -> Any:
     if before_filter:
         change = vector_norm(ctx.policy_target - ctx.prev_policy_target, axis=1)
     else:
         change = vector_norm(ctx.target - ctx.prev_target, axis=1)
-    return change * (ctx.flight.flights > 0) if after_landing else change
+    return change * _landed(ctx) if after_landing else change
 
 
 # eq. 3: energy |tau . qdot| [W], per unit of m g times leg length per second (dimensionless)
@@ -243,9 +243,14 @@ def _turn_short(ctx: RewardContext) -> Any:
     return ctx.flight.yaw_in_air * xp.sign(ctx.command[:, 1]) < xp.abs(ctx.command[:, 1])
 
 
+def _landed(ctx: RewardContext) -> Any:
+    """(N,) on the ground after a flight."""
+    return ~ctx.flight.airborne & (ctx.flight.flights > 0)
+
+
 def _landed_kernel(ctx: RewardContext, relative_error: Any, kernel: float) -> Any:
     """Eq. 1's kernel exp(-kernel e^2) on an error relative to the command, paid on the ground after a flight."""
-    return ctx.xp.exp(-kernel * relative_error**2) * (~ctx.flight.airborne & (ctx.flight.flights > 0))
+    return ctx.xp.exp(-kernel * relative_error**2) * _landed(ctx)
 
 
 # eq. 1 for the jump: the command is the apex rise; paid on the ground after a flight, for as long as the robot
