@@ -87,7 +87,6 @@ def test_presets_reproduce_the_defaults_of_c8590f0(key):
         for part in ("noise", "pushes", "randomization"):
             env["robustness"][part]["enabled"] = True
     assert (new_env.pop("backend"), new_env.pop("device")) == ("mujoco", "auto")  # added since: the physics engine
-    assert new_env.pop("yaw_filter_s") is None  # added since: the yaw rate's own filter, set by no preset
     assert new_env == env
     assert cfg.robot.lock_joints == old_train["lock_joints"] and cfg.robot.name == old_train["robot"]
     old_budget = CHANGED_BUDGETS.get(key, {"minutes": old_train["max_wall_s"] / 60})

@@ -129,26 +129,6 @@ def test_smoothness_before_the_filter_sees_the_policys_alternation(robots):
     np.testing.assert_allclose(R.action_smoothness(ctx), raw * alpha / (2 - alpha), rtol=1e-3)
 
 
-def test_yaw_rate_filter_has_its_own_time_constant(robots):
-    # the filtered velocity tracking reads: x_f += alpha (x - x_f), alpha = dt / tau, tau per axis (vx, vy: 0.2 s,
-    # yaw rate: yaw_filter_s); recomputed by hand from the measured velocities of a falling, turning robot
-    robot = robots["kxr"]
-    env = SpotterEnv(robot, make_task("walk", robot), EnvConfig(num_envs=2, yaw_filter_s=1.0))
-    alpha = np.array([env.dt / 0.2, env.dt / 0.2, env.dt / 1.0])
-    a = torch.zeros(2, env.num_actions)
-    want = np.zeros((2, 3))
-    for k in range(10):
-        a[:, : env.num_joint_actions] = 0.5 * np.sin(k)
-        env.step(a)
-        s = env.state
-        measured = np.stack([s.base_linvel_heading[:, 0], s.base_linvel_heading[:, 1], s.yaw_rate], axis=1)
-        want += alpha * (measured - want)
-        np.testing.assert_allclose(env.filtered_velocity, want, rtol=1e-9, atol=1e-12)
-    assert np.abs(want[:, 2]).max() > 0  # the yaw rate moved, so its filter was exercised
-    plain = SpotterEnv(robot, make_task("walk", robot), EnvConfig(num_envs=2))
-    np.testing.assert_allclose(plain._filter_alpha, [env.dt / 0.2] * 3)  # by default one time constant for all
-
-
 def test_gymnasium_registration():
     import gymnasium as gym
 

@@ -57,9 +57,6 @@ class EnvConfig:
     obs_scales: dict[str, float] = field(default_factory=lambda: dict(OBS_SCALES))
     robustness: RobustnessConfig = field(default_factory=RobustnessConfig)  # noise, pushes, randomisation
     velocity_filter_s: float = checked(0.2, gt=0)  # [s] time constant of the base velocity filter tracking reads
-    # [s] the yaw rate's own time constant (None: velocity_filter_s). A slower one averages a gait's yaw sway out, so
-    # that a yaw kernel narrow enough to feel a heading drift does not also pay for the sway (walk/kxr)
-    yaw_filter_s: float | None = checked(None, gt=0)
     backend: Literal["mujoco", "warp"] = "mujoco"  # physics: mujoco.batch on the CPU cores, or MuJoCo Warp
     device: Literal["auto", "cpu", "cuda"] = "auto"  # Warp's device (auto: cuda when present); unused by mujoco
 
@@ -136,9 +133,7 @@ class SpotterEnv(VecEnv):
         self.flight = FlightTracker(n, _com_height_at_home(robot), self.dt, arrays=a)
         self.feet = FootTimer(n, self.dt, arrays=a)
         self.filtered_velocity = a.zeros((n, 3))  # heading-frame vx, vy, yaw rate, low-pass filtered
-        linear_s, yaw_s = self.env_cfg.velocity_filter_s, self.env_cfg.yaw_filter_s
-        time_constants = np.array([linear_s, linear_s, linear_s if yaw_s is None else yaw_s])
-        self._filter_alpha = a.constant(np.minimum(1.0, self.dt / np.maximum(time_constants, 1e-9)))
+        self._filter_alpha = min(1.0, self.dt / max(self.env_cfg.velocity_filter_s, 1e-9))
         leg = self.scale.leg_length
         self._filtered_velocity_scale = a.constant(np.array([leg, leg, 1.0]))
         self.robust = Robustness(self.env_cfg.robustness, self)
