@@ -24,6 +24,7 @@ from spotter.robustness import NoiseConfig, RobustnessConfig
 from spotter.rollout import policy_steps
 from spotter.sim.env import EnvConfig, SpotterEnv
 from spotter.skills import TaskConfig
+from spotter.skills.flight import APEX_TOLERANCE
 
 Policy = Callable[[TensorDict], torch.Tensor]
 MAX_BATCH = 64
@@ -274,7 +275,7 @@ def _jump_metrics(
     flew = ep["flights"] > 0
     stood = surv & (ep["since_landing"] >= stand_after_s)
     rise_cmd = float(command[0])
-    apex_ok = np.abs(ep["apex"] - rise_cmd) <= 0.5 * rise_cmd
+    apex_ok = np.abs(ep["apex"] - rise_cmd) <= APEX_TOLERANCE * rise_cmd
     out = {
         "command": [float(c) for c in command],
         "fall_rate": float(1.0 - surv.mean()),

@@ -243,6 +243,9 @@ def test_jump_and_spin_terms():
     np.testing.assert_allclose(R.spin_rate(c, rate=5.0), [1.0, 1.0])
     # so does the rotation jump's height hint (both at a rise of 0.015 for 0.03)
     np.testing.assert_allclose(R.jump_height(c, kernel=4.0, until_turned=True), [0.0, math.exp(-4.0 * 0.25)])
+    # the jump's gated hint pays only until a completed flight rose to half the command (env 0: 0.03 for 0.03;
+    # env 1: its first flight rose 0)
+    np.testing.assert_allclose(R.jump_height(c, kernel=4.0, until_jumped=True), [0.0, math.exp(-4.0 * 0.25)])
     s.foot_contact[:] = True
     flight.update(s)
     assert flight.flights.tolist() == [2, 2] and np.allclose(flight.jump_apex, [0.03, 0.015])

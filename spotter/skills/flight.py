@@ -15,6 +15,8 @@ from spotter.sim.state import SimState
 
 # [s] both feet off the floor for less than this (a control step or so: a shuffle, a foot chattering) is no flight
 MIN_FLIGHT_S = 0.04
+# a jump counts when its apex rise is within this share of the commanded rise (evaluation, and the gated hint)
+APEX_TOLERANCE = 0.5
 
 
 class FlightTracker:

@@ -16,7 +16,7 @@ from typing import Any
 
 from spotter.sim.arrays import namespace, vector_norm
 from spotter.sim.state import SimState
-from spotter.skills.flight import FlightTracker, FootTimer
+from spotter.skills.flight import APEX_TOLERANCE, FlightTracker, FootTimer
 
 
 @dataclass(frozen=True)
@@ -229,11 +229,15 @@ def alive(ctx: RewardContext) -> Any:
 # eq. 1, `jump_tracking`, pays only after the landing). Paid in every flight: paid only until the first flight was
 # complete, the rotation jump never found jumping (round 19 of results/README.md). `until_turned` (the rotation
 # jumps): only until the commanded turn is done; paid in every flight, the robot hopped on after turning and
-# seldom stood the 2 s that success asks for (round 20)
-def jump_height(ctx: RewardContext, kernel: float = 4.0, until_turned: bool = False) -> Any:
+# seldom stood the 2 s that success asks for (round 20). `until_jumped` (`jump/atlas-still`): only until a
+# completed flight rose high enough to count as the jump; there the hint paid every hop, and with eq. 2 counted
+# on the ground after a landing, atlas's seed 2 hopped on instead of standing
+def jump_height(ctx: RewardContext, kernel: float = 4.0, until_turned: bool = False, until_jumped: bool = False) -> Any:
     f, xp = ctx.flight, ctx.xp
     target = xp.clip(ctx.command[:, 0], 1e-3, None)
     short = _turn_short(ctx) if until_turned else True
+    if until_jumped:
+        short = short & (f.jump_apex < (1.0 - APEX_TOLERANCE) * target)
     return xp.exp(-kernel * ((f.rise - target) / target) ** 2) * f.airborne * short
 
 
