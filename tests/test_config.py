@@ -20,7 +20,7 @@ REMOVED_TASK_FIELDS = ("action_noise_std", "assist_init_support", "assist", "cur
 ADDED_TASK_FIELDS = ("command_mirror",)
 SYMMETRY_ON = ("walk/kxr",)
 # PPO's Lipschitz gradient penalty (added since; off where not named): kxr's jump ("A Lipschitz-constrained jump")
-LIPSCHITZ_COEF = {"jump/kxr": 0.02}
+LIPSCHITZ_COEF = {"jump/kxr": 0.02, "spin_jump/kxr": 0.02}
 JAXON_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -2.0}  # contact switching -1 until "at -2"
 ATLAS_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -1.0}  # jaxon's as atlas's seed ran them
 # walk_clock/R extends walk/R
@@ -40,6 +40,7 @@ CHANGED_BUDGETS = {"walk/kxr": {"iterations": 2000}, "walk_clock/kxr": {"iterati
 CHANGED_BUDGETS |= {"walk/jaxon": {"iterations": 3600}, "walk_clock/jaxon": {"iterations": 3600}}
 CHANGED_BUDGETS |= {"walk/atlas": {"iterations": 2600}, "walk_clock/atlas": {"iterations": 2600}}
 CHANGED_BUDGETS["jump/kxr"] = CHANGED_BUDGETS["jump/atlas"] = {"iterations": 2300}
+CHANGED_BUDGETS["spin_jump/kxr"] = {"iterations": 3000}
 
 
 def plain(x):
@@ -125,12 +126,14 @@ def test_presets_are_data_not_robot_names_in_code():
 
 
 def test_the_one_flight_spin_jump_is_the_spin_jump_with_the_largest_flight_paid():
-    """spin_jump/kxr-one-flight differs from the spin jump on kxr only by the flight_turn term and its budget."""
+    """spin_jump/kxr-one-flight differs from spin_jump/kxr only by the flight_turn term, its budget and no Lipschitz
+    penalty (with it the one-flight reward lost on seed 0: results/gait/README.md)."""
     spin, one_flight = to_dict(resolve_run("spin_jump", robot="kxr")), to_dict(resolve_run("spin_jump/kxr-one-flight"))
     term = one_flight["skill"]["rewards"].pop("flight_turn")
     assert term["func"] == "flight_turn" and term["weight"] == 3.0
-    assert one_flight.pop("budget") == {"iterations": 6000} and spin.pop("budget") != {"iterations": 6000}
-    assert (one_flight.pop("preset"), spin.pop("preset")) == ("spin_jump/kxr-one-flight", "spin_jump")
+    assert one_flight.pop("budget") == {"iterations": 6000} and spin.pop("budget") == {"iterations": 3000}
+    assert (one_flight["ppo"].pop("lipschitz_coef"), spin["ppo"].pop("lipschitz_coef")) == (0.0, 0.02)
+    assert (one_flight.pop("preset"), spin.pop("preset")) == ("spin_jump/kxr-one-flight", "spin_jump/kxr")
     assert one_flight == spin
 
 
