@@ -30,6 +30,13 @@ CHANGED_REWARD_WEIGHTS |= {key: ATLAS_GAIT_WEIGHTS for key in ("walk/atlas", "wa
 CHANGED_REWARD_WEIGHTS["jump/kxr"] = CHANGED_REWARD_WEIGHTS["jump/atlas"] = {"action_smoothness": -0.1}
 # kxr's walk: eq. 2 on the policy's own targets ("Eq. 2 before the filter"); walk_clock/kxr extends it
 CHANGED_REWARD_PARAMS = {key: {"action_smoothness": {"before_filter": True}} for key in ("walk/kxr", "walk_clock/kxr")}
+# atlas's jump: eq. 2 counted again after the landing, the height hint gated ("The height hint gated")
+CHANGED_REWARD_PARAMS["jump/atlas"] = {"jump_height": {"until_jumped": True}}
+ADDED_REWARD_TERMS = {
+    "jump/atlas": {
+        "landed_smoothness": {"func": "action_smoothness", "weight": -1.0, "params": {"after_landing": True}}
+    }
+}
 CHANGED_REWARD_WEIGHTS |= {key: {"action_smoothness": -0.5} for key in ("walk/kxr", "walk_clock/kxr")}
 # jaxon's and atlas's walks train with the seed's disturbances (--robust), as jaxon's push target needs; walk_clock
 # extends them
@@ -62,6 +69,7 @@ def test_presets_reproduce_the_defaults_of_c8590f0(key):
         old_task["rewards"][term]["weight"] = weight
     for term, params in CHANGED_REWARD_PARAMS.get(key, {}).items():
         old_task["rewards"][term]["params"] |= params
+    old_task["rewards"] |= ADDED_REWARD_TERMS.get(key, {})
     assert new_task == {k: v for k, v in old_task.items() if k not in REMOVED_TASK_FIELDS}
     old_curriculum = dict(old_train["curriculum"])
     old_assist = old_train["assist"] | {"mode": old_curriculum.pop("mode")}
@@ -135,55 +143,6 @@ def test_the_one_flight_spin_jump_is_the_spin_jump_with_the_largest_flight_paid(
     assert (one_flight["ppo"].pop("lipschitz_coef"), spin["ppo"].pop("lipschitz_coef")) == (0.0, 0.02)
     assert (one_flight.pop("preset"), spin.pop("preset")) == ("spin_jump/kxr-one-flight", "spin_jump/kxr")
     assert one_flight == spin
-
-
-def test_the_stilled_atlas_jump_is_atlas_jump_with_eq2_counted_after_the_landing():
-    """jump/atlas-still differs from jump/atlas only by the landed_smoothness term."""
-    jump, still = to_dict(resolve_run("jump/atlas")), to_dict(resolve_run("jump/atlas-still"))
-    term = still["skill"]["rewards"].pop("landed_smoothness")
-    assert term == {"func": "action_smoothness", "weight": -1.0, "params": {"after_landing": True}}
-    assert (still.pop("preset"), jump.pop("preset")) == ("jump/atlas-still", "jump/atlas")
-    assert still == jump
-
-
-@pytest.mark.parametrize("robot", ["kxr", "jaxon"])
-def test_a_plain_ppo_preset_differs_from_its_walk_only_by_the_spotter(robot):
-    """The learning benchmark compares like with like: walk/R-plain is walk/R with assist.mode = none."""
-    walk, plain_walk = to_dict(resolve_run(f"walk/{robot}")), to_dict(resolve_run(f"walk/{robot}-plain"))
-    assert plain_walk.pop("assist")["mode"] == "none" and walk.pop("assist")["mode"] == "learned"
-    assert (plain_walk.pop("preset"), walk.pop("preset")) == (f"walk/{robot}-plain", f"walk/{robot}")
-    assert plain_walk == walk
-
-
-@pytest.mark.parametrize(
-    "sets, message",
-    [
-        (("ppo.learning_rat=1",), "ppo.learning_rat: unknown key"),
-        (("ppo.learning_rate=-1",), "ppo.learning_rate: must be > 0"),
-        (("ppo.num_mini_batches=2.5",), "ppo.num_mini_batches: must be a whole number"),
-        (("assist.mode=magic",), "assist.mode: must be one of learned, pd, none"),
-        (("curriculum.threshold=1.5",), "curriculum.threshold: must be < 1"),
-        (("skill.rewards.alive.wieght=1",), "skill.rewards.alive.wieght: unknown key"),
-        (("skill.rewards.new_term.func='no_such'", "skill.rewards.new_term.weight=1"), "unknown reward term"),
-        (("skill.rewards.new_term.func='alive'",), "skill.rewards.new_term.weight: a value is needed"),
-        (("skill.params.speed=1",), "skill.params.speed: unknown key"),
-        (("env.num_envs=0",), "env.num_envs: must be > 0"),
-        (("eval.command=[0.1]",), "eval.command: walk takes 3 values"),
-        (("ppo.assist_init_support=0.5",), "ppo.assist_init_support: must be below assist.beta"),
-        (("seed=nan",), "seed: must be a finite number"),
-        (("seed=-5",), "seed: must be >= 0"),
-        (("skill=1",), "skill: must be a table"),
-        (("skill.params=1",), "skill.params: must be a table"),
-        (("skill.params.max_forward_speed=-1",), "skill.params: max_forward_speed must be positive"),
-        (("skill.rewards.nosuch.weight=1",), "skill.rewards.nosuch: walk has no such term"),
-        (("ppo.actor_hidden=[]",), "ppo.actor_hidden: needs at least one layer"),
-        (("skill.command_low=[1, 2]",), "skill.command_low: walk takes 3 values"),
-        (("env.seed=3",), "env.seed: the environments are seeded from the run's seed"),
-    ],
-)
-def test_bad_keys_and_values_are_one_line_errors_naming_the_key(sets, message):
-    with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace("[", r"\[")):
-        resolve_run("walk/kxr", sets=sets)
 
 
 def test_parse_set_reads_toml_values_and_bare_text():

@@ -90,7 +90,7 @@ def command_tracking(ctx: RewardContext, kernel: float = 4.0, axes: tuple[int, .
 
 # eq. 2: action smoothness |theta_d - theta_d_prev| [rad]. `before_filter`: of the policy's own targets; the walk's
 # joint-target filter passes a step-to-step alternation at a fifth of its size, so the sent targets hide it.
-# `after_landing` (the jumps, `jump/atlas-still`): counted only on the ground after a flight, where the jumps'
+# `after_landing` (the jumps, `jump/atlas`): counted only on the ground after a flight, where the jumps'
 # targets chattered while standing, so that a weight large enough to still them does not also slow the take-off.
 # Counted in the air too after the first landing (4eaf483), atlas's seed 2 gave up jumping (results/gait/README.md)
 def action_smoothness(ctx: RewardContext, before_filter: bool = False, after_landing: bool = False) -> Any:
@@ -229,7 +229,7 @@ def alive(ctx: RewardContext) -> Any:
 # eq. 1, `jump_tracking`, pays only after the landing). Paid in every flight: paid only until the first flight was
 # complete, the rotation jump never found jumping (round 19 of results/README.md). `until_turned` (the rotation
 # jumps): only until the commanded turn is done; paid in every flight, the robot hopped on after turning and
-# seldom stood the 2 s that success asks for (round 20). `until_jumped` (`jump/atlas-still`): only until a
+# seldom stood the 2 s that success asks for (round 20). `until_jumped` (`jump/atlas`): only until a
 # completed flight rose high enough to count as the jump; there the hint paid every hop, and with eq. 2 counted
 # on the ground after a landing, atlas's seed 2 hopped on instead of standing
 def jump_height(ctx: RewardContext, kernel: float = 4.0, until_turned: bool = False, until_jumped: bool = False) -> Any:
