@@ -145,6 +145,46 @@ def test_the_one_flight_spin_jump_is_the_spin_jump_with_the_largest_flight_paid(
     assert one_flight == spin
 
 
+@pytest.mark.parametrize("robot", ["kxr", "jaxon"])
+def test_a_plain_ppo_preset_differs_from_its_walk_only_by_the_spotter(robot):
+    """The learning benchmark compares like with like: walk/R-plain is walk/R with assist.mode = none."""
+    walk, plain_walk = to_dict(resolve_run(f"walk/{robot}")), to_dict(resolve_run(f"walk/{robot}-plain"))
+    assert plain_walk.pop("assist")["mode"] == "none" and walk.pop("assist")["mode"] == "learned"
+    assert (plain_walk.pop("preset"), walk.pop("preset")) == (f"walk/{robot}-plain", f"walk/{robot}")
+    assert plain_walk == walk
+
+
+@pytest.mark.parametrize(
+    "sets, message",
+    [
+        (("ppo.learning_rat=1",), "ppo.learning_rat: unknown key"),
+        (("ppo.learning_rate=-1",), "ppo.learning_rate: must be > 0"),
+        (("ppo.num_mini_batches=2.5",), "ppo.num_mini_batches: must be a whole number"),
+        (("assist.mode=magic",), "assist.mode: must be one of learned, pd, none"),
+        (("curriculum.threshold=1.5",), "curriculum.threshold: must be < 1"),
+        (("skill.rewards.alive.wieght=1",), "skill.rewards.alive.wieght: unknown key"),
+        (("skill.rewards.new_term.func='no_such'", "skill.rewards.new_term.weight=1"), "unknown reward term"),
+        (("skill.rewards.new_term.func='alive'",), "skill.rewards.new_term.weight: a value is needed"),
+        (("skill.params.speed=1",), "skill.params.speed: unknown key"),
+        (("env.num_envs=0",), "env.num_envs: must be > 0"),
+        (("eval.command=[0.1]",), "eval.command: walk takes 3 values"),
+        (("ppo.assist_init_support=0.5",), "ppo.assist_init_support: must be below assist.beta"),
+        (("seed=nan",), "seed: must be a finite number"),
+        (("seed=-5",), "seed: must be >= 0"),
+        (("skill=1",), "skill: must be a table"),
+        (("skill.params=1",), "skill.params: must be a table"),
+        (("skill.params.max_forward_speed=-1",), "skill.params: max_forward_speed must be positive"),
+        (("skill.rewards.nosuch.weight=1",), "skill.rewards.nosuch: walk has no such term"),
+        (("ppo.actor_hidden=[]",), "ppo.actor_hidden: needs at least one layer"),
+        (("skill.command_low=[1, 2]",), "skill.command_low: walk takes 3 values"),
+        (("env.seed=3",), "env.seed: the environments are seeded from the run's seed"),
+    ],
+)
+def test_bad_keys_and_values_are_one_line_errors_naming_the_key(sets, message):
+    with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace("[", r"\[")):
+        resolve_run("walk/kxr", sets=sets)
+
+
 def test_parse_set_reads_toml_values_and_bare_text():
     assert parse_set("ppo.learning_rate=3e-4") == {"ppo": {"learning_rate": 3e-4}}
     assert parse_set("assist.mode=none") == {"assist": {"mode": "none"}}
