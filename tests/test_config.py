@@ -20,6 +20,7 @@ REMOVED_TASK_FIELDS = ("action_noise_std", "assist_init_support", "assist", "cur
 ADDED_TASK_FIELDS = ("command_mirror",)
 SYMMETRY_ON = ("walk/kxr",)
 # PPO's Lipschitz gradient penalty (added since; off where not named): kxr's jump ("A Lipschitz-constrained jump")
+# and spin jump ("The penalty on kxr's spin jump")
 LIPSCHITZ_COEF = {"jump/kxr": 0.02, "spin_jump/kxr": 0.02}
 JAXON_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -2.0}  # contact switching -1 until "at -2"
 ATLAS_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -1.0}  # jaxon's as atlas's seed ran them
@@ -30,6 +31,7 @@ CHANGED_REWARD_WEIGHTS |= {key: ATLAS_GAIT_WEIGHTS for key in ("walk/atlas", "wa
 CHANGED_REWARD_WEIGHTS["jump/kxr"] = CHANGED_REWARD_WEIGHTS["jump/atlas"] = {"action_smoothness": -0.1}
 # kxr's walk: eq. 2 on the policy's own targets ("Eq. 2 before the filter"); walk_clock/kxr extends it
 CHANGED_REWARD_PARAMS = {key: {"action_smoothness": {"before_filter": True}} for key in ("walk/kxr", "walk_clock/kxr")}
+CHANGED_REWARD_WEIGHTS |= {key: {"action_smoothness": -0.5} for key in ("walk/kxr", "walk_clock/kxr")}
 # atlas's jump: eq. 2 counted again after the landing, the height hint gated ("The height hint gated")
 CHANGED_REWARD_PARAMS["jump/atlas"] = {"jump_height": {"until_jumped": True}}
 ADDED_REWARD_TERMS = {
@@ -37,12 +39,11 @@ ADDED_REWARD_TERMS = {
         "landed_smoothness": {"func": "action_smoothness", "weight": -1.0, "params": {"after_landing": True}}
     }
 }
-CHANGED_REWARD_WEIGHTS |= {key: {"action_smoothness": -0.5} for key in ("walk/kxr", "walk_clock/kxr")}
 # jaxon's and atlas's walks train with the seed's disturbances (--robust), as jaxon's push target needs; walk_clock
 # extends them
 ROBUST_ON = ("walk/jaxon", "walk_clock/jaxon", "walk/atlas", "walk_clock/atlas")
-# the walks of the built-in robots and kxr's and atlas's jumps budget PPO iterations (what their measured seeds
-# ran), not 30 minutes; walk_clock extends the walks
+# the walks of the built-in robots, kxr's and atlas's jumps and kxr's spin jump budget PPO iterations (what their
+# measured seeds ran), not 30 minutes; walk_clock extends the walks
 CHANGED_BUDGETS = {"walk/kxr": {"iterations": 2000}, "walk_clock/kxr": {"iterations": 2000}}
 CHANGED_BUDGETS |= {"walk/jaxon": {"iterations": 3600}, "walk_clock/jaxon": {"iterations": 3600}}
 CHANGED_BUDGETS |= {"walk/atlas": {"iterations": 2600}, "walk_clock/atlas": {"iterations": 2600}}
