@@ -23,6 +23,7 @@ from spotter.sim.policy_io import (
     joint_targets,
     policy_observation,
     quat_to_euler,
+    steered_yaw_rate,
 )
 
 METADATA_KEY = "spotter"
@@ -63,7 +64,9 @@ class PolicyRunner:
     def reset(self) -> None:
         self.last_action = np.zeros((1, len(self.action_index)))
         self.steps = 0  # control steps since reset (the gait clock's time, where the policy has one)
-        self.heading = HeadingTracker(1)  # the heading turned since reset, where the policy sees it
+        self.heading = HeadingTracker(1)  # the heading turned since reset, where the policy sees or holds it
+        self.commanded_heading = np.zeros(1)  # the yaw-rate command integrated since reset (the heading hold)
+        self.last_yaw_rate_command = np.zeros(1)
         # the joint-target filter the policy was trained with (policies exported before it had none)
         self.target_filter = TargetFilter(
             1, self.home, float(self.meta.get("target_filter_s") or 0.0), self.meta["control_dt"]
@@ -75,13 +78,22 @@ class PolicyRunner:
         control step (`act` does): where the policy sees its heading, it tracks the IMU's yaw from the reset on."""
         euler = quat_to_euler(np.asarray(imu_quat, dtype=float)[None])
         roll_pitch = euler[:, :2]
-        turned = None
-        if self.meta.get("observe_heading"):
+        command = np.asarray(command, dtype=float)[None]
+        gain = float(self.meta.get("heading_gain") or 0.0)  # policies exported before the hold had none
+        if self.meta.get("observe_heading") or gain:
             if self.steps == 0:
                 self.heading.reset(np.arange(1), euler[:, 2])
             else:
                 self.heading.update(euler[:, 2])
-            turned = self.heading.turned
+        turned = self.heading.turned if self.meta.get("observe_heading") else None
+        if gain:
+            i = self.meta["command_names"].index("wz")
+            if self.steps > 0:  # the command of the step that just ended turned the commanded heading
+                self.commanded_heading += self.last_yaw_rate_command * self.meta["control_dt"]
+            self.last_yaw_rate_command = command[:, i].copy()
+            command = command.copy()
+            error = self.commanded_heading - self.heading.turned
+            command[:, i] = steered_yaw_rate(command[:, i], error, gain, self.meta["heading_max_rate"])
         obs = policy_observation(
             np.asarray(gyro, dtype=float)[None],
             roll_pitch,
@@ -89,7 +101,7 @@ class PolicyRunner:
             np.asarray(joint_vel, dtype=float)[None],
             self.home,
             self.last_action,
-            np.asarray(command, dtype=float)[None],
+            command,
             self.command_scale,
             self.scales,
             clock=self._clock(),

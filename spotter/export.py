@@ -46,6 +46,8 @@ def policy_metadata(p: LoadedPolicy) -> dict:
         "control_dt": env.dt,
         "gait_period_s": task.gait_period_s,
         "observe_heading": env.task.observe_heading,
+        "heading_gain": task.heading_gain,
+        "heading_max_rate": task.heading_max_rate,
         "target_filter_s": env.task.target_filter_s,
         "episode_length_s": task.episode_length_s,
         "fall_height": task.fall_height,  # the skill's fall test, for replays (`spotter play`)

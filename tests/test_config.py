@@ -18,6 +18,8 @@ REMOVED_TASK_FIELDS = ("action_noise_std", "assist_init_support", "assist", "cur
 # kxr's walk (7a63d79), jaxon's gait weights (results/gait/README.md, "jaxon's gait"), also atlas's ("atlas with
 # jaxon's gait settings")
 ADDED_TASK_FIELDS = ("command_mirror",)
+# the heading hold on the walks' yaw-rate command (gain, limit), off where not named ("The heading hold")
+HEADING_HOLD = {key: (0.5, 0.25) for key in ("walk/kxr", "walk_clock/kxr")}
 SYMMETRY_ON = ("walk/kxr",)
 # PPO's Lipschitz gradient penalty (added since; off where not named): kxr's jump ("A Lipschitz-constrained jump")
 # and spin jump ("The penalty on kxr's spin jump")
@@ -66,6 +68,8 @@ def test_presets_reproduce_the_defaults_of_c8590f0(key):
     assert new_task.pop("params") == plain(to_dict(cfg.skill.params))
     for name in ADDED_TASK_FIELDS:
         new_task.pop(name)
+    no_hold = (0.0, 0.25 if skill.startswith("walk") else 0.0)
+    assert (new_task.pop("heading_gain"), new_task.pop("heading_max_rate")) == HEADING_HOLD.get(key, no_hold)
     for term, weight in CHANGED_REWARD_WEIGHTS.get(key, {}).items():
         old_task["rewards"][term]["weight"] = weight
     for term, params in CHANGED_REWARD_PARAMS.get(key, {}).items():
@@ -175,6 +179,7 @@ def test_a_plain_ppo_preset_differs_from_its_walk_only_by_the_spotter(robot):
         (("skill=1",), "skill: must be a table"),
         (("skill.params=1",), "skill.params: must be a table"),
         (("skill.params.max_forward_speed=-1",), "skill.params: max_forward_speed must be positive"),
+        (("skill.params.heading_gain=-1",), "skill.params: heading_gain must be at least 0"),
         (("skill.rewards.nosuch.weight=1",), "skill.rewards.nosuch: walk has no such term"),
         (("ppo.actor_hidden=[]",), "ppo.actor_hidden: needs at least one layer"),
         (("skill.command_low=[1, 2]",), "skill.command_low: walk takes 3 values"),

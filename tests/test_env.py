@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from spotter.sim.env import EnvConfig, SpotterEnv
-from spotter.sim.policy_io import HeadingTracker
+from spotter.sim.policy_io import HeadingTracker, steered_yaw_rate
 from spotter.skills import make_task
 from spotter.skills import rewards as R
 
@@ -189,6 +189,29 @@ def test_an_evaluation_shows_the_policy_its_command_as_training_did(robots, name
     np.testing.assert_allclose(
         evaluation.get_observations()["policy"].numpy(), train.get_observations()["policy"].numpy(), atol=1e-6
     )
+
+
+def test_steered_yaw_rate_adds_the_heading_error_times_the_gain_within_the_limit():
+    steered = steered_yaw_rate(np.array([0.1, 0.0, -0.2]), np.array([0.1, -1.0, 0.3]), 0.5, 0.25)
+    np.testing.assert_allclose(steered, [0.15, -0.25, -0.05])
+
+
+def test_the_heading_hold_steers_what_the_policy_sees_from_the_heading_turned(robots):
+    """The policy sees wz + gain (commanded heading - heading turned), clipped; the user's command stays."""
+    robot = robots["kxr"]
+    task = make_task("walk", robot, heading_gain=0.5)
+    env = SpotterEnv(robot, task, EnvConfig(num_envs=2, seed=3))
+    env.command[:] = np.array([[0.1, 0.0, 0.1], [0.1, 0.0, 0.0]])
+    env.sim.qvel[:, 5] = [0.0, 2.0]  # env 1 turns left unasked
+    for _ in range(3):
+        env.step(torch.zeros(2, env.num_actions))
+    np.testing.assert_allclose(env.commanded_heading, [0.3 * env.dt, 0.0])
+    expected = np.clip(env.command[:, 2] + 0.5 * (env.commanded_heading - env.heading.turned), -0.25, 0.25)
+    np.testing.assert_allclose(env.seen_command[:, 2], expected)
+    assert env.seen_command[1, 2] < -0.01 and env.command[1, 2] == 0.0  # steered right, the command unchanged
+    column = [n for n, _, _ in env.observation_layout()].index("command_over_range")
+    start = sum(size for _, size, _ in env.observation_layout()[:column]) + 2
+    np.testing.assert_allclose(env.get_observations()["policy"][:, start].numpy(), expected / 0.5, rtol=1e-6)
 
 
 def test_heading_tracker_unwraps_the_yaw_across_pi():

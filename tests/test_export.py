@@ -64,7 +64,8 @@ def test_onnx_matches_pytorch_on_random_observations(trained):
 
 
 def test_runner_matches_the_training_observation(trained, robots):
-    """The runner's observation from raw signals equals the environment's policy observation."""
+    """The runner's observation from raw signals equals the environment's policy observation, step by step from
+    the reset: the default walk's heading hold steers the yaw-rate command in both from the IMU's yaw."""
     import torch
 
     from spotter.deploy import PolicyRunner
@@ -72,13 +73,18 @@ def test_runner_matches_the_training_observation(trained, robots):
 
     p = load_policy(str(trained))
     env = p.env
-    for _ in range(5):
-        env.step(0.3 * torch.randn(1, env.num_actions))
+    env.reset()
     runner = PolicyRunner(trained / "policy.onnx")
-    runner.last_action = env.last_action.copy()
-    s = env.state
-    obs = runner.observation(s.gyro[0], s.torso_quat[0], s.joint_pos[0], s.joint_vel[0], env.command[0])
-    np.testing.assert_allclose(obs[0], env.get_observations()["policy"][0].numpy(), atol=1e-6)
+    assert runner.meta["heading_gain"] == env.task.heading_gain > 0
+    env.sim.qvel[:, 5] = 3.0  # a turn the command did not ask for, so that the hold steers
+    for _ in range(5):
+        s = env.state
+        obs = runner.observation(s.gyro[0], s.torso_quat[0], s.joint_pos[0], s.joint_vel[0], env.command[0])
+        np.testing.assert_allclose(obs[0], env.get_observations()["policy"][0].numpy(), atol=1e-6)
+        env.step(0.3 * torch.randn(1, env.num_actions))
+        runner.last_action = env.last_action.copy()
+        runner.steps += 1
+    assert abs(float(env.seen_command[0, 2] - env.command[0, 2])) > 0.01
 
 
 def test_runner_tracks_the_heading_as_the_rotation_jump_was_trained(tmp_path):

@@ -34,6 +34,7 @@ from spotter.sim.physics import BatchSim
 from spotter.sim.policy_io import (
     OBS_SCALES,
     HeadingTracker,
+    steered_yaw_rate,
     TargetFilter,
     gait_clock,
     joint_targets,
@@ -138,8 +139,13 @@ class SpotterEnv(VecEnv):
         self._filtered_velocity_scale = a.constant(np.array([leg, leg, 1.0]))
         self.robust = Robustness(self.env_cfg.robustness, self)
         self.state: SimState
-        # the heading turned since the episode start, tracked only where the policy sees it
-        self.heading = HeadingTracker(a.zeros(n)) if self.task.observe_heading else None
+        # the heading turned since the episode start, tracked only where the policy sees it or holds it
+        self._heading_hold = task.heading_hold()
+        tracked = task.observe_heading or self._heading_hold is not None
+        self.heading = HeadingTracker(a.zeros(n)) if tracked else None
+        self.commanded_heading = a.zeros(n)  # [rad] the yaw-rate command integrated since the episode start
+        # the command the policy sees and eq. 1 tracks: `command`, its yaw rate steered by the heading hold
+        self.seen_command = a.copy(self.command)
         self._mirror: EnvMirror | None = None
         self._reset_envs(a.arange(n))
         self.state = self._read()
@@ -188,6 +194,8 @@ class SpotterEnv(VecEnv):
         self.state = self._read()
         if self.heading is not None:
             self.heading.update(self.state.euler[:, 2])
+        if self._heading_hold is not None:
+            self.commanded_heading += self.command[:, self._heading_hold[0]] * self.dt
         self.flight.update(self.state)
         self.feet.update(self.state)
         s = self.state
@@ -236,7 +244,7 @@ class SpotterEnv(VecEnv):
             prev_target=self.prev_target,
             policy_target=self.policy_target,
             prev_policy_target=self.prev_policy_target,
-            command=self.command,
+            command=self.seen_command,
             command_scale=self._command_scale,
             assist_force=self.assist_force,
             scale=self.scale,
@@ -293,6 +301,15 @@ class SpotterEnv(VecEnv):
         """Start the heading of the environments just reset from their current yaw (after the state was read)."""
         if self.heading is not None:
             self.heading.reset(ids, self.state.euler[ids, 2])
+        self.commanded_heading[ids] = 0.0
+
+    def _steer_command(self) -> None:
+        """`seen_command` from `command`: its yaw rate steered by the heading hold."""
+        self.seen_command[:] = self.command
+        if self._heading_hold is not None:
+            i, limit = self._heading_hold
+            error = self.commanded_heading - self.heading.turned
+            self.seen_command[:, i] = steered_yaw_rate(self.command[:, i], error, self.task.heading_gain, limit)
 
     def _sample_commands(self, ids: Array) -> None:
         draws = self.rng.random((ids.shape[0], self.command.shape[1] + 1))
@@ -324,6 +341,7 @@ class SpotterEnv(VecEnv):
             self._sample_commands(due)
 
     def _observations(self) -> TensorDict:
+        self._steer_command()  # what the policy sees now, and the next step's rewards track
         s = self.state
         policy = policy_observation(
             s.gyro,
@@ -332,11 +350,11 @@ class SpotterEnv(VecEnv):
             s.joint_vel,
             self.home,
             self.last_action,
-            self.command,
+            self.seen_command,
             self._command_scale,
             self.env_cfg.obs_scales,
             clock=self._clock(),
-            heading_turned=None if self.heading is None else self.heading.turned,
+            heading_turned=self.heading.turned if self.task.observe_heading else None,
         )
         leg, xp, dtype = self.scale.leg_length, self.arrays.xp, self.arrays.float_dtype
         critic = xp.concat(

@@ -109,6 +109,12 @@ class HeadingTracker:
         self.last_yaw = yaw * 1.0
 
 
+def steered_yaw_rate(yaw_rate: Any, heading_error: Any, gain: float, limit: float) -> Any:
+    """The heading hold (`TaskConfig.heading_gain`): a commanded yaw rate [rad/s] plus `gain` [1/s] times the
+    heading the command has turned through less the heading turned [rad], clipped to +-`limit` [rad/s]."""
+    return namespace(yaw_rate).clip(yaw_rate + gain * heading_error, -limit, limit)
+
+
 def quat_yaw(q: Any) -> Any:
     """Yaw [rad] (the heading, about world z) of (..., 4) w-x-y-z quaternions: (...) angles."""
     xp = namespace(q)

@@ -54,6 +54,12 @@ class TaskConfig:
     # robot otherwise cannot tell standing before its turn from standing after it, so it hopped on after turning
     # and could not correct a short turn (rounds 20 and 21 of results/README.md)
     observe_heading: bool = False
+    # a heading hold on the yaw-rate command (column "wz") [1/s]: the policy sees, and eq. 1 tracks, the commanded
+    # yaw rate plus this gain times the heading the command has turned through less the heading turned, clipped to
+    # `heading_max_rate` [rad/s] (legged_gym's heading command, kept a yaw-rate command). 0: none; eq. 1's yaw-rate
+    # kernel alone let the walks drift about 1 rad in 20 s
+    heading_gain: float = checked(0.0, ge=0)
+    heading_max_rate: float = checked(0.0, ge=0)
     # time constant of a first-order low-pass filter on the policy's joint targets [s] (0: none): the servos' set
     # point cannot follow exploration noise or tapping at the control rate; exported policies carry it
     target_filter_s: float = checked(0.0, ge=0)
@@ -88,3 +94,12 @@ class TaskConfig:
             return np.asarray(self.tracking_widths, dtype=float)
         span = np.asarray(self.command_high) - np.asarray(self.command_low)
         return np.maximum(np.abs(span), 0.05)
+
+    def heading_hold(self) -> tuple[int, float] | None:
+        """(the yaw-rate command's column, the steered yaw rate's limit [rad/s]) of the heading hold, or None without
+        one (`heading_gain` 0)."""
+        if self.heading_gain == 0.0:
+            return None
+        if "wz" not in self.command_names:
+            raise ValueError(f"heading_gain needs a yaw-rate command 'wz'; {self.name} commands {self.command_names}")
+        return self.command_names.index("wz"), self.heading_max_rate

@@ -11,15 +11,19 @@ LOCOMOTION_JOINTS = (r"hip|knee|ankle|_leg_", r"shoulder_pitch|shoulder_roll|arm
 HELD_JOINTS = (r"neck|head|wrist|gripper|shoulder_yaw|arm_shz|arm_uwy|arm_mwx|arm_lwy|collar",)
 GRAVITY = 9.81
 DEFAULT_FORWARD_PER_LEG = 1.0  # [1/s]: max forward speed = leg length per second, unless a preset says
+MAX_YAW_RATE = 0.25  # [rad/s] the commanded turning range, also the heading hold's limit
 
 
-def walk_task(robot: Robot, max_forward_speed: float | None = None) -> TaskConfig:
+def walk_task(robot: Robot, max_forward_speed: float | None = None, heading_gain: float = 0.0) -> TaskConfig:
     """The walk on `robot`; `max_forward_speed` [m/s] tops the commanded range (the built-in robots' presets set
-    theirs), by default one leg length per second."""
+    theirs), by default one leg length per second; `heading_gain` [1/s]: the heading hold on the yaw-rate command
+    (`TaskConfig.heading_gain`), by default none."""
     leg = leg_length(robot)
     vmax = DEFAULT_FORWARD_PER_LEG * leg if max_forward_speed is None else float(max_forward_speed)
     if not vmax > 0:
         raise ValueError(f"max_forward_speed must be positive, got {max_forward_speed}")
+    if not heading_gain >= 0:
+        raise ValueError(f"heading_gain must be at least 0, got {heading_gain}")
     pendulum_s = math.sqrt(leg / GRAVITY)  # time scale of a leg as an inverted pendulum (kxr 0.14 s, atlas 0.29 s)
     swing = {"min_s": 1.0 * pendulum_s, "max_s": 2.5 * pendulum_s}
     return TaskConfig(
@@ -28,8 +32,8 @@ def walk_task(robot: Robot, max_forward_speed: float | None = None) -> TaskConfi
         command_mirror=(1.0, -1.0, -1.0),
         # mostly forward (the skill the experiments evaluate), a little sideways and turning; standing
         # commands come from `standing_fraction`
-        command_low=(0.25 * vmax, -0.15 * vmax, -0.25),
-        command_high=(vmax, 0.15 * vmax, 0.25),
+        command_low=(0.25 * vmax, -0.15 * vmax, -MAX_YAW_RATE),
+        command_high=(vmax, 0.15 * vmax, MAX_YAW_RATE),
         rewards={
             # eq. 1 split in two (the seed's single kernel over vx, vy and yaw rate multiplies the errors: until the
             # small robot also turns on command, walking forward paid almost nothing, and rounds 1-5 stood or
@@ -70,16 +74,21 @@ def walk_task(robot: Robot, max_forward_speed: float | None = None) -> TaskConfi
         # the servos' set point low-passed with 0.3 sqrt(L/g) (kxr 0.04 s, a 4 Hz corner): tapping at the control
         # rate and exploration noise do not reach the joints
         target_filter_s=0.3 * pendulum_s,
+        heading_gain=float(heading_gain),
+        heading_max_rate=MAX_YAW_RATE,
     )
 
 
 def walk_clock_task(
-    robot: Robot, max_forward_speed: float | None = None, gait_period_s: float | None = None
+    robot: Robot,
+    max_forward_speed: float | None = None,
+    gait_period_s: float | None = None,
+    heading_gain: float = 0.0,
 ) -> TaskConfig:
     """`walk` plus a gait clock in the observation and a contact-schedule reward: NOT reference-free (a periodic
     prior), a labelled comparison variant (METHOD.md section 8), never a default. `gait_period_s`: a full
     left-right cycle, by default 3.5 sqrt(L/g) (larger robots step slower)."""
-    task = walk_task(robot, max_forward_speed)
+    task = walk_task(robot, max_forward_speed, heading_gain)
     period = 3.5 * math.sqrt(leg_length(robot) / GRAVITY) if gait_period_s is None else float(gait_period_s)
     task.name = "walk_clock"
     task.gait_period_s = period
