@@ -61,6 +61,18 @@ class PolicyRunner:
         self.scales = m["obs_scales"]
         self.reset()
 
+    def set_heading_gain(self, gain: float) -> None:
+        """Replace the heading hold's gain (`spotter play --heading-gain`; 0: none); a policy exported before the
+        hold takes its limit from its yaw-rate range."""
+        m = self.meta
+        if not gain >= 0:
+            raise SpotterError(f"the heading gain must be at least 0, got {gain}")
+        if "wz" not in m["command_names"]:
+            raise SpotterError(f"{m['skill']} has no yaw-rate command to hold a heading with")
+        i = m["command_names"].index("wz")
+        m["heading_gain"] = float(gain)
+        m["heading_max_rate"] = m.get("heading_max_rate") or max(abs(m["command_low"][i]), abs(m["command_high"][i]))
+
     def reset(self) -> None:
         self.last_action = np.zeros((1, len(self.action_index)))
         self.steps = 0  # control steps since reset (the gait clock's time, where the policy has one)

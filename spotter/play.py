@@ -72,9 +72,12 @@ def play(
     video: str | None = None,
     viewer: bool = False,
     seed: int = 0,
+    heading_gain: float | None = None,
 ) -> dict:
     onnx_path = resolve_policy(policy)
     runner = PolicyRunner(onnx_path)
+    if heading_gain is not None:
+        runner.set_heading_gain(heading_gain)
     meta = runner.meta
     robot, substeps = sim_robot(meta, sim_dt)
     command = tuple(command) if command else tuple(meta.get("eval_command") or [0.0] * len(meta["command_names"]))

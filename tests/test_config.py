@@ -18,8 +18,8 @@ REMOVED_TASK_FIELDS = ("action_noise_std", "assist_init_support", "assist", "cur
 # kxr's walk (7a63d79), jaxon's gait weights (results/gait/README.md, "jaxon's gait"), also atlas's ("atlas with
 # jaxon's gait settings")
 ADDED_TASK_FIELDS = ("command_mirror",)
-# the heading hold on the walks' yaw-rate command (gain, limit), off where not named ("The heading hold")
-HEADING_HOLD = {key: (0.5, 0.25) for key in ("walk/kxr", "walk_clock/kxr")}
+# the heading hold on the walks' yaw-rate command, (gain, limit) ("The heading hold")
+WALK_HEADING_HOLD = (0.5, 0.25)
 SYMMETRY_ON = ("walk/kxr",)
 # PPO's Lipschitz gradient penalty (added since; off where not named): kxr's jump ("A Lipschitz-constrained jump")
 # and spin jump ("The penalty on kxr's spin jump")
@@ -68,8 +68,8 @@ def test_presets_reproduce_the_defaults_of_c8590f0(key):
     assert new_task.pop("params") == plain(to_dict(cfg.skill.params))
     for name in ADDED_TASK_FIELDS:
         new_task.pop(name)
-    no_hold = (0.0, 0.25 if skill.startswith("walk") else 0.0)
-    assert (new_task.pop("heading_gain"), new_task.pop("heading_max_rate")) == HEADING_HOLD.get(key, no_hold)
+    hold = WALK_HEADING_HOLD if skill.startswith("walk") else (0.0, 0.0)
+    assert (new_task.pop("heading_gain"), new_task.pop("heading_max_rate")) == hold
     for term, weight in CHANGED_REWARD_WEIGHTS.get(key, {}).items():
         old_task["rewards"][term]["weight"] = weight
     for term, params in CHANGED_REWARD_PARAMS.get(key, {}).items():

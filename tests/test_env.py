@@ -214,6 +214,22 @@ def test_the_heading_hold_steers_what_the_policy_sees_from_the_heading_turned(ro
     np.testing.assert_allclose(env.get_observations()["policy"][:, start].numpy(), expected / 0.5, rtol=1e-6)
 
 
+def test_the_learner_trains_without_the_heading_hold_that_evaluation_and_deployment_use():
+    from spotter.config.run import resolve_run
+    from spotter.deploy import PolicyRunner
+    from spotter.train.trainer import build_env
+
+    cfg = resolve_run("walk", robot="kxr")
+    cfg = replace(cfg, env=replace(cfg.env, num_envs=2))
+    assert cfg.skill.heading_gain == 0.5 and build_env(cfg).task.heading_gain == 0.5
+    assert build_env(cfg, training=True).task.heading_gain == 0.0
+    # a policy exported before the hold gets one on request, limited by its yaw-rate range
+    runner = PolicyRunner("results/walk-kxr/policy.onnx")
+    assert not runner.meta.get("heading_gain")
+    runner.set_heading_gain(0.5)
+    assert (runner.meta["heading_gain"], runner.meta["heading_max_rate"]) == (0.5, 0.25)
+
+
 def test_heading_tracker_unwraps_the_yaw_across_pi():
     h = HeadingTracker(2)
     h.reset(np.arange(2), np.array([3.0, 0.0]))

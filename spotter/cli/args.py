@@ -115,6 +115,16 @@ def add_best_arg(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_heading_gain_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--heading-gain",
+        type=positive(float, allow_zero=True),
+        metavar="PER_S",
+        help="walk: the heading hold's gain on the yaw-rate command (default: the policy's, 0.5 since the hold; 0: "
+        "none; older policies have none)",
+    )
+
+
 def add_episode_args(p: argparse.ArgumentParser, episodes: int) -> None:
     p.add_argument("--episodes", type=positive(int), default=episodes)
     p.add_argument(

@@ -6,7 +6,14 @@ import argparse
 import json
 from pathlib import Path
 
-from spotter.cli.args import add_best_arg, add_episode_args, add_robustness_args, chosen_checkpoint, finite
+from spotter.cli.args import (
+    add_best_arg,
+    add_episode_args,
+    add_heading_gain_arg,
+    add_robustness_args,
+    chosen_checkpoint,
+)
+from spotter.cli.args import finite
 from spotter.cli.args import print_result, robustness_from_args
 from spotter.errors import SpotterError
 
@@ -22,10 +29,11 @@ def cmd_eval(args: argparse.Namespace) -> int:
     command = args.command or policy.eval_command()
     robustness = robustness_from_args(args)
     try:
+        task = policy.task if args.heading_gain is None else policy.task.with_heading_gain(args.heading_gain)
         result = evaluate(
             policy,
             policy.robot,
-            policy.task,
+            task,
             command,
             episodes=args.episodes,
             duration_s=args.duration,
@@ -65,6 +73,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "differ (default 1; 0: every episode the same)",
     )
     add_robustness_args(p)
+    add_heading_gain_arg(p)
     p.add_argument("--out", help="JSON path (default RUN/eval.json for a run folder, RUN/eval_best.json with --best)")
     p.add_argument("--json", action="store_true", help="print the JSON instead of the table")
     add_best_arg(p)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from spotter.cli.args import add_episode_args, positive, print_result
+from spotter.cli.args import add_episode_args, add_heading_gain_arg, positive, print_result
 
 
 def cmd_play(args: argparse.Namespace) -> int:
@@ -21,6 +21,7 @@ def cmd_play(args: argparse.Namespace) -> int:
         video=args.video,
         viewer=args.viewer,
         seed=args.seed,
+        heading_gain=args.heading_gain,
     )
     if args.json:
         print(json.dumps(result, indent=2, default=float))
@@ -42,5 +43,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--video", metavar="MP4", help="render the first episode offscreen to this MP4")
     p.add_argument("--viewer", action="store_true", help="open MuJoCo's interactive viewer (needs a display)")
     p.add_argument("--seed", type=int, default=0)
+    add_heading_gain_arg(p)
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
     p.set_defaults(func=cmd_play)

@@ -56,8 +56,8 @@ class TaskConfig:
     observe_heading: bool = False
     # a heading hold on the yaw-rate command (column "wz") [1/s]: the policy sees, and eq. 1 tracks, the commanded
     # yaw rate plus this gain times the heading the command has turned through less the heading turned, clipped to
-    # `heading_max_rate` [rad/s] (legged_gym's heading command, kept a yaw-rate command). 0: none; eq. 1's yaw-rate
-    # kernel alone let the walks drift about 1 rad in 20 s
+    # `heading_max_rate` [rad/s] (legged_gym's heading command, kept a yaw-rate command). 0: none. It steers a
+    # trained walk (evaluation, experiments, deployment); the learner's environments run without it (`build_env`)
     heading_gain: float = checked(0.0, ge=0)
     heading_max_rate: float = checked(0.0, ge=0)
     # time constant of a first-order low-pass filter on the policy's joint targets [s] (0: none): the servos' set
@@ -103,3 +103,16 @@ class TaskConfig:
         if "wz" not in self.command_names:
             raise ValueError(f"heading_gain needs a yaw-rate command 'wz'; {self.name} commands {self.command_names}")
         return self.command_names.index("wz"), self.heading_max_rate
+
+    def with_heading_gain(self, gain: float) -> "TaskConfig":
+        """A copy with the heading hold's gain replaced (`spotter eval --heading-gain`); a task recorded before the
+        hold takes its limit from its yaw-rate range."""
+        from dataclasses import replace
+
+        if not gain >= 0:
+            raise ValueError(f"the heading gain must be at least 0, got {gain}")
+        if "wz" not in self.command_names:
+            raise ValueError(f"{self.name} has no yaw-rate command to hold a heading with")
+        i = self.command_names.index("wz")
+        limit = self.heading_max_rate or max(abs(self.command_low[i]), abs(self.command_high[i]))
+        return replace(self, heading_gain=float(gain), heading_max_rate=float(limit))

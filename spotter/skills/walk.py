@@ -12,12 +12,16 @@ HELD_JOINTS = (r"neck|head|wrist|gripper|shoulder_yaw|arm_shz|arm_uwy|arm_mwx|ar
 GRAVITY = 9.81
 DEFAULT_FORWARD_PER_LEG = 1.0  # [1/s]: max forward speed = leg length per second, unless a preset says
 MAX_YAW_RATE = 0.25  # [rad/s] the commanded turning range, also the heading hold's limit
+# [1/s] the heading hold on a trained walk's yaw-rate command (`TaskConfig.heading_gain`; not in training): the
+# committed walks turned 0.25 (kxr), 0.37 (jaxon) and 0.46 rad (atlas) in 20 s without it, 0.04 / 0.16 / 0.29
+# with it, their gait figures kept (at 1.0: kxr 0.05); results/gait/README.md, "The heading hold"
+HEADING_GAIN = 0.5
 
 
-def walk_task(robot: Robot, max_forward_speed: float | None = None, heading_gain: float = 0.0) -> TaskConfig:
+def walk_task(robot: Robot, max_forward_speed: float | None = None, heading_gain: float = HEADING_GAIN) -> TaskConfig:
     """The walk on `robot`; `max_forward_speed` [m/s] tops the commanded range (the built-in robots' presets set
     theirs), by default one leg length per second; `heading_gain` [1/s]: the heading hold on the yaw-rate command
-    (`TaskConfig.heading_gain`), by default none."""
+    (`TaskConfig.heading_gain`; 0: none)."""
     leg = leg_length(robot)
     vmax = DEFAULT_FORWARD_PER_LEG * leg if max_forward_speed is None else float(max_forward_speed)
     if not vmax > 0:
@@ -83,7 +87,7 @@ def walk_clock_task(
     robot: Robot,
     max_forward_speed: float | None = None,
     gait_period_s: float | None = None,
-    heading_gain: float = 0.0,
+    heading_gain: float = HEADING_GAIN,
 ) -> TaskConfig:
     """`walk` plus a gait clock in the observation and a contact-schedule reward: NOT reference-free (a periodic
     prior), a labelled comparison variant (METHOD.md section 8), never a default. `gait_period_s`: a full

@@ -49,10 +49,14 @@ def default_eval_command(task: TaskConfig) -> tuple[float, ...]:
     return tuple(0.5 * (lo + hi) for lo, hi in zip(task.command_low, task.command_high))
 
 
-def build_env(cfg: RunConfig, robot: Robot | None = None, rank: int = 0) -> SpotterEnv:
-    """The run's environments; process `rank` of a data-parallel run seeds its own (1000 apart)."""
+def build_env(cfg: RunConfig, robot: Robot | None = None, rank: int = 0, training: bool = False) -> SpotterEnv:
+    """The run's environments; process `rank` of a data-parallel run seeds its own (1000 apart). `training`: the
+    learner's, without the heading hold, which steers a trained walk's command (evaluation, experiments,
+    deployment): trained with it, kxr's walk stood or fell on 2 seeds of 2 where the preset's gait had come
+    (results/gait/README.md, "The heading hold")."""
     robot = robot or cfg.load_robot()
-    return SpotterEnv(robot, cfg.skill, replace(cfg.env, seed=cfg.seed + 1000 * rank), assist=cfg.assist)
+    task = replace(cfg.skill, heading_gain=0.0) if training else cfg.skill
+    return SpotterEnv(robot, task, replace(cfg.env, seed=cfg.seed + 1000 * rank), assist=cfg.assist)
 
 
 def _atomic_torch_save(obj: dict, path: Path) -> None:
@@ -97,7 +101,7 @@ class Trainer:
         torch.set_num_threads(1)  # the simulation's threads have the cores; small MLPs gain nothing from more
         np.random.seed(cfg.seed)
         self.robot = cfg.load_robot()
-        self.env = build_env(cfg, self.robot, self.procs.rank)
+        self.env = build_env(cfg, self.robot, self.procs.rank, training=True)
         if cfg.ppo.symmetry:  # before the run folder exists: a robot or skill without a mirror writes nothing
             try:
                 self.env.mirror()
@@ -292,7 +296,7 @@ class Trainer:
         result = evaluate(
             self.policy_fn(),
             self.robot,
-            self.env.task,
+            self.cfg.skill,
             self.eval_command,
             episodes=self.cfg.eval.episodes,
             duration_s=self.cfg.eval.duration_s,
