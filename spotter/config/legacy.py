@@ -58,7 +58,10 @@ def from_legacy(d: dict) -> "RunConfig":  # noqa: F821 (spotter.config.run impor
     env["robustness"] = RobustnessConfig.from_dict(env.get("robustness"))
     task = preset_task(d["skill"], robot, robot_cfg.name)
     task = replace(
-        task.with_weights(d.get("reward_weights", {})), observe_heading=observe_heading, target_filter_s=target_filter_s
+        task.with_weights(d.get("reward_weights", {})),
+        observe_heading=observe_heading,
+        target_filter_s=target_filter_s,
+        heading_gain=0.0,  # and before the heading hold
     )
     curriculum = dict(d["curriculum"])
     mode = curriculum.pop("mode", d["assist"].get("mode", "learned"))
