@@ -24,6 +24,7 @@ from spotter.sim.policy_io import (
     policy_observation,
     quat_to_euler,
     steered_yaw_rate,
+    yaw_rate_range,
 )
 
 METADATA_KEY = "spotter"
@@ -67,11 +68,11 @@ class PolicyRunner:
         m = self.meta
         if not gain >= 0:
             raise SpotterError(f"the heading gain must be at least 0, got {gain}")
-        if "wz" not in m["command_names"]:
-            raise SpotterError(f"{m['skill']} has no yaw-rate command to hold a heading with")
-        i = m["command_names"].index("wz")
-        m["heading_gain"] = float(gain)
-        m["heading_max_rate"] = m.get("heading_max_rate") or max(abs(m["command_low"][i]), abs(m["command_high"][i]))
+        try:
+            limit = yaw_rate_range(m["command_names"], m["command_low"], m["command_high"])[1]
+        except ValueError as err:
+            raise SpotterError(f"{m['skill']}: {err}") from None
+        m["heading_gain"], m["heading_max_rate"] = float(gain), m.get("heading_max_rate") or limit
 
     def reset(self) -> None:
         self.last_action = np.zeros((1, len(self.action_index)))

@@ -6,15 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
-from spotter.cli.args import (
-    add_best_arg,
-    add_episode_args,
-    add_heading_gain_arg,
-    add_robustness_args,
-    chosen_checkpoint,
-)
-from spotter.cli.args import finite
-from spotter.cli.args import print_result, robustness_from_args
+from spotter.cli.args import add_best_arg, add_episode_args, add_heading_gain_arg, add_robustness_args
+from spotter.cli.args import chosen_checkpoint, finite, print_result, robustness_from_args
 from spotter.errors import SpotterError
 
 

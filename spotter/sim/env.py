@@ -34,13 +34,13 @@ from spotter.sim.physics import BatchSim
 from spotter.sim.policy_io import (
     OBS_SCALES,
     HeadingTracker,
-    steered_yaw_rate,
     TargetFilter,
     gait_clock,
     joint_targets,
     policy_layout,
     policy_observation,
     servo_slew,
+    steered_yaw_rate,
 )
 from spotter.sim.state import SimState, StateReader
 from spotter.skills.base import TaskConfig

@@ -109,6 +109,15 @@ class HeadingTracker:
         self.last_yaw = yaw * 1.0
 
 
+def yaw_rate_range(command_names, command_low, command_high) -> tuple[int, float]:
+    """(the column of the yaw-rate command "wz", its largest commanded magnitude [rad/s]): the heading hold's limit
+    for a task or an exported policy recorded before the hold. ValueError for a skill without a yaw rate."""
+    if "wz" not in command_names:
+        raise ValueError("the skill has no yaw-rate command to hold a heading with")
+    i = list(command_names).index("wz")
+    return i, max(abs(command_low[i]), abs(command_high[i]))
+
+
 def steered_yaw_rate(yaw_rate: Any, heading_error: Any, gain: float, limit: float) -> Any:
     """The heading hold (`TaskConfig.heading_gain`): a commanded yaw rate [rad/s] plus `gain` [1/s] times the
     heading the command has turned through less the heading turned [rad], clipped to +-`limit` [rad/s]."""

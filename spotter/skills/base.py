@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from spotter.config.tree import checked
+from spotter.sim.policy_io import yaw_rate_range
 from spotter.skills.rewards import TERMS
 
 
@@ -100,9 +101,7 @@ class TaskConfig:
         one (`heading_gain` 0)."""
         if self.heading_gain == 0.0:
             return None
-        if "wz" not in self.command_names:
-            raise ValueError(f"heading_gain needs a yaw-rate command 'wz'; {self.name} commands {self.command_names}")
-        return self.command_names.index("wz"), self.heading_max_rate
+        return yaw_rate_range(self.command_names, self.command_low, self.command_high)[0], self.heading_max_rate
 
     def with_heading_gain(self, gain: float) -> "TaskConfig":
         """A copy with the heading hold's gain replaced (`spotter eval --heading-gain`); a task recorded before the
@@ -111,8 +110,5 @@ class TaskConfig:
 
         if not gain >= 0:
             raise ValueError(f"the heading gain must be at least 0, got {gain}")
-        if "wz" not in self.command_names:
-            raise ValueError(f"{self.name} has no yaw-rate command to hold a heading with")
-        i = self.command_names.index("wz")
-        limit = self.heading_max_rate or max(abs(self.command_low[i]), abs(self.command_high[i]))
-        return replace(self, heading_gain=float(gain), heading_max_rate=float(limit))
+        limit = yaw_rate_range(self.command_names, self.command_low, self.command_high)[1]
+        return replace(self, heading_gain=float(gain), heading_max_rate=float(self.heading_max_rate or limit))

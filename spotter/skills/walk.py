@@ -13,7 +13,7 @@ GRAVITY = 9.81
 DEFAULT_FORWARD_PER_LEG = 1.0  # [1/s]: max forward speed = leg length per second, unless a preset says
 MAX_YAW_RATE = 0.25  # [rad/s] the commanded turning range, also the heading hold's limit
 # [1/s] the heading hold on a trained walk's yaw-rate command (`TaskConfig.heading_gain`; not in training): the
-# committed walks turned 0.25 (kxr), 0.37 (jaxon) and 0.46 rad (atlas) in 20 s without it, 0.04 / 0.16 / 0.29
+# committed walks turned 0.24 (kxr), 0.37 (jaxon) and 0.45 rad (atlas) in 20 s without it, 0.04 / 0.17 / 0.29
 # with it, their gait figures kept (at 1.0: kxr 0.05); results/gait/README.md, "The heading hold"
 HEADING_GAIN = 0.5
 
