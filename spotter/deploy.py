@@ -60,7 +60,18 @@ class PolicyRunner:
         self.low, self.high = rng[:, 0], rng[:, 1]
         self.command_scale = np.asarray(m["command_scale"])
         self.scales = m["obs_scales"]
+        self.heading_hold = self._heading_hold()
         self.reset()
+
+    def _heading_hold(self) -> tuple[int, float, float] | None:
+        """(the yaw-rate command's column, the gain [1/s], the steered rate's limit [rad/s]) of the heading hold, as
+        `TaskConfig.heading_hold`, or None without one (policies exported before the hold had none)."""
+        m = self.meta
+        gain = float(m.get("heading_gain") or 0.0)
+        if not gain:
+            return None
+        column = yaw_rate_range(m["command_names"], m["command_low"], m["command_high"])[0]
+        return column, gain, float(m["heading_max_rate"])
 
     def set_heading_gain(self, gain: float) -> None:
         """Replace the heading hold's gain (`spotter play --heading-gain`; 0: none); a policy exported before the
@@ -73,6 +84,7 @@ class PolicyRunner:
         except ValueError as err:
             raise SpotterError(f"{m['skill']}: {err}") from None
         m["heading_gain"], m["heading_max_rate"] = float(gain), m.get("heading_max_rate") or limit
+        self.heading_hold = self._heading_hold()
 
     def reset(self) -> None:
         self.last_action = np.zeros((1, len(self.action_index)))
@@ -92,21 +104,20 @@ class PolicyRunner:
         euler = quat_to_euler(np.asarray(imu_quat, dtype=float)[None])
         roll_pitch = euler[:, :2]
         command = np.asarray(command, dtype=float)[None]
-        gain = float(self.meta.get("heading_gain") or 0.0)  # policies exported before the hold had none
-        if self.meta.get("observe_heading") or gain:
+        if self.meta.get("observe_heading") or self.heading_hold:
             if self.steps == 0:
                 self.heading.reset(np.arange(1), euler[:, 2])
             else:
                 self.heading.update(euler[:, 2])
         turned = self.heading.turned if self.meta.get("observe_heading") else None
-        if gain:
-            i = self.meta["command_names"].index("wz")
+        if self.heading_hold:
+            i, gain, limit = self.heading_hold
             if self.steps > 0:  # the command of the step that just ended turned the commanded heading
                 self.commanded_heading += self.last_yaw_rate_command * self.meta["control_dt"]
             self.last_yaw_rate_command = command[:, i].copy()
             command = command.copy()
             error = self.commanded_heading - self.heading.turned
-            command[:, i] = steered_yaw_rate(command[:, i], error, gain, self.meta["heading_max_rate"])
+            command[:, i] = steered_yaw_rate(command[:, i], error, gain, limit)
         obs = policy_observation(
             np.asarray(gyro, dtype=float)[None],
             roll_pitch,

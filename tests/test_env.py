@@ -137,7 +137,12 @@ def test_gymnasium_registration():
     assert obs.shape == env.observation_space.shape and "critic" in info
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample() * 0.0)
     assert np.isfinite(obs).all() and isinstance(reward, float)
+    # a learner in another library trains as `spotter train` does: without the walk's heading hold
+    assert env.unwrapped.env.task.heading_gain == 0.0
     env.close()
+    held = gym.make("spotter.sim.gym_env:Spotter/kxr-walk-v0", heading_hold=True)
+    assert held.unwrapped.env.task.heading_hold() is not None
+    held.close()
 
 
 def test_walk_clock_variant_adds_a_gait_clock_and_the_default_has_none(robots):

@@ -124,10 +124,12 @@ def test_torque_and_push_experiments_and_the_report(tmp_path, capsys):
     assert res["rows"][0][0].startswith("model-based") and res["rows"][1][1] > 0
     assert (tmp_path / "torque" / "torques.png").is_file()
     args = ["--robot", "kxr", "--speed", "0.1", "--trials", "2", "--start", "2.5", "--after", "1"]
-    assert main(["experiment", "push", *args, "--out", str(tmp_path), *policy]) == 0
+    assert any("(no heading hold)" in note for note in res["notes"])  # the walk was recorded without one
+    # the learned walk steered with the heading hold, as `spotter eval --heading-gain`
+    assert main(["experiment", "push", *args, "--heading-gain", "0.5", "--out", str(tmp_path), *policy]) == 0
     res = json.loads((tmp_path / "push" / "results.json").read_text())
     assert len(res["rows"]) == 6 and all(r[2] == 2 for r in res["rows"])
-    assert len(res["data"]["trials"]) == 12
+    assert len(res["data"]["trials"]) == 12 and any("(heading hold 0.5/s)" in note for note in res["notes"])
     assert main(["report", "--out", str(tmp_path)]) == 0
     report = (tmp_path / "report.md").read_text()
     assert "## torque" in report and "## push" in report and "Not run yet: terrain, asymmetric, assist-trend" in report
@@ -136,6 +138,8 @@ def test_torque_and_push_experiments_and_the_report(tmp_path, capsys):
 def test_experiment_errors(tmp_path, capsys):
     assert main(["experiment", "torque", "--policy", str(tmp_path / "nope.pt"), "--out", str(tmp_path)]) == 2
     assert "no checkpoint" in capsys.readouterr().err
+    assert main(["experiment", "push", "--heading-gain", "-1", "--out", str(tmp_path)]) == 2
+    assert "heading_gain" in capsys.readouterr().err
     assert main(["report", "--out", str(tmp_path / "empty")]) == 2
     with pytest.raises(SystemExit) as e:
         main(["experiment", "nonsense"])

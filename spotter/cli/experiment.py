@@ -87,7 +87,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     esub = p.add_subparsers(dest="experiment", required=True, metavar="NAME")
     for name, exp in EXPERIMENTS.items():
         e = esub.add_parser(name, help=exp.help, description=(exp.module.__doc__ or "").strip())
-        add_settings_args(e, exp.module.Settings, skip=("policy",) if name == "assist-trend" else ())
+        add_settings_args(e, exp.module.Settings, skip=("policy", "heading_gain") if name == "assist-trend" else ())
         e.add_argument("--out", default="experiments", help="results root; this one writes OUT/%s/" % name)
         e.add_argument("--json", action="store_true", help="print the result as JSON")
         e.set_defaults(func=cmd_experiment)

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from spotter.config.tree import checked
-from spotter.experiments.common import ExperimentResult, ExperimentSetup, policy_for
+from spotter.experiments.common import ExperimentResult, ExperimentSetup, policy_for, policy_note
 
 
 @dataclass
@@ -36,12 +36,20 @@ def run(settings: Settings, out: Path) -> ExperimentResult:
     ckpt = policy_for(settings, lock_joints=lock)
     policy = load_policy(str(ckpt))
     command = (settings.speed, 0.0, 0.0)
-    result = evaluate(policy, policy.robot, policy.task, command, episodes=settings.episodes, seed=settings.seed)
+    task = settings.policy_task(policy)
+    result = evaluate(policy, policy.robot, task, command, episodes=settings.episodes, seed=settings.seed)
     result["meets_target"] = meets_target(result)
     figures = []
     if settings.video:
         onnx = export_onnx(str(ckpt), str(out / "policy.onnx"))
-        play(str(onnx), episodes=1, command=command, video=str(out / "walk.mp4"), seed=settings.seed)
+        play(
+            str(onnx),
+            episodes=1,
+            command=command,
+            video=str(out / "walk.mp4"),
+            seed=settings.seed,
+            heading_gain=settings.heading_gain,
+        )
         figures.append("walk.mp4")
     locked = ", ".join(policy.config.robot.lock_joints) or "none"
     row = [
@@ -78,7 +86,7 @@ def run(settings: Settings, out: Path) -> ExperimentResult:
             f"{result['episodes']} unassisted episodes of {result['duration_s']:g} s at {settings.speed} m/s; the walk "
             "target: at most 10 % falls and a gait (criteria failed: " + (", ".join(result["failed"]) or "none") + ").",
             f"welded joints (locked and held still by the skill): {locked}",
-            f"policy: {ckpt}",
+            policy_note(ckpt, task),
         ],
         figures=figures,
         data={"eval": result, "policy": str(ckpt)},

@@ -155,12 +155,20 @@ class ExperimentSetup:
         None, gt=0, help="training budget in PPO iterations when no policy is given (default: the preset's)"
     )
     minutes: float | None = checked(None, gt=0, help="training budget in minutes when no policy is given")
+    heading_gain: float | None = checked(
+        None, ge=0, help="the heading hold's gain on the learned walk's yaw-rate command [1/s] (default: the policy's)"
+    )
     policies: str = checked("experiments/policies", help="")  # set from --out by the command
 
     def budget(self) -> dict[str, float]:
         """The training budget given by the flags ({}: the preset's)."""
         given = {"iterations": self.iterations, "minutes": self.minutes}
         return {k: v for k, v in given.items() if v is not None}
+
+    def policy_task(self, policy):
+        """The learned policy's task, steered with the heading hold of `heading_gain` where given (as `spotter eval
+        --heading-gain`)."""
+        return policy.task if self.heading_gain is None else policy.task.with_heading_gain(self.heading_gain)
 
     def load_robot(self):
         from spotter.robots import load_robot
@@ -175,6 +183,12 @@ def policy_for(setup: ExperimentSetup, skill: str = "walk", **overrides) -> Path
     kwargs |= overrides
     policy = kwargs.pop("policy")
     return learned_policy(Path(setup.policies), setup.robot, skill, policy, setup.budget(), **kwargs)
+
+
+def policy_note(ckpt: Path, task) -> str:
+    """The notes' line naming the learned policy and its heading hold."""
+    hold = f"heading hold {task.heading_gain:g}/s" if task.heading_hold() is not None else "no heading hold"
+    return f"learned policy: {ckpt} ({hold})"
 
 
 def describe_budget(budget) -> str:

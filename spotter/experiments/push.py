@@ -16,7 +16,7 @@ import numpy as np
 
 from spotter.errors import SpotterError
 from spotter.config.tree import checked
-from spotter.experiments.common import ExperimentResult, ExperimentSetup, policy_for
+from spotter.experiments.common import ExperimentResult, ExperimentSetup, policy_for, policy_note
 from spotter.rollout import policy_steps
 from spotter.sim.policy_io import quat_yaw
 
@@ -164,12 +164,13 @@ def learned_trials(settings: Settings, ckpt: Path) -> tuple[list[dict], dict]:
     from spotter.train.checkpoint import load_policy
 
     policy = load_policy(str(ckpt))
+    task = settings.policy_task(policy)
     robot, command = policy.robot, (settings.speed, 0.0, 0.0)
     force = push_force(robot.mass)
     horizon = settings.start + 2.0 + settings.after
 
     def make_env(n: int):
-        return unassisted_env(robot, policy.task, command, horizon, n, seed=settings.seed)
+        return unassisted_env(robot, task, command, horizon, n, seed=settings.seed)
 
     # pass 1, no push: the gait cycle
     env = make_env(1)
@@ -230,7 +231,7 @@ def learned_trials(settings: Settings, ckpt: Path) -> tuple[list[dict], dict]:
         for i, tr in enumerate(trials)
     ]
     path_arrays = {k: np.array(v) for k, v in paths.items()}
-    return out, {"force_n": force, "gait_cycle_s": cycle, "paths": path_arrays, "policy": str(ckpt)}
+    return out, {"force_n": force, "gait_cycle_s": cycle, "paths": path_arrays, "policy": str(ckpt), "task": task}
 
 
 def plot_paths(typical: dict[str, dict[str, dict]], out: Path, title: str) -> Path:
@@ -354,7 +355,7 @@ def run(settings: Settings, out: Path) -> ExperimentResult:
             f"cycle {base_info['gait_cycle_s']:.2f} s, learned {learned_info['gait_cycle_s']:.2f} s); a trial "
             f"survives when the robot stands {settings.after:g} s after the push.",
             "swing side: the foot off the floor at the push (in double support, the one that has stood longer).",
-            f"learned policy: {ckpt}",
+            policy_note(ckpt, learned_info.pop("task")),
         ],
         figures=figures,
         data={"force_n": force, "trials": base + learned},

@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from spotter.config.tree import checked
-from spotter.experiments.common import ExperimentResult, ExperimentSetup, policy_for
+from spotter.experiments.common import ExperimentResult, ExperimentSetup, policy_for, policy_note
 from spotter.sim.terrain import pipe_field_for, with_terrain
 
 
@@ -31,12 +31,13 @@ class Settings(ExperimentSetup):
     seed: int = checked(0, help="seed of the first layout")
 
 
-def learned_walk(policy, robot, speed: float, duration_s: float) -> dict:
-    """One unassisted walk of a trained policy on `robot` (with its terrain) until the end or the first fall."""
+def learned_walk(policy, task, robot, speed: float, duration_s: float) -> dict:
+    """One unassisted walk of a trained policy on `robot` (with its terrain) until the end or the first fall, its
+    skill's `task` as the policy's, perhaps with another heading hold."""
     from spotter.evaluate import unassisted_env
     from spotter.rollout import policy_steps
 
-    env = unassisted_env(robot, policy.task, (speed, 0.0, 0.0), duration_s)
+    env = unassisted_env(robot, task, (speed, 0.0, 0.0), duration_s)
     x0 = float(env.sim.qpos[0, 0])
     x, steps, fell = x0, 0, None
     before = env.state.foot_contact[0].copy()
@@ -106,6 +107,7 @@ def run(settings: Settings, out: Path) -> ExperimentResult:
 
     ckpt = policy_for(settings, robust=True, tag="robust")
     policy = load_policy(str(ckpt))
+    task = settings.policy_task(policy)
     learned_speed = (
         settings.learned_speed
         if settings.learned_speed is not None
@@ -127,7 +129,7 @@ def run(settings: Settings, out: Path) -> ExperimentResult:
             )
             learned_robot = with_terrain(policy.robot, fld, settings.sole_friction)
             results.setdefault(("learned", ground), []).append(
-                learned_walk(policy, learned_robot, learned_speed, settings.duration)
+                learned_walk(policy, task, learned_robot, learned_speed, settings.duration)
             )
     rows, table = [], {}
     for (ctrl, ground), walks in sorted(results.items(), key=lambda kv: (kv[0][1] != "pipes", kv[0][0])):
@@ -153,7 +155,7 @@ def run(settings: Settings, out: Path) -> ExperimentResult:
         f"pipes of radius {1000 * field.radius * settings.pipe_scale:.1f} mm, length {100 * field.length * settings.pipe_scale:.1f} cm, "
         f"{field.mass * 1000:.0f} g, one per {100 * field.spacing:.0f} cm on average; sole friction {settings.sole_friction}.",
         "steps between falls and falls per metre: totals over the walks (None: no fall).",
-        f"learned policy: {ckpt}",
+        policy_note(ckpt, task),
     ]
     figure = plot_walks(results, speeds, out / "terrain_walks.png", f"{settings.robot} over free-rolling pipes")
     return ExperimentResult(

@@ -13,7 +13,7 @@ import numpy as np
 
 from spotter.errors import SpotterError
 from spotter.config.tree import checked
-from spotter.experiments.common import ExperimentResult, ExperimentSetup, policy_for
+from spotter.experiments.common import ExperimentResult, ExperimentSetup, policy_for, policy_note
 from spotter.robots import Robot
 from spotter.torques import TorqueLog, plot_torques, record_policy_torques, torque_averages
 
@@ -63,7 +63,7 @@ def run(settings: Settings, out: Path) -> ExperimentResult:
     ckpt = policy_for(settings)
     policy = load_policy(str(ckpt))
     learned_log = record_policy_torques(
-        policy, policy.robot, policy.task, (settings.speed, 0.0, 0.0), settings.duration
+        policy, policy.robot, settings.policy_task(policy), (settings.speed, 0.0, 0.0), settings.duration
     )
     base_cut, learned_cut = common_joints(base_log, learned_log, start_s=1.0)
     if len(learned_cut.time) == 0 or len(base_cut.time) == 0:
@@ -112,7 +112,7 @@ def run(settings: Settings, out: Path) -> ExperimentResult:
         f"{len(base_cut.joint_names)} joints both controllers simulate ({int(base_cut.leg_mask.sum())} leg joints).",
         "norm = time mean of the Euclidean norm of the joint torque vector; abs = time mean of the sum of absolute "
         "joint torques (N m); legs at the limit: the share of the leg joints' time within 5 % of their torque limit.",
-        f"learned policy: {ckpt}",
+        policy_note(ckpt, settings.policy_task(policy)),
     ]
     if settings.robot == "jaxon":
         notes.append(

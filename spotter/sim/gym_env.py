@@ -7,6 +7,9 @@ One robot per environment (a `SpotterEnv` with num_envs=1). The observation is t
 privileged `critic` group is in `info["critic"]`. The batched env resets a fallen robot itself, so the
 observation returned with terminated=True is already the first one of the next episode; `reset()` starts a
 fresh episode as usual.
+
+The environment is the learner's, as `spotter train` builds it: a walk without the heading hold
+(`TaskConfig.for_learning`). `heading_hold=True` steers the command with it, as `spotter eval` does a trained walk.
 """
 
 from __future__ import annotations
@@ -31,12 +34,14 @@ class SpotterGymEnv(gym.Env):
         render_mode: str | None = None,
         lock_joints: list[str] | None = None,
         robot_config: str | None = None,
+        heading_hold: bool = False,
     ):
         from spotter.config.run import preset_task
 
         self.robot = load_robot(robot, lock=lock_joints, config_path=robot_config)
         self.skill = skill
-        self.task = preset_task(skill, self.robot, robot)  # the skill's preset for this robot, as `spotter train`
+        task = preset_task(skill, self.robot, robot)  # the skill's preset for this robot, as `spotter train`
+        self.task = task if heading_hold else task.for_learning()
         self._seed = seed
         self.render_mode = render_mode
         self._renderer = None

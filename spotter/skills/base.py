@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -58,7 +58,7 @@ class TaskConfig:
     # a heading hold on the yaw-rate command (column "wz") [1/s]: the policy sees, and eq. 1 tracks, the commanded
     # yaw rate plus this gain times the heading the command has turned through less the heading turned, clipped to
     # `heading_max_rate` [rad/s] (legged_gym's heading command, kept a yaw-rate command). 0: none. It steers a
-    # trained walk (evaluation, experiments, deployment); the learner's environments run without it (`build_env`)
+    # trained walk (evaluation, experiments, deployment); the learner's environments run without it (`for_learning`)
     heading_gain: float = checked(0.0, ge=0)
     heading_max_rate: float = checked(0.0, ge=0)
     # time constant of a first-order low-pass filter on the policy's joint targets [s] (0: none): the servos' set
@@ -73,8 +73,6 @@ class TaskConfig:
 
     def with_weights(self, weights: dict[str, float]) -> "TaskConfig":
         """A copy with some reward weights replaced (runs from before the config tree recorded weights only)."""
-        from dataclasses import replace
-
         unknown = sorted(set(weights) - set(self.rewards))
         if unknown:
             raise ValueError(f"skill {self.name!r} has no reward term {unknown[0]!r}; terms: {', '.join(self.rewards)}")
@@ -103,11 +101,15 @@ class TaskConfig:
             return None
         return yaw_rate_range(self.command_names, self.command_low, self.command_high)[0], self.heading_max_rate
 
+    def for_learning(self) -> "TaskConfig":
+        """The task a learner trains on: without the heading hold, which steers a trained walk (evaluation,
+        experiments, deployment). The walks' seeds were measured trained without it, and trained with it no run has
+        a verdict (results/gait/README.md, "The heading hold"). `build_env` and the gymnasium wrapper use it."""
+        return replace(self, heading_gain=0.0)
+
     def with_heading_gain(self, gain: float) -> "TaskConfig":
         """A copy with the heading hold's gain replaced (`spotter eval --heading-gain`); a task recorded before the
         hold takes its limit from its yaw-rate range."""
-        from dataclasses import replace
-
         if not gain >= 0:
             raise ValueError(f"the heading gain must be at least 0, got {gain}")
         limit = yaw_rate_range(self.command_names, self.command_low, self.command_high)[1]

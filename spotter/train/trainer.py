@@ -51,11 +51,9 @@ def default_eval_command(task: TaskConfig) -> tuple[float, ...]:
 
 def build_env(cfg: RunConfig, robot: Robot | None = None, rank: int = 0, training: bool = False) -> SpotterEnv:
     """The run's environments; process `rank` of a data-parallel run seeds its own (1000 apart). `training`: the
-    learner's, without the heading hold, which steers a trained walk's command (evaluation, experiments,
-    deployment): the learner keeps the recipe the walks' seeds were measured with, and trained with the hold no
-    run has gone past 950 iterations (results/gait/README.md, "The heading hold")."""
+    learner's, without the heading hold (`TaskConfig.for_learning`)."""
     robot = robot or cfg.load_robot()
-    task = replace(cfg.skill, heading_gain=0.0) if training else cfg.skill
+    task = cfg.skill.for_learning() if training else cfg.skill
     return SpotterEnv(robot, task, replace(cfg.env, seed=cfg.seed + 1000 * rank), assist=cfg.assist)
 
 
