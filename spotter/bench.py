@@ -171,15 +171,3 @@ def format_table(results: list[BenchResult]) -> str:
         )
     lines += sorted({f"ceiling ({r.backend}): {r.ceiling}" for r in results if r.backend != "mujoco"})
     return "\n".join(lines)
-
-
-def machine_summary() -> str:
-    import os
-    import platform
-
-    import mujoco
-
-    return (
-        f"{platform.node()} {platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, "
-        f"MuJoCo {mujoco.__version__}, NumPy {np.__version__}"
-    )

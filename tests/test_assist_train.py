@@ -192,7 +192,7 @@ def test_sigterm_stops_after_the_iteration_with_a_checkpoint(tmp_path, monkeypat
 
 def test_two_iteration_training_run_and_resume_keeps_stage(tmp_path):
     run = _train(tmp_path, "r", 2)
-    for item in ("config.toml", "metrics.jsonl", "evals.jsonl", "summary.json", "checkpoints/latest.pt"):
+    for item in ("config.toml", "metrics.jsonl", "evals.jsonl", "summary.json", "hosts.jsonl", "checkpoints/latest.pt"):
         assert (run / item).exists(), item
     assert list((run / "tb").iterdir())
     assert _recorded(run)["ppo"]["init_std"] == 0.3  # the walk's noise
@@ -215,6 +215,9 @@ def test_two_iteration_training_run_and_resume_keeps_stage(tmp_path):
     assert [r["iteration"] for r in rows] == [1, 2, 3] and "died" not in rows[-1]
     assert rows[-1]["Curriculum/stage"] == 2
     assert json.loads((run / "summary.json").read_text())["stage"] == 2
+    hosts = [json.loads(line) for line in (run / "hosts.jsonl").read_text().splitlines()]
+    assert [h["from_iteration"] for h in hosts] == [0, 2] and all(h["processes"] == 1 for h in hosts)
+    assert {"cpu", "simd", "torch", "mujoco", "spotter_commit"} <= set(hosts[0])
 
 
 def test_held_gait_rolls_a_checkpoint_out_held_and_alone(tmp_path):

@@ -123,6 +123,7 @@ def test_torque_and_push_experiments_and_the_report(tmp_path, capsys):
     res = json.loads((tmp_path / "torque" / "results.json").read_text())
     assert res["rows"][0][0].startswith("model-based") and res["rows"][1][1] > 0
     assert (tmp_path / "torque" / "torques.png").is_file()
+    assert {"cpu", "simd", "openblas_coretype", "spotter_commit"} <= set(res["meta"])  # the host: results part by CPU
     args = ["--robot", "kxr", "--speed", "0.1", "--trials", "2", "--start", "2.5", "--after", "1"]
     assert any("(no heading hold)" in note for note in res["notes"])  # the walk was recorded without one
     # the learned walk steered with the heading hold, as `spotter eval --heading-gain`

@@ -9,7 +9,8 @@ from spotter.errors import SpotterError
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from spotter.bench import bench_robot, format_table, machine_summary
+    from spotter.bench import bench_robot, format_table
+    from spotter.host import host_summary
     from spotter.robots import BUILTIN, load_robot
     from spotter.robots.check import require_standing
 
@@ -44,7 +45,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps([r.as_dict() for r in results], indent=2))
     else:
-        print(machine_summary())
+        print(host_summary())
         print(format_table(results))
     return 0
 

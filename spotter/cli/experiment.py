@@ -15,7 +15,8 @@ from spotter.errors import SpotterError
 
 def cmd_experiment(args: argparse.Namespace) -> int:
     from spotter.experiments import EXPERIMENTS
-    from spotter.experiments.common import machine_meta, write_result
+    from spotter.experiments.common import write_result
+    from spotter.host import host_info
 
     exp = EXPERIMENTS[args.experiment]
     root = Path(args.out)
@@ -27,7 +28,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         result = exp.module.run(settings, out)
     except ValueError as err:
         raise SpotterError(str(err)) from None
-    meta = machine_meta() | {
+    meta = host_info() | {
         "wall_s": round(time.perf_counter() - t0, 1),
         "policy_given": getattr(settings, "policy", None) or getattr(settings, "run", None),
         "train_budget": settings.budget(),

@@ -6,7 +6,6 @@ from __future__ import annotations
 import contextlib
 import json
 import sys
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -57,22 +56,6 @@ def write_result(result: ExperimentResult, out: Path, meta: dict) -> Path:
     text = f"# {result.title}\n\n{result.markdown()}\n\n" + "".join(f"- {n}\n" for n in result.notes)
     atomic_write_text(out / "table.md", text)
     return out / "results.json"
-
-
-def machine_meta() -> dict:
-    import os
-    import platform
-
-    import mujoco
-    import torch
-
-    return {
-        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
-        "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, {platform.system()} {platform.release()}",
-        "python": platform.python_version(),
-        "mujoco": mujoco.__version__,
-        "torch": torch.__version__,
-    }
 
 
 def learned_policy(

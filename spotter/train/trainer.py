@@ -6,7 +6,7 @@ the skill's success criteria, budgets by iterations, env steps or wall time, ato
 the curriculum state, TensorBoard scalars and a progress line.
 
 Run folder:  config.toml (the resolved tree)  metrics.jsonl (one line per iteration)  evals.jsonl  checkpoints/{latest,model_N}.pt
-             tb/ (TensorBoard)  plots/ (spotter plot)
+             hosts.jsonl (the machine and commit of each start and resume)  tb/ (TensorBoard)  plots/ (spotter plot)
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ from spotter.config.run import CONFIG_FILE, RunConfig
 from spotter.errors import SpotterError
 from spotter.evaluate import evaluate, summary_line
 from spotter.files import atomic_write_text
+from spotter.host import host_info
 from spotter.gait import MAX_FALL_RATE
 from spotter.robots import Robot
 from spotter.sim.env import SpotterEnv
@@ -37,6 +38,7 @@ from spotter.train.lipschitz import GradientPenalty
 from spotter.train.ppo import make_ppo
 
 
+HOSTS_FILE = "hosts.jsonl"
 SEED_EVAL_SPEED = 0.2  # [m/s] the seed's walk evaluation command
 EVAL_SHARE_OF_MAX = 0.75  # a robot too small for it walks at this share of its top commanded speed
 
@@ -126,6 +128,12 @@ class Trainer:
             self._load(self.ckpt_dir / "latest.pt")
         elif self.procs.is_main:
             atomic_write_text(self.run_dir / CONFIG_FILE, cfg.to_toml())
+        if self.procs.is_main:  # runs part between kinds of CPU (`spotter.host`): each start says where it ran
+            with open(self.run_dir / HOSTS_FILE, "a") as f:
+                f.write(
+                    json.dumps({"from_iteration": self.iteration, "processes": self.procs.world_size} | host_info())
+                    + "\n"
+                )
         if self.procs.distributed:
             self.alg.broadcast_parameters()  # every process starts from process 0's networks
         self.writer = SummaryWriter(str(self.run_dir / "tb")) if self.procs.is_main else None

@@ -1,0 +1,98 @@
+"""The machine a command runs on, as run folders, experiment results and benchmarks record it.
+
+A run's outcome depends on more than its seed and code: PPO's float reductions round differently with the CPU's
+instruction set (`walk/kxr`'s seeds repeat bit for bit between hosts with AVX-512 and part from them after about
+20 iterations on a host without), and NumPy takes its linear algebra kernels from OpenBLAS by CPU (the
+capture-point controller's walks over rolling pipes change with them); results/gait/README.md, "The preset's three
+seeds again on an AVX-512 host" and "Pushes, torque and pipes with the hold".
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import subprocess
+import time
+from importlib import metadata
+from pathlib import Path
+
+# the instruction-set extensions whose presence changes float results (vector widths, fused multiply-add)
+SIMD_FLAGS = ("avx2", "fma", "avx512f")
+
+
+def _cpuinfo() -> dict[str, str]:
+    """The first processor's fields of /proc/cpuinfo ({} where there is none, as on macOS)."""
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return {}
+    fields = {}
+    for line in text.split("\n\n", 1)[0].splitlines():
+        key, sep, value = line.partition(":")
+        if sep:
+            fields[key.strip()] = value.strip()
+    return fields
+
+
+def cpu_model(cpuinfo: dict[str, str] | None = None) -> str:
+    info = _cpuinfo() if cpuinfo is None else cpuinfo
+    return info.get("model name") or platform.processor() or platform.machine()
+
+
+def simd_flags(cpuinfo: dict[str, str] | None = None) -> list[str] | None:
+    """Which of `SIMD_FLAGS` the CPU has, or None where the system does not say."""
+    info = _cpuinfo() if cpuinfo is None else cpuinfo
+    if "flags" not in info:
+        return None
+    have = set(info["flags"].split())
+    return [f for f in SIMD_FLAGS if f in have]
+
+
+def source_commit() -> str | None:
+    """The git commit Spotter's code runs at ('-dirty' with uncommitted changes), or None outside a checkout."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(root), "describe", "--always", "--dirty", "--abbrev=40"],
+            capture_output=True,
+            text=True,
+            timeout=5,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None if out.returncode == 0 else None
+
+
+def _version(package: str) -> str | None:
+    try:
+        return metadata.version(package)
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def host_info() -> dict:
+    """The machine, its software and Spotter's commit, as one JSON-ready dict."""
+    info = _cpuinfo()
+    return {
+        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+        "cpu": cpu_model(info),
+        "cpus": os.cpu_count(),
+        "simd": simd_flags(info),
+        "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, {platform.system()} {platform.release()}",
+        "python": platform.python_version(),
+        "numpy": _version("numpy"),
+        "mujoco": _version("mujoco"),
+        "torch": _version("torch"),
+        "openblas_coretype": os.environ.get("OPENBLAS_CORETYPE"),
+        "spotter_commit": source_commit(),
+    }
+
+
+def host_summary(info: dict | None = None) -> str:
+    """One line for a terminal: CPU, cores, instruction sets, Python and the physics."""
+    h = host_info() if info is None else info
+    simd = "?" if h["simd"] is None else (" ".join(h["simd"]) or "none of " + "/".join(SIMD_FLAGS))
+    return (
+        f"{h['cpu']} ({h['machine']}; {simd}), Python {h['python']}, MuJoCo {h['mujoco']}, NumPy {h['numpy']}, "
+        f"torch {h['torch']}"
+    )

@@ -1,0 +1,29 @@
+"""The host record: CPU, instruction sets and commit, as run folders and experiment results keep them."""
+
+import json
+import re
+from pathlib import Path
+
+from spotter.host import SIMD_FLAGS, cpu_model, host_info, host_summary, simd_flags
+
+
+def test_simd_flags_read_from_cpuinfo():
+    assert simd_flags({"flags": "fpu sse2 fma avx2 avx512bw"}) == ["avx2", "fma"]  # avx512bw is not avx512f
+    assert simd_flags({"flags": "fpu avx512f fma avx2"}) == list(SIMD_FLAGS)
+    assert simd_flags({"flags": "fpu sse2"}) == []
+    assert simd_flags({}) is None  # no /proc/cpuinfo: unknown, not "none"
+
+
+def test_cpu_model_prefers_cpuinfo():
+    assert cpu_model({"model name": "AMD EPYC"}) == "AMD EPYC"
+    assert cpu_model({})  # platform's answer where the system has no cpuinfo
+
+
+def test_host_info_is_json_and_names_the_commit(monkeypatch):
+    monkeypatch.setenv("OPENBLAS_CORETYPE", "SkylakeX")
+    info = json.loads(json.dumps(host_info()))
+    assert info["openblas_coretype"] == "SkylakeX" and info["cpus"] >= 1
+    assert info["mujoco"] and info["torch"] and info["numpy"]
+    if (Path(__file__).parents[1] / ".git").exists():
+        assert re.fullmatch(r"[0-9a-f]{40}(-dirty)?", info["spotter_commit"])
+    assert info["cpu"] in host_summary(info) and f"MuJoCo {info['mujoco']}" in host_summary(info)
