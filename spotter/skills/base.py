@@ -103,8 +103,8 @@ class TaskConfig:
 
     def for_learning(self) -> "TaskConfig":
         """The task a learner trains on: without the heading hold, which steers a trained walk (evaluation,
-        experiments, deployment). The walks' seeds were measured trained without it, and trained with it no run has
-        a verdict (results/gait/README.md, "The heading hold"). `build_env` and the gymnasium wrapper use it."""
+        experiments, deployment): trained with it, kxr's preset met the gait on 2 seeds of 3 instead of 3
+        (results/gait/README.md, "The heading hold"). `build_env` and the gymnasium wrapper use it."""
         return replace(self, heading_gain=0.0)
 
     def with_heading_gain(self, gain: float) -> "TaskConfig":
