@@ -88,6 +88,15 @@ def host_info() -> dict:
     }
 
 
+def device_name(device: str) -> str:
+    """The name of a torch device's hardware ('cuda:0' -> the GPU's model), the device itself otherwise."""
+    if device.startswith("cuda"):
+        import torch
+
+        return f"{device} ({torch.cuda.get_device_name(device)})"
+    return device
+
+
 def host_summary(info: dict | None = None) -> str:
     """One line for a terminal: CPU, cores, instruction sets, Python and the physics."""
     h = host_info() if info is None else info

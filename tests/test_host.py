@@ -4,7 +4,7 @@ import json
 import re
 from pathlib import Path
 
-from spotter.host import SIMD_FLAGS, cpu_model, host_info, host_summary, simd_flags
+from spotter.host import SIMD_FLAGS, cpu_model, device_name, host_info, host_summary, simd_flags
 
 
 def test_simd_flags_read_from_cpuinfo():
@@ -27,3 +27,7 @@ def test_host_info_is_json_and_names_the_commit(monkeypatch):
     if (Path(__file__).parents[1] / ".git").exists():
         assert re.fullmatch(r"[0-9a-f]{40}(-dirty)?", info["spotter_commit"])
     assert info["cpu"] in host_summary(info) and f"MuJoCo {info['mujoco']}" in host_summary(info)
+
+
+def test_device_name_keeps_a_cpu_device():
+    assert device_name("cpu") == "cpu"

@@ -28,7 +28,7 @@ from spotter.config.run import CONFIG_FILE, RunConfig
 from spotter.errors import SpotterError
 from spotter.evaluate import evaluate, summary_line
 from spotter.files import atomic_write_text
-from spotter.host import host_info
+from spotter.host import device_name, host_info
 from spotter.gait import MAX_FALL_RATE
 from spotter.robots import Robot
 from spotter.sim.env import SpotterEnv
@@ -130,14 +130,19 @@ class Trainer:
             atomic_write_text(self.run_dir / CONFIG_FILE, cfg.to_toml())
         if self.procs.is_main:  # runs part between kinds of CPU (`spotter.host`): each start says where it ran
             with open(self.run_dir / HOSTS_FILE, "a") as f:
-                f.write(
-                    json.dumps({"from_iteration": self.iteration, "processes": self.procs.world_size} | host_info())
-                    + "\n"
-                )
+                f.write(json.dumps(self._start_record() | host_info()) + "\n")
         if self.procs.distributed:
             self.alg.broadcast_parameters()  # every process starts from process 0's networks
         self.writer = SummaryWriter(str(self.run_dir / "tb")) if self.procs.is_main else None
         self._apply_curriculum()
+
+    def _start_record(self) -> dict:
+        return {
+            "from_iteration": self.iteration,
+            "processes": self.procs.world_size,
+            "physics": f"{self.cfg.env.backend} on {device_name(self.env.device)}",
+            "threads": self.cfg.env.nthread,
+        }
 
     def _init_assist_outputs(self) -> None:
         policy, nj, p = self.alg.get_policy(), self.env.num_joint_actions, self.cfg.ppo
