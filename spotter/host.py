@@ -51,6 +51,8 @@ def simd_flags(cpuinfo: dict[str, str] | None = None) -> list[str] | None:
 def source_commit() -> str | None:
     """The git commit Spotter's code runs at ('-dirty' with uncommitted changes), or None outside a checkout."""
     root = Path(__file__).resolve().parents[1]
+    if not (root / "pyproject.toml").is_file():  # installed, not a checkout: a git repo around it is someone else's
+        return None
     try:
         out = subprocess.run(
             ["git", "-C", str(root), "describe", "--always", "--dirty", "--abbrev=40"],
@@ -60,7 +62,8 @@ def source_commit() -> str | None:
         )
     except (OSError, subprocess.SubprocessError):
         return None
-    return out.stdout.strip() or None if out.returncode == 0 else None
+    commit = out.stdout.strip()
+    return commit if out.returncode == 0 and commit else None
 
 
 def _version(package: str) -> str | None:
