@@ -70,7 +70,7 @@ class PolicyRunner:
         gain = float(m.get("heading_gain") or 0.0)
         if not gain:
             return None
-        column = yaw_rate_range(m["command_names"], m["command_low"], m["command_high"])[0]
+        column = yaw_rate_range(m["skill"], m["command_names"], m["command_low"], m["command_high"])[0]
         return column, gain, float(m["heading_max_rate"])
 
     def set_heading_gain(self, gain: float) -> None:
@@ -80,9 +80,9 @@ class PolicyRunner:
         if not gain >= 0:
             raise SpotterError(f"the heading gain must be at least 0, got {gain}")
         try:
-            limit = yaw_rate_range(m["command_names"], m["command_low"], m["command_high"])[1]
+            limit = yaw_rate_range(m["skill"], m["command_names"], m["command_low"], m["command_high"])[1]
         except ValueError as err:
-            raise SpotterError(f"{m['skill']}: {err}") from None
+            raise SpotterError(str(err)) from None
         m["heading_gain"], m["heading_max_rate"] = float(gain), m.get("heading_max_rate") or limit
         self.heading_hold = self._heading_hold()
 

@@ -63,7 +63,7 @@ def test_bad_values_exit_2(capsys):
     assert "not --seed" in capsys.readouterr().err
     assert main(["train", "--steps", "0.5"]) == 2 and "budget.env_steps: must be > 0" in capsys.readouterr().err
     assert main(["eval", "results/jump-kxr/checkpoint.pt", "--heading-gain", "0.5", "--episodes", "1"]) == 2
-    assert "no yaw-rate command to hold a heading with" in capsys.readouterr().err
+    assert "jump has no yaw-rate command to hold a heading with" in capsys.readouterr().err
     bad_argvs = (["eval", "RUN", "--command", "nan,0,0"], ["train", "--seed", "x"], ["train", "--minutes", "inf"])
     for argv in bad_argvs + (["play", "RUN", "--heading-gain", "-1"],):
         with pytest.raises(SystemExit) as bad:

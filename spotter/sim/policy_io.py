@@ -109,11 +109,11 @@ class HeadingTracker:
         self.last_yaw = yaw * 1.0
 
 
-def yaw_rate_range(command_names, command_low, command_high) -> tuple[int, float]:
+def yaw_rate_range(skill: str, command_names, command_low, command_high) -> tuple[int, float]:
     """(the column of the yaw-rate command "wz", its largest commanded magnitude [rad/s]): the heading hold's limit
     for a task or an exported policy recorded before the hold. ValueError for a skill without a yaw rate."""
     if "wz" not in command_names:
-        raise ValueError("the skill has no yaw-rate command to hold a heading with")
+        raise ValueError(f"{skill} has no yaw-rate command to hold a heading with")
     i = list(command_names).index("wz")
     return i, max(abs(command_low[i]), abs(command_high[i]))
 

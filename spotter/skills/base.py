@@ -99,7 +99,9 @@ class TaskConfig:
         one (`heading_gain` 0)."""
         if self.heading_gain == 0.0:
             return None
-        return yaw_rate_range(self.command_names, self.command_low, self.command_high)[0], self.heading_max_rate
+        return yaw_rate_range(self.name, self.command_names, self.command_low, self.command_high)[
+            0
+        ], self.heading_max_rate
 
     def for_learning(self) -> "TaskConfig":
         """The task a learner trains on: without the heading hold, which steers a trained walk (evaluation,
@@ -112,5 +114,5 @@ class TaskConfig:
         hold takes its limit from its yaw-rate range."""
         if not gain >= 0:
             raise ValueError(f"the heading gain must be at least 0, got {gain}")
-        limit = yaw_rate_range(self.command_names, self.command_low, self.command_high)[1]
+        limit = yaw_rate_range(self.name, self.command_names, self.command_low, self.command_high)[1]
         return replace(self, heading_gain=float(gain), heading_max_rate=float(self.heading_max_rate or limit))
