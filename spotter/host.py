@@ -1,10 +1,12 @@
 """The machine a command runs on, as run folders, experiment results and benchmarks record it.
 
-A run's outcome depends on more than its seed and code: PPO's float reductions round differently with the CPU's
-instruction set (`walk/kxr`'s seeds repeat bit for bit between hosts with AVX-512 and part from them after about
-20 iterations on a host without), and NumPy takes its linear algebra kernels from OpenBLAS by CPU (the
-capture-point controller's walks over rolling pipes change with them); results/gait/README.md, "The preset's three
-seeds again on an AVX-512 host" and "Pushes, torque and pipes with the hold".
+A run's outcome depends on more than its seed and code: NumPy picks its SIMD kernels by CPU at import, and its
+AVX-512 kernels round differently from its AVX2 ones (`walk/kxr`'s seeds repeat bit for bit between hosts with
+AVX-512 and part from them on a host without; `NPY_DISABLE_CPU_FEATURES=X86_V4,AVX512_ICL` on an AVX-512 host
+repeats the other kind's run to the digit, PyTorch's dispatch does not change it), and NumPy takes its linear algebra
+kernels from OpenBLAS by CPU (the capture-point controller's walks over rolling pipes change with them);
+results/gait/README.md, "The preset's three seeds again on an AVX-512 host", "Pushes, torque and pipes with the
+hold" and "NumPy's SIMD kernels decide".
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import os
 import platform
 import subprocess
+import sys
 import time
 from importlib import metadata
 from pathlib import Path
@@ -46,6 +49,28 @@ def simd_flags(cpuinfo: dict[str, str] | None = None) -> list[str] | None:
         return None
     have = set(info["flags"].split())
     return [f for f in SIMD_FLAGS if f in have]
+
+
+def numpy_simd() -> list[str] | None:
+    """The SIMD targets NumPy dispatches to in this process (after `NPY_DISABLE_CPU_FEATURES`), baseline first, or
+    None where this NumPy does not say (the names live in a private module)."""
+    try:
+        from numpy._core._multiarray_umath import __cpu_baseline__, __cpu_dispatch__, __cpu_features__
+    except ImportError:
+        return None
+    return list(__cpu_baseline__) + [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
+
+
+def torch_cpu_capability() -> str | None:
+    """PyTorch's CPU kernel set ('AVX512', 'AVX2', ...; `ATEN_CPU_CAPABILITY` lowers it), None unless torch is
+    loaded already (a host record does not import it)."""
+    torch = sys.modules.get("torch")
+    if torch is None:
+        return None
+    try:
+        return torch.backends.cpu.get_cpu_capability()
+    except AttributeError:
+        return None
 
 
 def source_commit() -> str | None:
@@ -86,6 +111,8 @@ def host_info() -> dict:
         "numpy": _version("numpy"),
         "mujoco": _version("mujoco"),
         "torch": _version("torch"),
+        "numpy_simd": numpy_simd(),
+        "torch_cpu_capability": torch_cpu_capability(),
         "openblas_coretype": os.environ.get("OPENBLAS_CORETYPE"),
         "spotter_commit": source_commit(),
     }
@@ -104,7 +131,8 @@ def host_summary(info: dict | None = None) -> str:
     """One line for a terminal: CPU, cores, instruction sets, Python and the physics."""
     h = host_info() if info is None else info
     simd = "?" if h["simd"] is None else (" ".join(h["simd"]) or "none of " + "/".join(SIMD_FLAGS))
+    numpy_kernels = "" if not h.get("numpy_simd") else f" ({h['numpy_simd'][-1]} kernels)"
     return (
-        f"{h['cpu']} ({h['machine']}; {simd}), Python {h['python']}, MuJoCo {h['mujoco']}, NumPy {h['numpy']}, "
-        f"torch {h['torch']}"
+        f"{h['cpu']} ({h['machine']}; {simd}), Python {h['python']}, MuJoCo {h['mujoco']}, "
+        f"NumPy {h['numpy']}{numpy_kernels}, torch {h['torch']}"
     )

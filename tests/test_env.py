@@ -228,6 +228,9 @@ def test_the_learner_trains_without_the_heading_hold_that_evaluation_and_deploym
     cfg = replace(cfg, env=replace(cfg.env, num_envs=2))
     assert cfg.skill.heading_gain == 0.5 and build_env(cfg).task.heading_gain == 0.5
     assert build_env(cfg, training=True).task.heading_gain == 0.0
+    # `--heading-gain` replaces the task's gain; not given, the task keeps its own
+    assert cfg.skill.with_heading_gain(None) is cfg.skill
+    assert cfg.skill.for_learning().with_heading_gain(1.0).heading_gain == 1.0
     # a policy exported before the hold gets one on request, limited by its yaw-rate range
     runner = PolicyRunner("results/walk-kxr/policy.onnx")
     assert not runner.meta.get("heading_gain")

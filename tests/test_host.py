@@ -1,10 +1,15 @@
 """The host record: CPU, instruction sets and commit, as run folders and experiment results keep them."""
 
 import json
+import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 
-from spotter.host import SIMD_FLAGS, cpu_model, device_name, host_info, host_summary, simd_flags
+import pytest
+
+from spotter.host import SIMD_FLAGS, cpu_model, device_name, host_info, host_summary, numpy_simd, simd_flags
 
 
 def test_simd_flags_read_from_cpuinfo():
@@ -31,3 +36,22 @@ def test_host_info_is_json_and_names_the_commit(monkeypatch):
 
 def test_device_name_keeps_a_cpu_device():
     assert device_name("cpu") == "cpu"
+
+
+def _numpy_simd_in_child(**env: str) -> list[str]:
+    """numpy_simd() in a fresh interpreter: NumPy reads NPY_DISABLE_CPU_FEATURES once, at import."""
+    code = "import json; from spotter.host import numpy_simd; print(json.dumps(numpy_simd()))"
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=os.environ | env, capture_output=True, text=True, check=True, timeout=60
+    )
+    return json.loads(out.stdout)
+
+
+def test_numpy_simd_names_the_kernels_npy_disable_cpu_features_leaves():
+    if numpy_simd() is None:
+        pytest.skip("this NumPy does not say which SIMD targets it dispatches to")
+    here = _numpy_simd_in_child()
+    wide = [f for f in here if f == "X86_V4" or f.startswith("AVX512")]
+    narrowed = _numpy_simd_in_child(NPY_DISABLE_CPU_FEATURES=",".join(wide) or "AVX512_SPR")
+    assert narrowed == [f for f in here if f not in wide]  # what a host without AVX-512 runs
+    assert host_info()["numpy_simd"] == numpy_simd()

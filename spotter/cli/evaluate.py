@@ -22,7 +22,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     command = args.command or policy.eval_command()
     robustness = robustness_from_args(args)
     try:
-        task = policy.task if args.heading_gain is None else policy.task.with_heading_gain(args.heading_gain)
+        task = policy.task.with_heading_gain(args.heading_gain)
         result = evaluate(
             policy,
             policy.robot,

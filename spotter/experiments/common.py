@@ -151,7 +151,7 @@ class ExperimentSetup:
     def policy_task(self, policy):
         """The learned policy's task, steered with the heading hold of `heading_gain` where given (as `spotter eval
         --heading-gain`)."""
-        return policy.task if self.heading_gain is None else policy.task.with_heading_gain(self.heading_gain)
+        return policy.task.with_heading_gain(self.heading_gain)
 
     def load_robot(self):
         from spotter.robots import load_robot

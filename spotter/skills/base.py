@@ -109,9 +109,11 @@ class TaskConfig:
         (results/gait/README.md, "The heading hold"). `build_env` and the gymnasium wrapper use it."""
         return replace(self, heading_gain=0.0)
 
-    def with_heading_gain(self, gain: float) -> "TaskConfig":
-        """A copy with the heading hold's gain replaced (`spotter eval --heading-gain`); a task recorded before the
-        hold takes its limit from its yaw-rate range."""
+    def with_heading_gain(self, gain: float | None) -> "TaskConfig":
+        """A copy with the heading hold's gain replaced (`spotter eval --heading-gain`; None: this task, its own
+        gain); a task recorded before the hold takes its limit from its yaw-rate range."""
+        if gain is None:
+            return self
         if not gain >= 0:
             raise ValueError(f"the heading gain must be at least 0, got {gain}")
         limit = yaw_rate_range(self.name, self.command_names, self.command_low, self.command_high)[1]
