@@ -6,7 +6,7 @@ AVX-512 and part from them on a host without; `NPY_DISABLE_CPU_FEATURES=X86_V4,A
 repeats the other kind's run to the digit, PyTorch's dispatch does not change it), and NumPy takes its linear algebra
 kernels from OpenBLAS by CPU (the capture-point controller's walks over rolling pipes change with them);
 results/gait/README.md, "The preset's three seeds again on an AVX-512 host", "Pushes, torque and pipes with the
-hold" and "NumPy's SIMD kernels decide".
+hold" and "NumPy's kernels decide where seeds part".
 """
 
 from __future__ import annotations
