@@ -217,9 +217,8 @@ def test_two_iteration_training_run_and_resume_keeps_stage(tmp_path):
     assert json.loads((run / "summary.json").read_text())["stage"] == 2
     hosts = [json.loads(line) for line in (run / "hosts.jsonl").read_text().splitlines()]
     assert [h["from_iteration"] for h in hosts] == [0, 2] and all(h["processes"] == 1 for h in hosts)
-    assert {"cpu", "simd", "torch", "mujoco", "spotter_commit"} <= set(hosts[0]) and hosts[0][
-        "physics"
-    ] == "mujoco on cpu"
+    assert {"cpu", "simd", "torch", "mujoco", "spotter_commit"} <= set(hosts[0])
+    assert hosts[0]["physics"] == "mujoco on cpu"
 
 
 def test_held_gait_rolls_a_checkpoint_out_held_and_alone(tmp_path):

@@ -99,9 +99,8 @@ class TaskConfig:
         one (`heading_gain` 0)."""
         if self.heading_gain == 0.0:
             return None
-        return yaw_rate_range(self.name, self.command_names, self.command_low, self.command_high)[
-            0
-        ], self.heading_max_rate
+        column = yaw_rate_range(self.name, self.command_names, self.command_low, self.command_high)[0]
+        return column, self.heading_max_rate
 
     def for_learning(self) -> "TaskConfig":
         """The task a learner trains on: without the heading hold, which steers a trained walk (evaluation,
