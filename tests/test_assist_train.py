@@ -1,6 +1,9 @@
 """Assistive forces at the right points, and training, resume, eval and plot end to end on the CPU."""
 
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -9,6 +12,9 @@ import torch
 
 from spotter.assist import AssistConfig
 from spotter.cli import main
+from spotter.host import numpy_simd
+from spotter.sim.policy_io import quat_yaw
+from spotter.sim.state import heading_direction
 from spotter.sim.env import EnvConfig, SpotterEnv
 from spotter.skills import make_task
 
@@ -79,6 +85,46 @@ def test_the_pd_lead_pulls_towards_the_commanded_velocity(robots):
     pull = 0.5 * robot.weight / 9.81 * 2.0 * 0.1  # per point, the robot standing still
     np.testing.assert_allclose(f[0, :, :2], [[pull, 0.0]] * 2, atol=1e-6)
     np.testing.assert_allclose(f[1, :, :2], [[pull, 0.0]] * 2, atol=1e-6)
+
+
+def test_heading_direction_is_the_cos_and_sin_of_the_yaw():
+    q = np.random.default_rng(0).normal(size=(200, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    yaw = quat_yaw(q)
+    np.testing.assert_allclose(heading_direction(q), np.stack([np.cos(yaw), np.sin(yaw)], axis=1), atol=1e-12)
+    straight_up = [[np.cos(np.pi / 4), 0.0, np.sin(np.pi / 4), 0.0]]  # pitched 90 degrees: no heading, atan2(0, 0)
+    np.testing.assert_allclose(heading_direction(np.array(straight_up)), [[1.0, 0.0]], atol=1e-12)
+
+
+STEP_KXR_WALK = """
+import hashlib, numpy as np, torch
+from dataclasses import replace
+from spotter.config.run import resolve_run
+from spotter.train.trainer import build_env
+cfg = resolve_run("walk/kxr")
+env = build_env(replace(cfg, env=replace(cfg.env, num_envs=16)), training=True)
+g = torch.Generator().manual_seed(0)
+for _ in range(100):
+    env.step(0.5 * torch.randn(env.num_envs, env.num_actions, generator=g))
+print(hashlib.sha256(np.ascontiguousarray(env.sim.qpos).tobytes()).hexdigest())
+"""
+
+
+def test_the_pd_prior_steps_the_same_with_numpys_avx2_kernels():
+    """kxr's walk (the PD prior's forces act on the physics) on NumPy's AVX-512 kernels and on its AVX2 ones, which
+    a CPU without AVX-512 runs: the same states to the bit, so a seed trains the same on both kinds of CPU."""
+    wide = [f for f in numpy_simd() or [] if f == "X86_V4" or f.startswith("AVX512")]
+    if not wide:
+        pytest.skip("NumPy runs no AVX-512 kernels here: nothing to compare")
+
+    def final_state(**env: str) -> str:
+        run = subprocess.run(
+            [sys.executable, "-c", STEP_KXR_WALK], env=os.environ | env, capture_output=True, text=True, timeout=300
+        )
+        assert run.returncode == 0, run.stderr
+        return run.stdout.strip()
+
+    assert final_state() == final_state(NPY_DISABLE_CPU_FEATURES=",".join(wide))
 
 
 def test_the_pd_prior_holds_at_zero_outputs_and_learns_the_correction(robots):

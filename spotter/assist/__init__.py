@@ -26,7 +26,7 @@ import numpy as np
 
 from spotter.config.tree import checked
 from spotter.sim.arrays import Arrays
-from spotter.sim.state import quat_z_axis, rotate_to_heading
+from spotter.sim.state import heading_direction, quat_z_axis
 
 if TYPE_CHECKING:
     from spotter.sim.env import SpotterEnv
@@ -136,26 +136,31 @@ def pd_hold_forces(cfg: AssistConfig, env: "SpotterEnv", weight: float, z_home: 
     error = cfg.pd_height_gain * (z_home - s.torso_pos[:, 2]) - cfg.pd_damping * env.sim.qvel[:, 2]  # [m]
     lift = 0.5 * weight * error / scale
     tilt = quat_z_axis(s.torso_quat)[:, :2]  # horizontal part of the torso's z axis = tilt direction
+    # the heading as a direction, not an angle: the forces act on the physics, and NumPy's atan2, sin and cos
+    # round differently by CPU (a kxr run then parts between CPUs with and without AVX-512)
+    heading = heading_direction(s.torso_quat)
     if cfg.pd_tilt_roll_only:
-        yaw = s.euler[:, 2]
-        lateral = xp.stack([-xp.sin(yaw), xp.cos(yaw)], axis=1)
+        lateral = xp.stack([-heading[:, 1], heading[:, 0]], axis=1)
         tilt = xp.sum(tilt * lateral, axis=1, keepdims=True) * lateral
     f = env.arrays.zeros((env.num_envs, 2, 3))
     f[:, :, 0] = (-0.5 * cfg.pd_tilt_gain * weight * tilt[:, 0])[:, None]
     f[:, :, 1] = (-0.5 * cfg.pd_tilt_gain * weight * tilt[:, 1])[:, None]
     f[:, :, 2] = xp.clip(lift, 0.0, None)[:, None]
     if cfg.pd_lead_gain > 0.0:
-        f[:, :, :2] += _lead(cfg, env)[:, None, :]
+        f[:, :, :2] += _lead(cfg, env, heading)[:, None, :]
     bound = cfg.beta * weight
     return xp.clip(f, -bound, bound)
 
 
-def _lead(cfg: AssistConfig, env: "SpotterEnv") -> Any:
-    """(N, 2) world-frame horizontal pull per point towards the commanded heading-frame vx, vy."""
-    s = env.state
-    pull = env.arrays.zeros((env.num_envs, 3))  # [N] per point, heading frame
-    pull[:, :2] = 0.5 * env.robot.mass * cfg.pd_lead_gain * (env.command[:, :2] - s.base_linvel_heading[:, :2])
-    return rotate_to_heading(pull, -s.euler[:, 2])[:, :2]  # back from the heading frame to the world
+def _lead(cfg: AssistConfig, env: "SpotterEnv", heading: Any) -> Any:
+    """(N, 2) world-frame horizontal pull per point towards the commanded heading-frame vx, vy; `heading`: (N, 2)
+    cos and sin of the heading (`heading_direction`)."""
+    xp = env.arrays.xp
+    cos, sin = heading[:, 0], heading[:, 1]
+    vx, vy = env.state.qvel[:, 0], env.state.qvel[:, 1]  # the root's world velocity, into the heading frame:
+    v_heading = xp.stack([cos * vx + sin * vy, -sin * vx + cos * vy], axis=1)
+    pull = 0.5 * env.robot.mass * cfg.pd_lead_gain * (env.command[:, :2] - v_heading)  # [N] per point
+    return xp.stack([cos * pull[:, 0] - sin * pull[:, 1], sin * pull[:, 0] + cos * pull[:, 1]], axis=1)
 
 
 class PDAssistant(_PointAssistant):

@@ -21,6 +21,20 @@ def quat_z_axis(q: Any) -> Any:
     return xp.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=-1)
 
 
+def heading_direction(q: Any) -> Any:
+    """(N, 2) cos and sin of the heading (`quat_yaw`) of (N, 4) w-x-y-z quaternions, from their components by
+    products and one square root, which round the same everywhere: NumPy's atan2 rounds differently on CPUs with
+    and without AVX-512, and a force computed from it made kxr's walk runs part between them (results/gait/README.md,
+    "NumPy's kernels decide where seeds part"). Straight up or down (no heading) it is (1, 0), as atan2(0, 0) = 0."""
+    xp = namespace(q)
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    sin, cos = 2 * (w * z + x * y), 1 - 2 * (y * y + z * z)
+    norm = xp.sqrt(sin * sin + cos * cos)
+    defined = norm > 1e-12
+    safe = xp.where(defined, norm, 1.0)
+    return xp.stack([xp.where(defined, cos / safe, 1.0), xp.where(defined, sin / safe, 0.0)], axis=1)
+
+
 def rotate_to_heading(v: Any, yaw: Any) -> Any:
     """World-frame (N, 3) vectors in the yaw-only heading frame (x forward, y left, z up)."""
     xp = namespace(v)
