@@ -20,6 +20,7 @@ from spotter.sim.policy_io import (
     HeadingTracker,
     TargetFilter,
     gait_clock,
+    heading_hold_setting,
     joint_targets,
     policy_observation,
     quat_to_euler,
@@ -77,13 +78,12 @@ class PolicyRunner:
         """Replace the heading hold's gain (`spotter play --heading-gain`; 0: none); a policy exported before the
         hold takes its limit from its yaw-rate range."""
         m = self.meta
-        if not gain >= 0:
-            raise SpotterError(f"the heading gain must be at least 0, got {gain}")
         try:
-            limit = yaw_rate_range(m["skill"], m["command_names"], m["command_low"], m["command_high"])[1]
+            m["heading_gain"], m["heading_max_rate"] = heading_hold_setting(
+                gain, m["skill"], m["command_names"], m["command_low"], m["command_high"], m.get("heading_max_rate")
+            )
         except ValueError as err:
             raise SpotterError(str(err)) from None
-        m["heading_gain"], m["heading_max_rate"] = float(gain), m.get("heading_max_rate") or limit
         self.heading_hold = self._heading_hold()
 
     def reset(self) -> None:

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 import torch
 
+from spotter.errors import SpotterError
 from spotter.sim.env import EnvConfig, SpotterEnv
 from spotter.sim.policy_io import HeadingTracker, steered_yaw_rate
 from spotter.skills import make_task
@@ -236,6 +237,11 @@ def test_the_learner_trains_without_the_heading_hold_that_evaluation_and_deploym
     assert not runner.meta.get("heading_gain")
     runner.set_heading_gain(0.5)
     assert (runner.meta["heading_gain"], runner.meta["heading_max_rate"]) == (0.5, 0.25)
+    # the same check for both: a negative gain is refused
+    with pytest.raises(ValueError, match="at least 0"):
+        cfg.skill.with_heading_gain(-0.1)
+    with pytest.raises(SpotterError, match="at least 0"):
+        runner.set_heading_gain(-0.1)
 
 
 def test_heading_tracker_unwraps_the_yaw_across_pi():

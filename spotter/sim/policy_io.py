@@ -118,6 +118,18 @@ def yaw_rate_range(skill: str, command_names, command_low, command_high) -> tupl
     return i, max(abs(command_low[i]), abs(command_high[i]))
 
 
+def heading_hold_setting(
+    gain: float, skill: str, command_names, command_low, command_high, max_rate: float | None
+) -> tuple[float, float]:
+    """(gain [1/s], steered rate's limit [rad/s]) of a heading hold set to `gain` on a task or an exported policy;
+    one recorded before the hold (`max_rate` unset) takes its limit from its yaw-rate range. ValueError for a
+    negative gain or a skill without a yaw rate."""
+    if not gain >= 0:
+        raise ValueError(f"the heading gain must be at least 0, got {gain}")
+    limit = yaw_rate_range(skill, command_names, command_low, command_high)[1]
+    return float(gain), float(max_rate or limit)
+
+
 def steered_yaw_rate(yaw_rate: Any, heading_error: Any, gain: float, limit: float) -> Any:
     """The heading hold (`TaskConfig.heading_gain`): a commanded yaw rate [rad/s] plus `gain` [1/s] times the
     heading the command has turned through less the heading turned [rad], clipped to +-`limit` [rad/s]."""

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from spotter.config.tree import checked
-from spotter.sim.policy_io import yaw_rate_range
+from spotter.sim.policy_io import heading_hold_setting, yaw_rate_range
 from spotter.skills.rewards import TERMS
 
 
@@ -113,7 +113,7 @@ class TaskConfig:
         gain); a task recorded before the hold takes its limit from its yaw-rate range."""
         if gain is None:
             return self
-        if not gain >= 0:
-            raise ValueError(f"the heading gain must be at least 0, got {gain}")
-        limit = yaw_rate_range(self.name, self.command_names, self.command_low, self.command_high)[1]
-        return replace(self, heading_gain=float(gain), heading_max_rate=float(self.heading_max_rate or limit))
+        gain, limit = heading_hold_setting(
+            gain, self.name, self.command_names, self.command_low, self.command_high, self.heading_max_rate
+        )
+        return replace(self, heading_gain=gain, heading_max_rate=limit)
