@@ -46,7 +46,7 @@ ADDED_REWARD_TERMS = {
 ROBUST_ON = ("walk/jaxon", "walk_clock/jaxon", "walk/atlas", "walk_clock/atlas")
 # the walks of the built-in robots, kxr's and atlas's jumps and kxr's spin jump budget PPO iterations (what their
 # measured seeds ran), not 30 minutes; walk_clock extends the walks
-CHANGED_BUDGETS = {"walk/kxr": {"iterations": 2000}, "walk_clock/kxr": {"iterations": 2000}}
+CHANGED_BUDGETS = {"walk/kxr": {"iterations": 3000}, "walk_clock/kxr": {"iterations": 3000}}
 CHANGED_BUDGETS |= {"walk/jaxon": {"iterations": 3600}, "walk_clock/jaxon": {"iterations": 3600}}
 CHANGED_BUDGETS |= {"walk/atlas": {"iterations": 2600}, "walk_clock/atlas": {"iterations": 2600}}
 CHANGED_BUDGETS["jump/kxr"] = CHANGED_BUDGETS["jump/atlas"] = {"iterations": 2300}
@@ -241,11 +241,11 @@ def test_a_section_keeps_its_own_defaults_when_one_key_is_set():
 
 
 def test_a_budget_from_flags_replaces_the_presets_whole_budget():
-    """kxr's preset budgets 2000 iterations; an experiment's minutes (a whole section from flags) replace it, where
+    """kxr's preset budgets 3000 iterations; an experiment's minutes (a whole section from flags) replace it, where
     --set merges one key into it (the earlier budget reached stops the run)."""
-    assert resolve_run("walk/kxr").budget == BudgetConfig(iterations=2000)
+    assert resolve_run("walk/kxr").budget == BudgetConfig(iterations=3000)
     assert resolve_run("walk/kxr", budget={"minutes": 5}).budget == BudgetConfig(minutes=5)
-    assert resolve_run("walk/kxr", sets=("budget.minutes=5",)).budget == BudgetConfig(iterations=2000, minutes=5)
+    assert resolve_run("walk/kxr", sets=("budget.minutes=5",)).budget == BudgetConfig(iterations=3000, minutes=5)
     assert resolve_run("jump", robot="jaxon").budget == BudgetConfig(minutes=30.0)  # none in its files: 30 minutes
 
 

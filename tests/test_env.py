@@ -233,7 +233,7 @@ def test_the_learner_trains_without_the_heading_hold_that_evaluation_and_deploym
     assert cfg.skill.with_heading_gain(None) is cfg.skill
     assert cfg.skill.for_learning().with_heading_gain(1.0).heading_gain == 1.0
     # a policy exported before the hold gets one on request, limited by its yaw-rate range
-    runner = PolicyRunner("results/walk-kxr/policy.onnx")
+    runner = PolicyRunner("results/walk-kxr-0aa0331/policy.onnx")
     assert not runner.meta.get("heading_gain")
     runner.set_heading_gain(0.5)
     assert (runner.meta["heading_gain"], runner.meta["heading_max_rate"]) == (0.5, 0.25)
