@@ -10,10 +10,10 @@ from spotter.cli.args import add_params_arg, positive
 from spotter.errors import SpotterError
 
 EPILOG = """examples:
-  spotter train walk/kxr                       kxr's measured walk preset (2000 iterations)
+  spotter train walk/kxr                       kxr's measured walk preset (3000 iterations)
   spotter train walk --robot my.xml --robot-config my.json
   spotter train walk/kxr -c mine.toml --set ppo.learning_rate=3e-4 --set skill.rewards.alive.weight=-2
-  spotter train walk/kxr-plain --iterations 2000   the plain-PPO ablation
+  spotter train walk/kxr-plain                 the plain-PPO ablation (the same budget)
   spotter train --resume runs/kxr-walk-learned-20261218-120000
 settings: spotter train walk/kxr --print-config shows every key; spotter presets lists the presets"""
 
