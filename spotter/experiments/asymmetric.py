@@ -18,8 +18,8 @@ class Settings(ExperimentSetup):
     episodes: int = checked(32, gt=0, help="evaluation episodes (default 32)")
     video: bool = checked(True, help="write the MP4 of one episode")
     seed: int = checked(0, help="evaluation seed")
-    # one leg's knee locked took longer than the two-legged preset's 2000 iterations of then: the measured gait first met
-    # the target at iteration 3900 (results/gait/README.md, "kxr with its left knee locked")
+    # one leg's knee locked took longer than the two-legged preset's 2000 iterations of then: the measured gait
+    # first met the target at iteration 3900 (results/gait/README.md, "kxr with its left knee locked")
     iterations: int | None = checked(
         4000, gt=0, help="training budget in PPO iterations when no policy is given (default 4000)"
     )
