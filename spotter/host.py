@@ -1,13 +1,12 @@
 """The machine a command runs on, as run folders, experiment results and benchmarks record it.
 
 A run's outcome depends on more than its seed and code: NumPy picks its SIMD kernels by CPU at import, and its
-AVX-512 kernels round differently from its AVX2 ones (`walk/kxr`'s seeds repeat bit for bit between hosts with
-AVX-512 and part from them on a host without, through its PD prior's `atan2`;
+AVX-512 kernels round differently from its AVX2 ones (`walk/kxr`'s seeds parted between hosts with and without
+AVX-512 through its PD prior's `atan2` until the prior took the heading from the quaternion;
 `NPY_DISABLE_CPU_FEATURES=X86_V4,AVX512_ICL` on an AVX-512 host repeats the other kind's run to the digit;
 PyTorch's dispatch changes nothing), and NumPy takes its linear algebra kernels from OpenBLAS by CPU (the
-capture-point controller's walks over rolling pipes change with them); results/gait/README.md, "The preset's three
-seeds again on an AVX-512 host", "Pushes, torque and pipes with the hold" and "NumPy's kernels decide where seeds
-part".
+capture-point controller's walks over rolling pipes change with them); results/gait/README.md, "NumPy's kernels
+decide where seeds part", "3000 iterations" and "Pushes, torque and pipes with the hold".
 """
 
 from __future__ import annotations

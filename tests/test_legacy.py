@@ -33,8 +33,9 @@ def test_committed_checkpoints_evaluate_to_their_recorded_numbers(checkpoint):
 
 # Iterations compared: from about iteration 20 on, PPO's updates differ in the last digits between hosts (the
 # fixture's CPU and an AVX-512 one: 3.5e-8 relative at iteration 19, 1.3e-5 at 24, then chaotically more), as
-# NumPy's AVX-512 atan2 rounds differently from its AVX2 one and kxr's PD prior turns the heading into forces
-# (docs/cli.md, "Repeating a run"); up to there a change of the design shows at once.
+# NumPy's AVX-512 atan2 rounded differently from its AVX2 one and kxr's PD prior turned the heading into forces
+# (it takes the heading from the quaternion since, which rounds the same on both, but differs from the fixture's
+# atan2 in the last bits: docs/cli.md, "Repeating a run"); up to there a change of the design shows at once.
 COMPARED_ITERATIONS = 20
 
 
