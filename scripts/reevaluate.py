@@ -48,6 +48,8 @@ def main() -> None:
             "landed_yaw_error_deg",
             "speed_mean",
             "speed_cmd",
+            "leg_torque_saturated_share",
+            "high_freq_share",
         )
         row = {"iteration": iteration, "env_steps": policy.infos.get("env_steps"), "wall_s": policy.infos.get("wall_s")}
         print(json.dumps(row | {k: result[k] for k in keys if k in result}), flush=True)
