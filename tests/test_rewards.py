@@ -79,20 +79,6 @@ def test_action_smoothness_after_landing_counts_only_on_the_ground_after_a_fligh
     np.testing.assert_allclose(R.action_smoothness(c, after_landing=True), [0.0, 0.0, 0.5, 0.0])
 
 
-def test_action_smoothness_after_turned_counts_only_on_the_ground_once_the_turn_is_done():
-    # a 180-degree command: env 0 landed short of it (120 deg), env 1 landed past it (190 deg), env 2 is in the air
-    # past it, env 3 landed past a -180-degree command; a turn the wrong way (env 4) is short of it
-    flight = FlightTracker(5, home_com_z=0.2, dt=0.02)
-    flight.airborne[:] = [False, False, True, False, False]
-    flight.flights[:] = [1, 2, 2, 1, 1]
-    flight.yaw_in_air[:] = np.radians([120.0, 190.0, 190.0, -190.0, -190.0])
-    command = np.zeros((5, 3))
-    command[:, 1] = np.radians([180.0, 180.0, 180.0, -180.0, 180.0])
-    target = np.tile([0.3, 0.4, 0.0], (5, 1))
-    c = ctx(FakeState(n=5), n=5, target=target, flight=flight, command=command)
-    np.testing.assert_allclose(R.action_smoothness(c, after_turned=True), [0.0, 0.5, 0.0, 0.5, 0.0])
-
-
 def test_energy_eq3_is_abs_of_power_over_weight_leg():
     s = FakeState()
     s.torque[0] = [1.0, -2.0, 0.5]

@@ -92,20 +92,13 @@ def command_tracking(ctx: RewardContext, kernel: float = 4.0, axes: tuple[int, .
 # joint-target filter passes a step-to-step alternation at a fifth of its size, so the sent targets hide it.
 # `after_landing` (the jumps, `jump/atlas`): counted only on the ground after a flight, where the jumps'
 # targets chattered while standing, so that a weight large enough to still them does not also slow the take-off.
-# Counted in the air too after the first landing (4eaf483), atlas's seed 2 gave up jumping (results/gait/README.md).
-# `after_turned` (the rotation jumps): only on the ground once the turn summed over the flights reaches the command,
-# where kxr's hop-turn rocked for the rest of the episode; the landings between its hops stay free
-def action_smoothness(
-    ctx: RewardContext, before_filter: bool = False, after_landing: bool = False, after_turned: bool = False
-) -> Any:
+# Counted in the air too after the first landing (4eaf483), atlas's seed 2 gave up jumping (results/gait/README.md)
+def action_smoothness(ctx: RewardContext, before_filter: bool = False, after_landing: bool = False) -> Any:
     if before_filter:
         change = vector_norm(ctx.policy_target - ctx.prev_policy_target, axis=1)
     else:
         change = vector_norm(ctx.target - ctx.prev_target, axis=1)
-    if after_landing or after_turned:
-        counted = _landed(ctx) & ~_turn_short(ctx) if after_turned else _landed(ctx)
-        return change * counted
-    return change
+    return change * _landed(ctx) if after_landing else change
 
 
 # eq. 3: energy |tau . qdot| [W], per unit of m g times leg length per second (dimensionless)

@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).parent
-for name in sys.argv[1:] or ("jump-kxr", "spin_jump-kxr"):
+for name in sys.argv[1:] or ("jump-kxr", "spin_jump-kxr", "jump-atlas"):
     runs = [[json.loads(line) for line in open(HERE / f"{name}-{kind}" / "metrics.jsonl")] for kind in ("nat", "avx2")]
     first, largest = None, 0.0
     for a, b in zip(*runs):
