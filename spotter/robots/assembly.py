@@ -167,6 +167,30 @@ def _set_collision(
     return (soles[0], soles[1]), foot_geoms
 
 
+def _geom_points(model: mujoco.MjModel, g: int) -> np.ndarray:
+    """Points that bound geom g, in its body's frame: a mesh's vertices, else its bounding box's corners."""
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, model.geom_quat[g])
+    if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+        mesh = model.geom_dataid[g]
+        local = model.mesh_vert[model.mesh_vertadr[mesh] : model.mesh_vertadr[mesh] + model.mesh_vertnum[mesh]]
+    else:
+        center, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+        signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+        local = center + signs * half
+    return model.geom_pos[g] + local @ rot.reshape(3, 3).T
+
+
+def _sole_of_geoms(spec: mujoco.MjSpec, model: mujoco.MjModel, geom_names: list[str]) -> list[float]:
+    """The contact point of a foot that stands on several geoms (spheres or capsules at heel and toe, as
+    feet-only models have): the bottom centre of the box around them all, in the foot's frame."""
+    if len(geom_names) == 1:
+        return _sole_point(spec, model, geom_names[0])
+    pts = np.concatenate([_geom_points(model, spec.geom(n).id) for n in geom_names])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    return [float(lo[0] + hi[0]) / 2, float(lo[1] + hi[1]) / 2, float(lo[2])]
+
+
 def _sole_point(spec: mujoco.MjSpec, model: mujoco.MjModel, geom_name: str) -> list[float]:
     """The sole's contact point in its foot's frame: the bottom face's centre of an upright box sole or of a mesh
     sole's vertices, else the geom's centre. Foot position and slip are measured there: measured at the foot
@@ -205,7 +229,9 @@ def _add_sites_and_sensors(
     for hand, side in zip(config.hands, ("left", "right")):
         site(_body(spec, hand, "hand"), f"hand_{side}", (0, 0, 0))
     for foot, side, sole in zip(config.feet, ("left", "right"), soles):
-        site(_body(spec, foot, "foot"), f"foot_{side}", _sole_point(spec, model, sole))
+        body = _body(spec, foot, "foot")
+        geoms = [g.name for g in body.geoms if _collides(g)] or [sole]
+        site(body, f"foot_{side}", _sole_of_geoms(spec, model, geoms))
 
     def sensor(name: str, kind, objtype, objname: str, **extra) -> None:
         if objtype == O.mjOBJ_SITE:

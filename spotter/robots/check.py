@@ -98,6 +98,10 @@ def stand_test(robot: Robot, seconds: float = STAND_SECONDS) -> StandResult:
             reasons.append(f"the simulation diverges at {t:.2f} s (gains too stiff for the timestep?)")
             stood = t
             break
+        if (warning := mujoco_warning(d)) is not None:
+            reasons.append(f"MuJoCo warns at {t:.2f} s: {warning}")
+            stood = t
+            break
         up = d.xmat[torso].reshape(3, 3)[:, 2]
         feet = sum(float(d.sensordata[s][0]) for s in contacts[:2])
         if up[2] < FALL_UP_Z:
@@ -133,6 +137,25 @@ def stand_test(robot: Robot, seconds: float = STAND_SECONDS) -> StandResult:
     return StandResult(not reasons, stood, reasons, round(drop, 4), round(tilt, 2), limits)
 
 
+# MuJoCo's warnings that mean the physics is wrong (not only slow): each fails the stand check, with its text
+_BAD_WARNINGS = {
+    mujoco.mjtWarning.mjWARN_BADQACC: "Nan, Inf or huge value in QACC: the simulation is unstable",
+    mujoco.mjtWarning.mjWARN_BADQVEL: "Nan, Inf or huge value in QVEL: the simulation is unstable",
+    mujoco.mjtWarning.mjWARN_BADQPOS: "Nan, Inf or huge value in QPOS: the simulation is unstable",
+    mujoco.mjtWarning.mjWARN_BADCTRL: "Nan, Inf or huge value in CTRL",
+    mujoco.mjtWarning.mjWARN_CONTACTFULL: "too many contacts: the contact buffer is full",
+    mujoco.mjtWarning.mjWARN_CNSTRFULL: "too many constraints: the constraint buffer is full",
+}
+
+
+def mujoco_warning(d: mujoco.MjData) -> str | None:
+    """The first warning MuJoCo has raised on `d` that makes its physics untrustworthy, None if none."""
+    for kind, text in _BAD_WARNINGS.items():
+        if d.warning[kind].number > 0:
+            return text
+    return None
+
+
 def _diverged(robot: Robot, d: mujoco.MjData) -> bool:
     return not np.all(np.isfinite(d.qpos)) or np.abs(d.qvel[robot.dof_adr]).max() > MAX_JOINT_VELOCITY
 
@@ -150,7 +173,7 @@ def _diverges_moving(robot: Robot, seconds: float = MOVE_SECONDS) -> float | Non
         target = target + np.clip(desired - target, -step, step)
         d.ctrl[:] = target
         mujoco.mj_step(m, d, nstep=robot.config.substeps)
-        if _diverged(robot, d):
+        if _diverged(robot, d) or mujoco_warning(d) is not None:
             return (k + 1) * robot.control_dt
     return None
 

@@ -16,6 +16,18 @@ from spotter.robots.robot_file import FileModel, few_names, hinge_ranges
 DEFAULT_VELOCITY = 10.0  # [rad/s]
 FULL_TORQUE_ERROR = 0.25  # [rad] position error at which the default kp reaches the torque limit
 DEFAULT_TORQUE_SHARE = 0.25  # the default torque limit is this share of m g h
+GRAVITY = 9.81  # [m/s^2]
+# Servo gains of joints the file gives no position gain (motor actuators, URDF joints), as mjlab derives G1's:
+# kp = I w^2 and kd = 2 zeta I w, I the joint's reflected inertia at home (its armature plus the links it moves,
+# the mass matrix's diagonal). w is a multiple of the pendulum frequency sqrt(g / L) of the robot's leg length L,
+# so a 0.2 m kit robot gets faster servos than a 1 m humanoid, as their own gains are.
+SERVO_FREQUENCY_SCALE = 15.0  # w / sqrt(g / L)
+SERVO_DAMPING_RATIO = 1.0  # zeta
+# A standing robot pivots about its ankles (and its legs' other pitch and roll joints) like an inverted pendulum
+# of its mass m at its centre-of-mass height h: each of the two legs' joints needs a stiffness above m g h / 2, or
+# the home pose under PD falls over. Files tuned for a policy that balances (feet-only scenes, motor actuators)
+# often have less; a leg joint's kp is raised to this share of that bound.
+STANCE_STIFFNESS_SHARE = 1.5
 CONFIG_KEYS = {
     "name": str,
     "torso": str,
@@ -89,14 +101,43 @@ def _default_torque(fm: FileModel) -> float:
     return DEFAULT_TORQUE_SHARE * mass * 9.81 * max(float(top - bottom), 0.05)
 
 
-def _actuator_params(fm: FileModel, user: dict, notes: list[str]) -> dict[str, ActuatorParams]:
+def _home_inertia(fm: FileModel) -> tuple[dict[str, float], float, float, float]:
+    """Each hinge's reflected inertia at home [kg m^2] (armature included), and the robot's mass [kg], leg length
+    [m] (root above the lowest point) and centre-of-mass height [m] above that point, in the home pose."""
+    m = fm.model
+    d = mujoco.MjData(m)
+    for name, angle in fm.home.items():
+        j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+        d.qpos[m.jnt_qposadr[j]] = angle
+    mujoco.mj_forward(m, d)
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    inertia = {
+        mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j): float(full[m.jnt_dofadr[j], m.jnt_dofadr[j]])
+        for j in range(m.njnt)
+        if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
+    }
+    geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] > 0 and (m.geom_contype[g] or m.geom_conaffinity[g])]
+    geoms = geoms or [g for g in range(m.ngeom) if m.geom_bodyid[g] > 0]
+    bottom = min(float(d.geom_xpos[g][2] - m.geom_rbound[g]) for g in geoms)
+    leg = max(float(d.xpos[fm.root][2]) - bottom, 0.05)
+    com = max(float(d.subtree_com[fm.root][2]) - bottom, 0.05)
+    return inertia, float(m.body_subtreemass[fm.root]), leg, com
+
+
+def _actuator_params(
+    fm: FileModel, user: dict, notes: list[str], leg_joints: tuple[str, ...] = ()
+) -> dict[str, ActuatorParams]:
     ranges = hinge_ranges(fm.model)
     actuated = [j for j in fm.hinges() if j not in fm.passive]
     if not actuated:
         raise SpotterError(f"{fm.path}: the model has no hinge joints to actuate")
     rules = [(re.compile(k), v) for k, v in user.get("actuators", {}).items()]
     fallback = _default_torque(fm)
-    defaulted, clamped = [], []
+    inertia, mass, leg, com = _home_inertia(fm)
+    omega = SERVO_FREQUENCY_SCALE * np.sqrt(GRAVITY / leg)
+    stance_kp = STANCE_STIFFNESS_SHARE * mass * GRAVITY * com / 2
+    defaulted, clamped, derived, raised = [], [], [], []
     out = {}
     for j in actuated:
         params: dict = {}
@@ -109,8 +150,22 @@ def _actuator_params(fm: FileModel, user: dict, notes: list[str]) -> dict[str, A
         if not torque:
             torque = fallback
             defaulted.append(j)
-        kp = params.get("kp", servo.kp if servo else torque / FULL_TORQUE_ERROR)
-        kd = params.get("kd", servo.kd if servo else kp / 50.0)
+        inert = inertia.get(j, 0.0)
+        if servo is not None:
+            kp, kd = servo.kp, servo.kd
+        elif inert > 0:
+            kp, kd = inert * omega**2, 2 * SERVO_DAMPING_RATIO * inert * omega
+            derived.append(j)
+        else:
+            kp = torque / FULL_TORQUE_ERROR
+            kd = kp / 50.0
+        if j in leg_joints and "kp" not in params and kp < stance_kp:
+            # keep the damping ratio the file's gains had (or critical damping if they had none)
+            ratio = kd / (2 * np.sqrt(kp * inert)) if kp > 0 and inert > 0 and kd > 0 else SERVO_DAMPING_RATIO
+            kp = stance_kp
+            kd = max(kd, 2 * ratio * np.sqrt(kp * inert))
+            raised.append(j)
+        kp, kd = params.get("kp", kp), params.get("kd", kd)
         home = float(params.get("home", fm.home.get(j, 0.0)))
         lo, hi = ranges[j] or (-np.pi, np.pi)
         if not lo <= home <= hi:
@@ -123,6 +178,16 @@ def _actuator_params(fm: FileModel, user: dict, notes: list[str]) -> dict[str, A
             velocity=float(params.get("velocity", velocity or DEFAULT_VELOCITY)),
             home=home,
             ctrlrange=servo.ctrlrange if servo else None,
+        )
+    if derived:
+        notes.append(
+            f"servo gains from the joints' reflected inertia at home (w = {SERVO_FREQUENCY_SCALE:g} sqrt(g/L) = "
+            f"{omega:.3g} rad/s, damping ratio {SERVO_DAMPING_RATIO:g}): {few_names(derived)}"
+        )
+    if raised:
+        notes.append(
+            f"leg joints' kp raised to {STANCE_STIFFNESS_SHARE:g} x m g h / 2 = {stance_kp:.4g} N m/rad (softer, the "
+            f"{mass:.3g} kg robot falls over its ankles; 'kp' in the config overrides): {few_names(raised)}"
         )
     if defaulted:
         notes.append(f"no torque limit in the file for {few_names(defaulted)}: m g h / 4 = {fallback:.3g} N m")
@@ -177,7 +242,7 @@ def resolve_config(fm: FileModel, parts: Parts, user: dict, notes: list[str]) ->
         if how != "config" and named.get(role) is not None:
             value = named[role] if role != "leg_joints" else f"{len(parts.leg_joints)} joints"
             notes.append(f"inferred {role.replace('_', ' ')}: {value!r} ({how})")
-    actuators = _actuator_params(fm, user, notes)
+    actuators = _actuator_params(fm, user, notes, parts.leg_joints)
     return RobotConfig(
         name=user.get("name", fm.path.stem),
         torso=parts.torso,

@@ -121,16 +121,40 @@ class BodyTree:
         """The root and its descendants."""
         return [b for b in range(1, self.model.nbody) if self.root in self.path_up(b)]
 
+    def children(self, b: int) -> list[int]:
+        return [c for c in range(1, self.model.nbody) if int(self.model.body_parentid[c]) == b and c != b]
 
-def _by_name(tree: BodyTree, side: str | None, words: tuple[str, ...], prefer_colliding: bool) -> int | None:
+    def subtree_collides(self, b: int) -> bool:
+        return b in self.colliding or any(self.subtree_collides(c) for c in self.children(b))
+
+    def chain_end(self, b: int) -> int:
+        """The last body of the chain below `b` that carries collision geometry: a name says "ankle" on both the
+        ankle's pitch and roll links, and the sole hangs on the last one. The descent stops where the chain
+        branches into several colliding children (toes) or ends."""
+        last, cur = b, b
+        while True:
+            kids = [c for c in self.children(cur) if self.subtree_collides(c)]
+            if len(kids) != 1:
+                return last
+            cur = kids[0]
+            if cur in self.colliding:
+                last = cur
+
+
+def _by_name(
+    tree: BodyTree, side: str | None, words: tuple[str, ...], prefer_colliding: bool, min_mass: float = 0.0
+) -> int | None:
     """The body on `side` (None: no side) whose name holds the earliest of `words`; then colliding ones first (for
-    feet), then the shallowest (a hand before its fingers)."""
+    feet), then bodies of at least `min_mass` of the robot's mass (a camera frame named after the torso is not
+    the torso), then the shallowest (a hand before its fingers)."""
     best, best_key = None, None
+    total = float(tree.model.body_subtreemass[tree.root])
     for b in tree.robot_bodies():
         rank = word_rank(tree.names[b], words)
         if rank is None or side_of(tree.names[b]) != side:
             continue
-        key = (prefer_colliding and b not in tree.colliding, rank, tree.depth(b))
+        light = float(tree.model.body_mass[b]) < min_mass * total
+        key = (prefer_colliding and b not in tree.colliding, rank, light, tree.depth(b))
         if best_key is None or key < best_key:
             best, best_key = b, key
     return best
@@ -169,7 +193,10 @@ def _pair(tree: BodyTree, what: str, words: tuple[str, ...], parts: Parts, user:
             parts.how[key] = "config"
             continue
         b = _by_name(tree, side, words, prefer_colliding=what == "foot")
-        if b is not None:
+        if b is not None and what == "foot" and (end := tree.chain_end(b)) != b:
+            parts.how[key] = f"the last colliding body below {tree.names[b]!r}, which its name calls a foot"
+            b = end
+        elif b is not None:
             parts.how[key] = "name"
         elif what == "foot" and (b := _lowest_on_side(tree, side)) is not None:
             parts.how[key] = f"the lowest colliding body on the {side}: no name says foot"
@@ -187,11 +214,14 @@ def _pair(tree: BodyTree, what: str, words: tuple[str, ...], parts: Parts, user:
     return left, right
 
 
+LIGHT_SHARE = 0.02  # a body under this share of the robot's mass is a frame or a sensor, not a torso or pelvis
+
+
 def _single(tree: BodyTree, key: str, words: tuple[str, ...], parts: Parts, user: dict) -> str:
     if key in user:
         parts.how[key] = "config"
         return user[key]
-    b = _by_name(tree, None, words, prefer_colliding=False)
+    b = _by_name(tree, None, words, prefer_colliding=False, min_mass=LIGHT_SHARE)
     if b is None:
         parts.how[key] = f"the root body: no name says {key}"
         return tree.names[tree.root]

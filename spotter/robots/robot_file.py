@@ -89,9 +89,14 @@ def _is_position(act: mujoco.MjsActuator) -> bool:
 
 def _read_actuators(spec: mujoco.MjSpec, fm: FileModel, ranges: dict[str, tuple[float, float] | None]) -> None:
     """Reuse the position actuators on hinge joints (gains, force limit, control range), take the torque limit of
-    the others, and say which were reused, replaced or dropped."""
+    the others, and say which were reused, replaced or dropped. Gains are read from the compiled file, where
+    MuJoCo has resolved a default class's `kv` and turned a `dampratio` into a damping gain."""
     reused, replaced, dropped = [], [], []
-    for act in spec.actuators:
+    try:
+        compiled = spec.compile()
+    except ValueError:  # the file's own actuators do not compile: read them as written
+        compiled = None
+    for i, act in enumerate(spec.actuators):
         label = act.name or act.target
         if act.trntype != mujoco.mjtTrn.mjTRN_JOINT or act.target not in ranges:
             dropped.append(label)
@@ -109,7 +114,11 @@ def _read_actuators(spec: mujoco.MjSpec, fm: FileModel, ranges: dict[str, tuple[
                 ctrlrange = (mid - act.inheritrange * half, mid + act.inheritrange * half)
             elif act.inheritrange <= 0 and ctrl_limited:
                 ctrlrange = (float(act.ctrlrange[0]) / g, float(act.ctrlrange[1]) / g)
-            kp, kd = float(act.gainprm[0]) * g * g, -float(act.biasprm[2]) * g * g
+            gain, bias = (compiled.actuator_gainprm[i], compiled.actuator_biasprm[i]) if compiled else (
+                act.gainprm,
+                act.biasprm,
+            )
+            kp, kd = float(gain[0]) * g * g, -float(bias[2]) * g * g
             fm.servos[act.target] = Servo(kp, max(kd, 0.0), torque, ctrlrange)
             reused.append(label)
             continue
@@ -195,18 +204,47 @@ def _absolute_asset_dirs(spec: mujoco.MjSpec, folder: Path) -> None:
             setattr(spec, attr, str(base.resolve()))
 
 
+def _floor_pairs(spec: mujoco.MjSpec, notes: list[str]) -> None:
+    """Contact pairs with the file's floor plane (which Spotter replaces by its own) removed; a robot geom that
+    collided only through such a pair (contype = conaffinity = 0, as feet-only scenes declare their soles) is
+    made a colliding geom, so that it touches Spotter's floor as it touched the file's."""
+    floors = {g.name for g in spec.worldbody.geoms if g.type == mujoco.mjtGeom.mjGEOM_PLANE and g.name}
+    if not floors:
+        return
+    enabled: list[str] = []
+    removed = 0
+    for pair in list(spec.pairs):
+        names = {pair.geomname1, pair.geomname2}
+        if not names & floors:
+            continue
+        for name in names - floors:
+            geom = spec.geom(name)
+            if geom is not None and not (geom.contype or geom.conaffinity):
+                geom.contype, geom.conaffinity = 1, 1
+                enabled.append(name)
+        spec.delete(pair)
+        removed += 1
+    if removed:
+        notes.append(
+            f"replaced {removed} contact pairs with the file's floor by Spotter's floor contacts"
+            + (f"; geoms that touched the floor only through them now collide: {few_names(enabled)}" if enabled else "")
+        )
+
+
 def read_mjcf(path: Path) -> FileModel:
     try:
         spec = mujoco.MjSpec.from_file(str(path))
     except ValueError as err:  # MuJoCo's parser error
         raise SpotterError(f"MuJoCo cannot load MJCF {path}: {first_line(err)}") from None
     _absolute_asset_dirs(spec, path.parent)
+    notes: list[str] = []
+    _floor_pairs(spec, notes)
     original = spec.copy()  # the file's actuators and keys, read once the stripped spec has compiled
     sensors = len(spec.sensors)
     for el in [*spec.actuators, *spec.sensors, *spec.keys]:
         spec.delete(el)
     full = _compile(spec, path)  # every top-level body still there: the keys' qpos layout
-    fm = FileModel(path, spec, full, 1)
+    fm = FileModel(path, spec, full, 1, notes=notes)
     _home_from_keys(original, full, fm)
     _choose_root(spec, fm.notes)
     fm.model = _compile(spec, path)
