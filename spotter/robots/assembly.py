@@ -167,6 +167,10 @@ def _set_collision(
     return (soles[0], soles[1]), foot_geoms
 
 
+def _geom_id(model: mujoco.MjModel, name: str) -> int:
+    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
+
+
 def _geom_points(model: mujoco.MjModel, g: int) -> np.ndarray:
     """Points that bound geom g, in its body's frame: a mesh's vertices, else its bounding box's corners."""
     rot = np.zeros(9)
@@ -186,7 +190,7 @@ def _sole_of_geoms(spec: mujoco.MjSpec, model: mujoco.MjModel, geom_names: list[
     feet-only models have): the bottom centre of the box around them all, in the foot's frame."""
     if len(geom_names) == 1:
         return _sole_point(spec, model, geom_names[0])
-    pts = np.concatenate([_geom_points(model, spec.geom(n).id) for n in geom_names])
+    pts = np.concatenate([_geom_points(model, _geom_id(model, n)) for n in geom_names])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     return [float(lo[0] + hi[0]) / 2, float(lo[1] + hi[1]) / 2, float(lo[2])]
 
@@ -197,7 +201,7 @@ def _sole_point(spec: mujoco.MjSpec, model: mujoco.MjModel, geom_name: str) -> l
     body's origin (the ankle, 3 cm above kxr's sole and 10 cm above jaxon's), a foot rocking on the floor read as
     slip, and a foot lifted a millimetre read as the clearance of a swing."""
     geom = spec.geom(geom_name)
-    g = geom.id  # in `model`, the spec compiled before Spotter's sites
+    g = _geom_id(model, geom_name)
     if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:  # its vertices in the foot's frame
         mesh, rot = model.geom_dataid[g], np.zeros(9)
         mujoco.mju_quat2Mat(rot, model.geom_quat[g])
@@ -276,7 +280,7 @@ def _z_span(model: mujoco.MjModel, data: mujoco.MjData, g: int) -> tuple[float, 
     """Lowest and highest world z of geom g (exact for boxes, spheres, capsules, cylinders and meshes), after
     mj_kinematics."""
     size, R, z = model.geom_size[g], data.geom_xmat[g].reshape(3, 3), float(data.geom_xpos[g][2])
-    t = model.geom_type[g]
+    t = int(model.geom_type[g])  # a plain int: numpy ints are not equal to MuJoCo enums under `in`
     if t == mujoco.mjtGeom.mjGEOM_MESH:
         mesh = model.geom_dataid[g]
         adr, n = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
@@ -349,7 +353,9 @@ def assemble(
     bare = spec.compile()
     _add_actuators(spec, config, joint_ranges(bare, list(config.actuators)))
     soles, foot_geoms = _set_collision(spec, bare, config)
-    _add_sites_and_sensors(spec, bare, config, soles)
+    # compiled again with the soles named: geoms are looked up by name (a spec's element ids need not be the
+    # compiled model's indices)
+    _add_sites_and_sensors(spec, spec.compile(), config, soles)
     model = spec.compile()
 
     joint_names = list(config.actuators)
