@@ -185,14 +185,24 @@ def _geom_points(model: mujoco.MjModel, g: int) -> np.ndarray:
     return model.geom_pos[g] + local @ rot.reshape(3, 3).T
 
 
-def _sole_of_geoms(spec: mujoco.MjSpec, model: mujoco.MjModel, geom_names: list[str]) -> list[float]:
-    """The contact point of a foot that stands on several geoms (spheres or capsules at heel and toe, as
-    feet-only models have): the bottom centre of the box around them all, in the foot's frame."""
-    if len(geom_names) == 1:
+def _sole_of_geoms(
+    spec: mujoco.MjSpec, model: mujoco.MjModel, geom_names: list[str], home: np.ndarray, qpos_adr: np.ndarray
+) -> list[float]:
+    """The contact point of a foot in its frame: the bottom centre of the box around its colliding geoms (spheres
+    or capsules at heel and toe, as feet-only models have), taken level with the floor in the home pose, so that a
+    foot body whose frame is tilted or turned (a URDF's joint frames) still gets its sole. A foot of one geom
+    whose frame is level at home keeps the geom's own bottom face."""
+    body = int(model.geom_bodyid[_geom_id(model, geom_names[0])])
+    data = mujoco.MjData(model)
+    data.qpos[qpos_adr] = home
+    mujoco.mj_kinematics(model, data)
+    rot = data.xmat[body].reshape(3, 3)
+    if len(geom_names) == 1 and abs(rot[2, 2] - 1.0) < 1e-9:
         return _sole_point(spec, model, geom_names[0])
-    pts = np.concatenate([_geom_points(model, _geom_id(model, n)) for n in geom_names])
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    return [float(lo[0] + hi[0]) / 2, float(lo[1] + hi[1]) / 2, float(lo[2])]
+    world = np.concatenate([_geom_points(model, _geom_id(model, n)) for n in geom_names]) @ rot.T
+    lo, hi = world.min(axis=0), world.max(axis=0)
+    bottom = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2]])
+    return (rot.T @ bottom).tolist()  # points are relative to the body's origin: back to its frame
 
 
 def _sole_point(spec: mujoco.MjSpec, model: mujoco.MjModel, geom_name: str) -> list[float]:
@@ -219,6 +229,11 @@ def _sole_point(spec: mujoco.MjSpec, model: mujoco.MjModel, geom_name: str) -> l
 def _add_sites_and_sensors(
     spec: mujoco.MjSpec, model: mujoco.MjModel, config: RobotConfig, soles: tuple[str, str]
 ) -> None:
+    """Spotter's sites (imu, assist points, hands, soles) and sensors. `model`: the spec compiled with its soles
+    named."""
+    names = list(config.actuators)
+    qpos_adr = np.array([model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)] for n in names])
+    home = np.array([config.actuators[n].home for n in names])
     S, O = mujoco.mjtSensor, mujoco.mjtObj
     torso = _body(spec, config.torso, "torso")
     _body(spec, config.pelvis, "pelvis")
@@ -235,7 +250,7 @@ def _add_sites_and_sensors(
     for foot, side, sole in zip(config.feet, ("left", "right"), soles):
         body = _body(spec, foot, "foot")
         geoms = [g.name for g in body.geoms if _collides(g)] or [sole]
-        site(body, f"foot_{side}", _sole_of_geoms(spec, model, geoms))
+        site(body, f"foot_{side}", _sole_of_geoms(spec, model, geoms, home, qpos_adr.astype(np.int64)))
 
     def sensor(name: str, kind, objtype, objname: str, **extra) -> None:
         if objtype == O.mjOBJ_SITE:

@@ -9,6 +9,7 @@ import numpy as np
 
 from spotter.errors import SpotterError
 from spotter.files import read_json
+from spotter.robots.balance import balance_home
 from spotter.robots.infer import BodyTree, Parts
 from spotter.robots.robot import ActuatorParams, RobotConfig
 from spotter.robots.robot_file import FileModel, few_names, hinge_ranges
@@ -242,6 +243,7 @@ def resolve_config(fm: FileModel, parts: Parts, user: dict, notes: list[str]) ->
         if how != "config" and named.get(role) is not None:
             value = named[role] if role != "leg_joints" else f"{len(parts.leg_joints)} joints"
             notes.append(f"inferred {role.replace('_', ' ')}: {value!r} ({how})")
+    balance_home(fm.model, fm.root, parts, fm.home, notes)
     actuators = _actuator_params(fm, user, notes, parts.leg_joints)
     return RobotConfig(
         name=user.get("name", fm.path.stem),
