@@ -1,7 +1,7 @@
 """Push survival of the capture-point baseline: directions x push times spread over one step period.
 
     .venv/bin/python scripts/baseline_push_benchmark.py [--robot jaxon] [--speed 0.2] [--force 500] \
-        [--times 8] [--json results/baseline-jaxon-pushes.json] [--txt results/baseline-jaxon-pushes.txt]
+        [--times 8] [--json pushes.json] [--txt pushes.txt]
 
 Each cell is one walk from the home pose, pushed once on the torso (0.1 s) at the given time, simulated for
 `--after` seconds more; it survives when the robot has not fallen by then. Prints a Markdown table.

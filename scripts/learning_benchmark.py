@@ -36,7 +36,16 @@ def train_both(args: argparse.Namespace, runs: Path, train_args: list[str]) -> l
         dirs.append(runs / name)
         cmd = [sys.executable, "-m", "spotter.cli", "train", args.skill, "--robot", args.robot]
         cmd += ["--set", f"assist.mode={assist}", *budget, "--threads", "1", "--seed", str(args.seed)]
-        cmd += ["--set", f"eval.every={args.eval_every}", "--set", "eval.episodes=16", "--runs", str(runs), "--name", name]
+        cmd += [
+            "--set",
+            f"eval.every={args.eval_every}",
+            "--set",
+            "eval.episodes=16",
+            "--runs",
+            str(runs),
+            "--name",
+            name,
+        ]
         cmd += train_args
         log = open(runs / f"{name}.log", "w")
         procs.append(subprocess.Popen(_on_core(cmd, core), stdout=log, stderr=subprocess.STDOUT))
@@ -145,7 +154,7 @@ def _eval_cell(m: dict, walk: bool) -> str:
 
 
 def table(rows: list[dict]) -> str:
-    walk = rows[0]["skill"].startswith("walk")
+    walk = "steps_per_s" in rows[0]["final"]  # a walk's evaluation has gait figures, a jump's has none
     unit = "speed / cmd [m/s]" if walk else "apex rise / cmd [m]"
     head = (
         "| assist | wall [min] | env steps | stage 2 / 3 at it. | first meets target at (it.) | "

@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Evaluate a checkpoint as `spotter eval` does, but with PPO's exploration noise on its joint actions: the
 policy's mean action plus SCALE x its learned std x N(0, 1), as in training. A policy that walks with the noise
-and stands without it relies on the noise to walk (results/README.md, round 27).
+and stands without it relies on the noise to walk: its gait is the exploration noise, not the policy.
 
     .venv/bin/python scripts/noisy_eval.py runs/RUN/checkpoints/model_1340.pt --scale 1 --episodes 8
 

@@ -1,11 +1,12 @@
 """Evaluate a run's kept checkpoints again, unassisted, at the command of its periodic evaluations, one JSON
-line per checkpoint: for runs whose periodic evaluations predate a fix of the evaluation (atlas jump, round 16
-of results/README.md).
+line per checkpoint: for runs whose periodic evaluations predate a fix of the evaluation, and to pick a
+checkpoint on more episodes than the 16 of a periodic evaluation.
 
     .venv/bin/python scripts/reevaluate.py runs/RUN --every 150 --first 600 [--last 2850] [--episodes 16] [--seed 1]
 
 With a --seed other than `spotter eval`'s, it picks a checkpoint on other episodes than the ones `spotter eval`
-then reports on (kxr 180-degree spin jump, round 21).
+then reports on: where success swings between checkpoints (rotation jumps), a pick on the reported episodes
+flatters the pick.
 """
 
 from __future__ import annotations

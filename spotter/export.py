@@ -86,6 +86,7 @@ def export_onnx(run_or_checkpoint: str, out: str | None = None) -> Path:
         if p.path.parent.name == "checkpoints"
         else p.path.with_suffix(".onnx")
     )
+    path.parent.mkdir(parents=True, exist_ok=True)  # as every other output: missing folders are made
     tmp = path.with_name(path.name + ".tmp")
     with torch.no_grad():
         torch.onnx.export(

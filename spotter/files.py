@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 from spotter.errors import SpotterError
@@ -17,6 +18,23 @@ def read_json(path: str | Path, what: str) -> object:
         return json.loads(p.read_text())
     except json.JSONDecodeError as err:
         raise SpotterError(f"malformed JSON in {p}: {err}") from None
+
+
+def require_writable(path: str | Path, what: str, folder: bool = False) -> Path:
+    """Check, before any work and writing nothing, that a file (`folder`: a folder) can be made at `path`: it is not
+    a folder (a file), and its nearest existing ancestor is a writable folder (missing folders between are made when
+    it is written). A SpotterError naming `what` (the flag) otherwise: a long run must not fail at its last write."""
+    p = Path(path)
+    if p.is_dir() != folder and p.exists():
+        raise SpotterError(f"{what} {p}: is a {'file' if folder else 'folder'}, not a {'folder' if folder else 'file'}")
+    ancestor = p if folder and p.is_dir() else p.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():  # a path under a file (is_dir and exists are False for what lies below it)
+        raise SpotterError(f"{what} {p}: {ancestor} is a file, not a folder")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise SpotterError(f"{what} {p}: cannot write into {ancestor} (no permission or a read-only file system)")
+    return p
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:

@@ -5,8 +5,7 @@ AVX-512 kernels round differently from its AVX2 ones (`walk/kxr`'s seeds parted 
 AVX-512 through its PD prior's `atan2` until the prior took the heading from the quaternion;
 `NPY_DISABLE_CPU_FEATURES=X86_V4,AVX512_ICL` on an AVX-512 host repeats the other kind's run to the digit;
 PyTorch's dispatch changes nothing), and NumPy takes its linear algebra kernels from OpenBLAS by CPU (the
-capture-point controller's walks over rolling pipes change with them); results/gait/README.md, "NumPy's kernels
-decide where seeds part", "3000 iterations" and "Pushes, torque and pipes with the hold".
+capture-point controller's walks over rolling pipes change with them). Measured: docs/results.md.
 """
 
 from __future__ import annotations

@@ -4,7 +4,8 @@ The simulation is a plain MjModel/MjData of the robot the policy was trained on 
 each control step reads the raw signals (IMU quaternion and gyro, joint positions and velocities), asks
 `PolicyRunner.act` for joint targets, applies the servo speed limit and the chosen latency, and steps the
 physics. `--sim-dt` changes the physics timestep (sim-to-sim), `--latency` delays the targets by whole control
-steps. Metrics are those of `spotter eval`.
+steps. Metrics are the skill's replay figures (`Skill.replay_metrics`): the walk's are those of `spotter eval`; the
+replay loop tracks no flights, so a jump's success comes from `spotter eval`.
 """
 
 from __future__ import annotations
@@ -19,12 +20,12 @@ import numpy as np
 
 from spotter.deploy import PolicyRunner
 from spotter.errors import SpotterError
-from spotter.evaluate import walk_metrics
 from spotter.render import write_video
 from spotter.robots import Robot, load_robot
 from spotter.robots.source import RobotSource
 from spotter.rollout import DelayLine, MjEpisode
 from spotter.sim.policy_io import servo_slew
+from spotter.skills import skill_named
 from spotter.skills.base import TaskConfig
 
 
@@ -79,6 +80,7 @@ def play(
     if heading_gain is not None:
         runner.set_heading_gain(heading_gain)
     meta = runner.meta
+    skill = skill_named(meta["skill"])
     robot, substeps = sim_robot(meta, sim_dt)
     command = tuple(command) if command else tuple(meta.get("eval_command") or [0.0] * len(meta["command_names"]))
     if len(command) != len(meta["command_names"]):
@@ -88,8 +90,8 @@ def play(
         )
     if latency < 0:
         raise SpotterError(f"--latency must be >= 0 control steps, got {latency}")
-    if duration_s is None:  # as `spotter eval`: 20 s of walking, a jump's training episode
-        duration_s = 20.0 if meta["skill"].startswith("walk") else float(meta.get("episode_length_s", 6.0))
+    if duration_s is None:  # as `spotter eval`; an export from before the episode length was recorded: 6 s
+        duration_s = skill.eval_seconds(float(meta.get("episode_length_s", 6.0)))
     rows = [
         _episode(
             runner,
@@ -105,15 +107,7 @@ def play(
         for k in range(episodes)
     ]
     ep = {key: np.array([r[key] for r in rows]) for key in rows[0]}
-    if meta["skill"].startswith("walk"):
-        metrics = walk_metrics(ep, command, robot.base_height)
-    else:  # flights are not tracked in the replay loop: jump success comes from `spotter eval`
-        metrics = {
-            "command": list(command),
-            "fall_rate": float(1.0 - ep["survived"].mean()),
-            "mean_survival_s": float(ep["time"].mean()),
-        }
-    return metrics | {
+    return skill.replay_metrics(ep, command, robot.base_height) | {
         "skill": meta["skill"],
         "robot": meta["robot"],
         "episodes": episodes,

@@ -59,7 +59,7 @@ def test_loss_is_the_sum_over_rows_of_the_joint_error_norm(kxr, real_log):
 def test_calibration_recovers_the_identifiable_parameters(kxr, real_log):
     """In replay mode (the logged targets, open loop). Closed loop, the capture-point controller's discrete
     decisions (early touchdowns, footstep timing) make the loss rugged around the truth since its push-recovery
-    changes (results/README.md), and CMA-ES with a test-sized budget does not find it."""
+    changes, and CMA-ES with a test-sized budget does not find it."""
     params = parse_params("kp_scale,mass_scale,latency_steps")
     problem = Problem(kxr, read_log(str(real_log), kxr), "replay")
     nominal = {"kp_scale": 1.0, "mass_scale": 1.0, "latency_steps": 0}

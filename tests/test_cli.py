@@ -5,6 +5,8 @@ import sys
 import numpy as np
 import pytest
 
+from conftest import ZOO
+
 from spotter.cli import build_parser, main
 
 
@@ -59,10 +61,10 @@ def test_bad_values_exit_2(capsys):
     assert "curriculum.no_such_setting: unknown key; keys: stage1_penalty" in err and "whole number" in err
     assert "skill.rewards.no_such_term: walk has no such term" in err
     assert main(["train", "--set", "alive"]) == 2 and "KEY=VALUE" in capsys.readouterr().err
-    assert main(["train", "--resume", "results/walk-kxr", "--seed", "3"]) == 2  # a resumed run keeps its settings
+    assert main(["train", "--resume", str(ZOO / "walk-kxr"), "--seed", "3"]) == 2  # a resumed run keeps its settings
     assert "not --seed" in capsys.readouterr().err
     assert main(["train", "--steps", "0.5"]) == 2 and "budget.env_steps: must be > 0" in capsys.readouterr().err
-    assert main(["eval", "results/jump-kxr/checkpoint.pt", "--heading-gain", "0.5", "--episodes", "1"]) == 2
+    assert main(["eval", str(ZOO / "jump-kxr" / "checkpoint.pt"), "--heading-gain", "0.5", "--episodes", "1"]) == 2
     assert "jump has no yaw-rate command to hold a heading with" in capsys.readouterr().err
     bad_argvs = (["eval", "RUN", "--command", "nan,0,0"], ["train", "--seed", "x"], ["train", "--minutes", "inf"])
     for argv in bad_argvs + (["play", "RUN", "--heading-gain", "-1"],):
@@ -108,7 +110,7 @@ def test_the_presets_give_each_robot_and_skill_its_measured_settings():
     assert walk.ppo.symmetry and plain.ppo == walk.ppo
     scheduled = config("walk/kxr-pd")  # the scheduled hold: the same hold, without the learned correction
     assert (scheduled.assist.mode, scheduled.assist.prior, scheduled.assist.pd_lead_gain) == ("pd", "none", 8.0)
-    jaxon = config("--robot", "jaxon")  # measured with the learned force alone and an alive bonus (round 24)
+    jaxon = config("--robot", "jaxon")  # measured with the learned force alone and an alive bonus
     assert jaxon.preset == "walk/jaxon" and jaxon.skill.command_high[0] == 0.3
     assert (jaxon.assist.prior, jaxon.assist.pd_lead_gain, jaxon.skill.rewards["alive"].weight) == ("none", 0.0, 0.5)
     assert jaxon.curriculum.handover_max == 0.75 and jaxon.curriculum.ramp_iterations == 300

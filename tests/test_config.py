@@ -1,111 +1,65 @@
-"""The configuration tree: presets reproduce the settings the code gave before it (fixtures recorded at c8590f0),
-keys and values are checked with one-line errors, and a run's recorded tree round-trips through TOML."""
+"""The configuration tree: every preset resolves, builds, steps and trains; keys and values are checked with one-line
+errors; a run's recorded tree round-trips through TOML."""
 
 import json
-from dataclasses import asdict
 from pathlib import Path
 
 import pytest
+import torch
 
 from spotter.config import presets
-from spotter.config.legacy import DELETED_OFF
 from spotter.config.run import BudgetConfig, RunConfig, resolve_run
 from spotter.config.tree import ConfigError, parse_set, to_dict
 
-FIXTURES = Path(__file__).parent / "fixtures" / "refactor"
-REMOVED_TASK_FIELDS = ("action_noise_std", "assist_init_support", "assist", "curriculum")
-# what changed on purpose since c8590f0: the mirror of the commands (fa4c3b3), PPO's symmetry augmentation on in
-# kxr's walk (7a63d79), jaxon's gait weights (results/gait/README.md, "jaxon's gait"), also atlas's ("atlas with
-# jaxon's gait settings")
-ADDED_TASK_FIELDS = ("command_mirror",)
-# the heading hold on the walks' yaw-rate command, (gain, limit) ("The heading hold")
-WALK_HEADING_HOLD = (0.5, 0.25)
-SYMMETRY_ON = ("walk/kxr",)
-# PPO's Lipschitz gradient penalty (added since; off where not named): kxr's jump ("A Lipschitz-constrained jump")
-# and spin jump ("The penalty on kxr's spin jump")
-LIPSCHITZ_COEF = {"jump/kxr": 0.02, "spin_jump/kxr": 0.02}
-JAXON_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -2.0}  # contact switching -1 until "at -2"
-ATLAS_GAIT_WEIGHTS = {"foot_slip": -1.67, "contact_switch": -1.0}  # jaxon's as atlas's seed ran them
-# walk_clock/R extends walk/R
-CHANGED_REWARD_WEIGHTS = {key: JAXON_GAIT_WEIGHTS for key in ("walk/jaxon", "walk_clock/jaxon")}
-CHANGED_REWARD_WEIGHTS |= {key: ATLAS_GAIT_WEIGHTS for key in ("walk/atlas", "walk_clock/atlas")}
-# the chatter ("The jumps' chatter", "atlas's jump with the weight")
-CHANGED_REWARD_WEIGHTS["jump/kxr"] = CHANGED_REWARD_WEIGHTS["jump/atlas"] = {"action_smoothness": -0.1}
-# kxr's walk: eq. 2 on the policy's own targets ("Eq. 2 before the filter"); walk_clock/kxr extends it
-CHANGED_REWARD_PARAMS = {key: {"action_smoothness": {"before_filter": True}} for key in ("walk/kxr", "walk_clock/kxr")}
-CHANGED_REWARD_WEIGHTS |= {key: {"action_smoothness": -0.5} for key in ("walk/kxr", "walk_clock/kxr")}
-# atlas's jump: eq. 2 counted again after the landing, the height hint gated ("The height hint gated")
-CHANGED_REWARD_PARAMS["jump/atlas"] = {"jump_height": {"until_jumped": True}}
-ADDED_REWARD_TERMS = {
-    "jump/atlas": {
-        "landed_smoothness": {"func": "action_smoothness", "weight": -1.0, "params": {"after_landing": True}}
-    }
-}
-# jaxon's and atlas's walks train with the seed's disturbances (--robust), as jaxon's push target needs; walk_clock
-# extends them
-ROBUST_ON = ("walk/jaxon", "walk_clock/jaxon", "walk/atlas", "walk_clock/atlas")
-# the walks of the built-in robots, kxr's and atlas's jumps and kxr's spin jump budget PPO iterations (what their
-# measured seeds ran), not 30 minutes; walk_clock extends the walks
-CHANGED_BUDGETS = {"walk/kxr": {"iterations": 3000}, "walk_clock/kxr": {"iterations": 3000}}
-CHANGED_BUDGETS |= {"walk/jaxon": {"iterations": 3600}, "walk_clock/jaxon": {"iterations": 3600}}
-CHANGED_BUDGETS |= {"walk/atlas": {"iterations": 2600}, "walk_clock/atlas": {"iterations": 2600}}
-CHANGED_BUDGETS["jump/kxr"] = CHANGED_BUDGETS["jump/atlas"] = {"iterations": 2300}
-CHANGED_BUDGETS["spin_jump/kxr"] = {"iterations": 3000}
+FIXTURES = Path(__file__).parent / "fixtures" / "refactor"  # a run recorded before the config tree (c8590f0)
+PRESETS = sorted(presets.available())
 
 
-def plain(x):
-    return json.loads(json.dumps(x))
+@pytest.mark.parametrize("key", PRESETS)
+def test_every_preset_resolves_builds_and_steps(key):
+    """A preset is data: it resolves to a complete tree whose environment builds and steps with finite values."""
+    from dataclasses import replace
+
+    from spotter.train.trainer import build_env
+
+    cfg = resolve_run(key)
+    assert cfg.skill.rewards and (cfg.budget.iterations or cfg.budget.minutes or cfg.budget.env_steps)
+    env = build_env(replace(cfg, env=replace(cfg.env, num_envs=2)), training=True)
+    obs = env.get_observations()
+    for _ in range(5):
+        obs, reward, _, _ = env.step(0.3 * torch.randn(2, env.num_actions))
+    assert torch.isfinite(obs["policy"]).all() and torch.isfinite(reward).all()
 
 
-@pytest.mark.parametrize("key", sorted(json.loads((FIXTURES / "defaults.json").read_text())))
-def test_presets_reproduce_the_defaults_of_c8590f0(key):
-    """`spotter train SKILL --robot R` resolves to what `spotter train --robot R --skill SKILL` trained before."""
-    old = json.loads((FIXTURES / "defaults.json").read_text())[key]
-    skill, robot = key.split("/")
-    cfg = resolve_run(skill, robot=robot)
-    old_task, old_train = old["task"], old["train"]
-    new_task = plain(asdict(cfg.skill))
-    assert new_task.pop("params") == plain(to_dict(cfg.skill.params))
-    for name in ADDED_TASK_FIELDS:
-        new_task.pop(name)
-    hold = WALK_HEADING_HOLD if skill.startswith("walk") else (0.0, 0.0)
-    assert (new_task.pop("heading_gain"), new_task.pop("heading_max_rate")) == hold
-    for term, weight in CHANGED_REWARD_WEIGHTS.get(key, {}).items():
-        old_task["rewards"][term]["weight"] = weight
-    for term, params in CHANGED_REWARD_PARAMS.get(key, {}).items():
-        old_task["rewards"][term]["params"] |= params
-    old_task["rewards"] |= ADDED_REWARD_TERMS.get(key, {})
-    assert new_task == {k: v for k, v in old_task.items() if k not in REMOVED_TASK_FIELDS}
-    old_curriculum = dict(old_train["curriculum"])
-    old_assist = old_train["assist"] | {"mode": old_curriculum.pop("mode")}
-    for section, values in (("assist", old_assist), ("curriculum", old_curriculum)):  # the deleted variants were off
-        for name in [k for k in values if f"{section}.{k}" in DELETED_OFF]:
-            assert plain(values.pop(name)) == plain(DELETED_OFF[f"{section}.{name}"])
-    assert plain(asdict(cfg.assist)) == old_assist
-    assert plain(asdict(cfg.curriculum)) == old_curriculum
-    ppo = old_train["ppo"] | {
-        "init_std": old_task["action_noise_std"],
-        "assist_init_support": old_task["assist_init_support"],
-    }
-    new_ppo = plain(asdict(cfg.ppo))
-    assert new_ppo.pop("symmetry") == (key in SYMMETRY_ON)
-    assert new_ppo.pop("lipschitz_coef") == LIPSCHITZ_COEF.get(key, 0.0)
-    assert new_ppo == ppo
-    env = dict(old_train["env"])
-    assert (env.pop("observe_heading"), env.pop("target_filter_s")) == (
-        cfg.skill.observe_heading,
-        cfg.skill.target_filter_s,
-    )
-    new_env = plain(asdict(cfg.env))
-    if key in ROBUST_ON:
-        for part in ("noise", "pushes", "randomization"):
-            env["robustness"][part]["enabled"] = True
-    assert (new_env.pop("backend"), new_env.pop("device")) == ("mujoco", "auto")  # added since: the physics engine
-    assert new_env == env
-    assert cfg.robot.lock_joints == old_train["lock_joints"] and cfg.robot.name == old_train["robot"]
-    old_budget = CHANGED_BUDGETS.get(key, {"minutes": old_train["max_wall_s"] / 60})
-    assert {k: v for k, v in asdict(cfg.budget).items() if v is not None} == old_budget
-    assert cfg.eval.every == old_train["eval_every"]
+@pytest.mark.slow
+@pytest.mark.parametrize("key", PRESETS)
+def test_every_preset_trains_two_iterations(key, tmp_path):
+    from spotter.cli import main
+
+    argv = ["train", key, "--iterations", "2", "--num-envs", "4", "--threads", "1", "--set", "eval.every=0"]
+    assert main([*argv, "--runs", str(tmp_path), "--name", "r"]) == 0
+    rows = (tmp_path / "r" / "metrics.jsonl").read_text().splitlines()
+    assert len(rows) == 2 and all(json.loads(row)["iteration"] for row in rows)
+
+
+def test_a_run_from_before_the_tree_with_deleted_settings_evaluates_but_cannot_resume():
+    """Deleted settings and reward terms are dropped from such a run whatever their value, and block its resume."""
+    from spotter.config.legacy import from_legacy, require_resumable
+
+    old = json.loads((FIXTURES / "defaults.json").read_text())["walk/kxr"]["train"]
+    cfg = from_legacy(old)
+    assert "step_air_time" not in cfg.skill.rewards and cfg.skill.rewards["alive"].weight == -2.0
+    assert cfg.legacy_dropped["skill.rewards.step_air_time"] == 0.0
+    assert cfg.legacy_dropped["assist.vertical_share"] == 1.0  # at the value that meant off, too
+    with pytest.raises(ConfigError, match="cannot resume"):
+        require_resumable(cfg)
+
+
+def test_a_deleted_reward_term_is_an_unknown_key():
+    with pytest.raises(ConfigError, match="step_air_time"):
+        resolve_run("walk/kxr", sets=("skill.rewards.step_air_time.weight=0",))
+    with pytest.raises(ConfigError, match="unknown reward term 'tilt_rate'"):
+        resolve_run("spin_jump/kxr", sets=('skill.rewards.tilt_rate.func="tilt_rate"',))
 
 
 def test_a_recorded_tree_round_trips_through_toml(tmp_path):
@@ -140,7 +94,7 @@ def test_presets_are_data_not_robot_names_in_code():
 
 def test_the_one_flight_spin_jump_is_the_spin_jump_with_the_largest_flight_paid():
     """spin_jump/kxr-one-flight differs from spin_jump/kxr only by the flight_turn term, its budget and no Lipschitz
-    penalty (with it the one-flight reward lost on seed 0: results/gait/README.md)."""
+    penalty (with it the one-flight reward lost on seed 0)."""
     spin, one_flight = to_dict(resolve_run("spin_jump", robot="kxr")), to_dict(resolve_run("spin_jump/kxr-one-flight"))
     term = one_flight["skill"]["rewards"].pop("flight_turn")
     assert term["func"] == "flight_turn" and term["weight"] == 3.0

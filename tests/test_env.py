@@ -1,3 +1,4 @@
+import json
 from dataclasses import replace
 from types import SimpleNamespace
 
@@ -220,7 +221,25 @@ def test_the_heading_hold_steers_what_the_policy_sees_from_the_heading_turned(ro
     np.testing.assert_allclose(env.get_observations()["policy"][:, start].numpy(), expected / 0.5, rtol=1e-6)
 
 
-def test_the_learner_trains_without_the_heading_hold_that_evaluation_and_deployment_use():
+def _without_heading_hold(tmp_path):
+    """The committed kxr walk's ONNX as an export from before the heading hold wrote its metadata."""
+    import onnx
+
+    from conftest import ZOO
+
+    model = onnx.load(str(ZOO / "walk-kxr" / "policy.onnx"))
+    for entry in model.metadata_props:
+        if entry.key == "spotter":
+            meta = json.loads(entry.value)
+            for key in ("heading_gain", "heading_max_rate"):
+                meta.pop(key, None)
+            entry.value = json.dumps(meta)
+    path = tmp_path / "policy.onnx"
+    onnx.save(model, str(path))
+    return path
+
+
+def test_the_learner_trains_without_the_heading_hold_that_evaluation_and_deployment_use(tmp_path):
     from spotter.config.run import resolve_run
     from spotter.deploy import PolicyRunner
     from spotter.train.trainer import build_env
@@ -233,7 +252,7 @@ def test_the_learner_trains_without_the_heading_hold_that_evaluation_and_deploym
     assert cfg.skill.with_heading_gain(None) is cfg.skill
     assert cfg.skill.for_learning().with_heading_gain(1.0).heading_gain == 1.0
     # a policy exported before the hold gets one on request, limited by its yaw-rate range
-    runner = PolicyRunner("results/walk-kxr-0aa0331/policy.onnx")
+    runner = PolicyRunner(str(_without_heading_hold(tmp_path)))
     assert not runner.meta.get("heading_gain")
     runner.set_heading_gain(0.5)
     assert (runner.meta["heading_gain"], runner.meta["heading_max_rate"]) == (0.5, 0.25)

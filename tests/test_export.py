@@ -156,20 +156,17 @@ def test_play_bad_inputs(tmp_path, trained, capsys):
     assert capsys.readouterr().err.count("spotter: error:") == 3
 
 
-COMMITTED_WALK = Path(__file__).resolve().parent.parent / "results" / "kxr-walk-clock-round6" / "learned"
+@pytest.mark.parametrize("name", ["walk-kxr", "spin-jump-kxr"])
+def test_committed_zoo_policy_onnx_matches_its_checkpoint(name):
+    from conftest import ZOO
 
-
-def test_committed_walk_policy_onnx_matches_its_checkpoint():
     from spotter.deploy import PolicyRunner
     from spotter.export import torch_actions
 
-    runner = PolicyRunner(COMMITTED_WALK / "policy.onnx")
+    runner = PolicyRunner(ZOO / name / "policy.onnx")
     obs_dim = sum(block["size"] for block in runner.meta["obs_layout"])
-    assert runner.meta["skill"] == "walk_clock" and runner.meta["gait_period_s"] == 0.5
     obs = np.random.default_rng(1).normal(size=(1000, obs_dim)).astype(np.float32)
-    np.testing.assert_allclose(
-        runner.actions(obs), torch_actions(str(COMMITTED_WALK / "checkpoint.pt"), obs), atol=1e-5
-    )
+    np.testing.assert_allclose(runner.actions(obs), torch_actions(str(ZOO / name / "checkpoint.pt"), obs), atol=1e-5)
 
 
 def test_replays_use_the_skills_fall_test(trained, robots):

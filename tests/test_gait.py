@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from spotter.evaluate import walk_metrics
+from spotter.skills.walk import walk_metrics
 from spotter.gait import GaitRecorder, cadence_band, spectral_share_above, walk_criteria
 
 DT = 0.02
@@ -171,7 +171,7 @@ def test_the_walk_target_needs_every_criterion():
 
 
 def test_spin_jump_metrics_tell_one_flight_from_a_turn_over_hops():
-    from spotter.evaluate import _jump_metrics
+    from spotter.skills import SKILLS
 
     deg = math.radians
     ep = {
@@ -187,9 +187,28 @@ def test_spin_jump_metrics_tell_one_flight_from_a_turn_over_hops():
         "leg_torque_norm": np.ones(4),
         "torque_saturated": np.zeros(4),
     }
-    out = _jump_metrics(ep, "spin_jump", (0.03, math.pi))
+    out = SKILLS["spin_jump"].metrics(ep, (0.03, math.pi), leg_length=0.2)
     assert out["success_rate"] == 0.5  # the summed turn counts the hops
     assert out["one_flight_success_rate"] == 0.25
     assert out["largest_flight_turn_deg"] == pytest.approx((180 + 60 + 180) / 3)
     assert out["landed_yaw_error_deg"] == pytest.approx(10 / 3)
-    assert "one_flight_success_rate" not in _jump_metrics(ep, "spin_jump_continuous", (0.03, math.pi))
+    assert "one_flight_success_rate" not in SKILLS["spin_jump_continuous"].metrics(ep, (0.03, math.pi), leg_length=0.2)
+
+
+def test_each_skill_declares_its_evaluation():
+    """Episode length, default command and target come from the skill object, not from its name."""
+    from spotter.robots import load_robot
+    from spotter.skills import SKILLS, make_task
+    from spotter.skills.walk import baseline_speed
+
+    kxr = load_robot("kxr")
+    walk, jump = make_task("walk", kxr, max_forward_speed=0.2), make_task("jump", kxr)
+    assert SKILLS["walk_clock"].eval_seconds(walk.episode_length_s) == 20.0  # the walk targets' 20 s
+    assert SKILLS["walk"].default_eval_command(walk) == (0.15, 0.0, 0.0)  # 3/4 of kxr's 0.2 m/s top speed
+    assert SKILLS["jump"].eval_seconds(jump.episode_length_s) == jump.episode_length_s
+    middle = 0.5 * (jump.command_low[0] + jump.command_high[0])
+    assert SKILLS["jump"].default_eval_command(jump) == pytest.approx((middle,))
+    assert SKILLS["spin_jump"].meets_target({"success_rate": 0.7})
+    assert not SKILLS["spin_jump"].meets_target({"success_rate": 0.69})
+    # the capture-point baseline's benchmark speeds of the built-in robots (kxr's measured figures are at 0.1 m/s)
+    assert [baseline_speed(load_robot(name)) for name in ("kxr", "jaxon", "atlas")] == [0.1, 0.2, 0.2]

@@ -87,3 +87,15 @@ def test_sole_site_is_on_the_floor_at_home():
         for side in ("left", "right"):
             site = mujoco.mj_name2id(robot.model, mujoco.mjtObj.mjOBJ_SITE, f"spotter_foot_{side}")
             assert abs(d.site_xpos[site][2]) < 0.005
+
+
+def test_check_json_says_the_robots_scale_and_where_its_home_and_gains_came_from():
+    from spotter.gait import cadence_band
+    from spotter.robots.check import check_robot
+
+    report, robot = check_robot(str(MENAGERIE / "unitree_h1" / "scene.xml"))  # motor actuators, an unbalanced key
+    assert report["leg_length_m"] == pytest.approx(robot.base_height, abs=1e-4)
+    assert report["gait_band_steps_per_s"] == pytest.approx(list(cadence_band(robot.base_height)), abs=1e-3)
+    assert report["home_source"].startswith("keyframe 'home'") and "leaned" in report["home_source"]
+    assert set(report["gains_source"]) <= {"reflected inertia", "raised to the stance stiffness"}
+    assert sum(report["gains_source"].values()) == robot.nu

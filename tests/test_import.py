@@ -42,6 +42,7 @@ TINY_BIPED = """
 """
 
 
+@pytest.mark.skipif(not ATLAS_URDF.is_file(), reason="the shared Atlas URDF is not beside this clone")
 def test_shared_atlas_urdf_loads_and_says_what_was_dropped():
     r = load_robot(str(ATLAS_URDF))
     assert 170.0 < r.mass < 175.0

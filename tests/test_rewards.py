@@ -114,7 +114,6 @@ def test_torso_angular_velocity_eq7_and_spin_variant():
     s.gyro[0] = [3.0, 4.0, 12.0]
     np.testing.assert_allclose(R.torso_angular_velocity(ctx(s)), [13.0, 0.0])
     np.testing.assert_allclose(R.torso_angular_velocity(ctx(s), exclude_yaw=True), [5.0, 0.0])
-    np.testing.assert_allclose(R.tilt_rate(ctx(s)), [5.0, 0.0])
 
 
 def test_foot_clearance_eq8_swing_feet():
@@ -136,29 +135,6 @@ def test_foot_clearance_is_paid_for_the_first_part_of_a_swing_only():
     np.testing.assert_allclose(got, [1.0, 0.0])
 
 
-def test_step_air_time_pays_per_touchdown_from_single_support():
-    # env 0: the left foot swings 0.3 s while the right stands, then lands (a step); env 1: both feet in the
-    # air, then both land (a hop); env 2: the step of env 0 under a standing command
-    feet, s = FootTimer(3, 0.02), FakeState(n=3)
-    feet.reset(np.arange(3))
-    s.foot_contact[:] = [[False, True], [False, False], [False, True]]
-    for _ in range(15):
-        feet.update(s)
-    s.foot_contact[:] = True
-    feet.update(s)
-    command = np.array([[0.1, 0, 0], [0.1, 0, 0], [0.0, 0, 0]])
-    got = R.step_air_time(ctx(s, n=3, command=command, feet=feet), min_s=0.1, max_s=0.25)
-    # 0.3 s of swing capped at 0.25, minus 0.1: 0.15 per touchdown, as a rate (the env multiplies by dt)
-    np.testing.assert_allclose(got, [0.15 / 0.02, 0.0, 0.0])
-    feet.update(s)  # no new touchdown, nothing more
-    np.testing.assert_allclose(R.step_air_time(ctx(s, n=3, command=command, feet=feet)), 0.0)
-    # a swing shorter than min_s pays nothing, not a penalty
-    feet.last_swing[:] = 0.05
-    feet.touchdown[:] = [True, False]
-    s.foot_contact[:] = True
-    np.testing.assert_allclose(R.step_air_time(ctx(s, n=3, command=command, feet=feet), min_s=0.1), 0.0)
-
-
 def test_single_stance_pays_the_shorter_of_stance_and_swing_time():
     # env 0: right foot on the floor 0.3 s, left in the air 0.1 s; env 1: the same long enough to hit the cap;
     # env 2: both feet down; env 3: env 0 under a standing command; env 4: the left foot held up past until_s
@@ -169,11 +145,6 @@ def test_single_stance_pays_the_shorter_of_stance_and_swing_time():
     command = np.array([[0.1, 0, 0], [0.1, 0, 0], [0.1, 0, 0], [0.0, 0, 0], [0.1, 0, 0]])
     got = R.single_stance(ctx(s, n=5, command=command, feet=feet), max_s=0.2, until_s=0.5)
     np.testing.assert_allclose(got, [0.5, 1.0, 0.0, 0.0, 0.0])  # over max_s: 1 is the most per second
-    # with the tracking kernel, stepping in place (speed 0 at a 0.1 m/s command, width 0.2) earns exp(-4 x 0.25)
-    # of it, a stance at the commanded speed all of it
-    s.base_linvel_heading[:, 0] = [0.0, 0.1, 0.0, 0.0, 0.0]
-    tracked = R.single_stance(ctx(s, n=5, command=command, feet=feet), max_s=0.2, until_s=0.5, tracking_kernel=4.0)
-    np.testing.assert_allclose(tracked, [0.5 * math.exp(-4.0 * 0.25), 1.0, 0.0, 0.0, 0.0])
 
 
 def test_gait_schedule_matches_contacts_to_the_clock():

@@ -244,14 +244,19 @@ def test_check_says_why_a_robot_does_not_stand(tmp_path, capsys):
 
 
 def test_check_catches_a_simulation_that_diverges_once_the_joints_move(tmp_path):
-    """Light ankle links under stiff default gains (kp = torque / 0.25 rad) stand still but blow up once a policy
-    moves them: the issue's episodes that all ended at once. Joint armature from the config cures it."""
+    """Light ankle links under stiff gains (here kp = 400 N m/rad from a config) stand still but blow
+    up once a policy moves them: episodes that all end at once. Joint armature from the config cures it. (The
+    gains the import derives itself, from each joint's reflected inertia, keep such links stable.)"""
     stiff = tmp_path / "stiff.urdf"
     stiff.write_text((FIXTURES / "mimic_fixed.urdf").read_text().replace('effort="10"', 'effort="40"'))
-    result = stand_test(load_robot(str(stiff)))
+    derived = load_robot(str(stiff))
+    assert stand_test(derived).stands
+    gains = {"actuators": {".": {"kp": 400.0, "kd": 8.0}}}
+    (tmp_path / "stiff.json").write_text(json.dumps(gains))
+    result = stand_test(load_robot(str(stiff), config_path=str(tmp_path / "stiff.json")))
     assert not result.stands and "diverges" in result.reasons[0] and "armature" in result.reasons[0]
     config = tmp_path / "armature.json"
-    config.write_text(json.dumps({"actuators": {"ankle": {"armature": 0.01}}}))
+    config.write_text(json.dumps({"actuators": {**gains["actuators"], "ankle": {"armature": 0.01}}}))
     robot = load_robot(str(stiff), config_path=str(config))
     ankle = mujoco.mj_name2id(robot.model, mujoco.mjtObj.mjOBJ_JOINT, "l_ankle_pitch")
     assert robot.model.dof_armature[robot.model.jnt_dofadr[ankle]] == 0.01

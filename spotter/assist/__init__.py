@@ -52,7 +52,7 @@ class AssistConfig:
     pd_lead_gain: float = checked(0.0, ge=0)
     # learned mode: none | pd. "pd": the 6 outputs are a correction added to the PD hold above (each axis of the sum
     # clipped to +-beta m g), so the spotter holds a sagging or tilting robot before the policy has learned to ask
-    # (with a zero-mean learned force the held robots of round 25's cost-of-living walk fell like the unheld ones)
+    # (with a zero-mean learned force, held robots under a cost of living fell like the unheld ones)
     prior: Literal["none", "pd"] = "none"
 
 

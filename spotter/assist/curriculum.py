@@ -43,8 +43,8 @@ class CurriculumConfig:
     )  # each force's statistic over m g, to switch to Stage 3 (the seed's 10 %)
     statistic: Literal["mean", "p90"] = "mean"  # over the iteration's assisted steps
     stage3_survival: float = checked(0.6, ge=0, le=1)  # unassisted episodes without a fall, to switch to Stage 3
-    # unassisted command tracking (term / weight), also needed for Stage 3: standing survives too (round 4 of
-    # results/README.md switched on survival alone and stood)
+    # unassisted command tracking (term / weight), also needed for Stage 3: standing survives too (a switch on
+    # survival alone handed over robots that had learned to stand)
     stage3_tracking: float = checked(0.55, ge=0, le=1)
     stage2_max_iterations: int = checked(600, ge=0)  # force the switch after this many Stage-2 iterations
     pd_decay_iterations: int = checked(200, gt=0)  # pd mode: the hold decays linearly to zero over this many iterations
@@ -126,7 +126,7 @@ class Curriculum:
 
     def _advance(self, stats: IterationStats, in_stage: int, length: int) -> float:
         """The ramp's progress after this iteration, by the clock (a schedule paced by the assisted survival was
-        measured not to help, round 25)."""
+        measured not to help on kxr's walk)."""
         self.s.progress = min(1.0, in_stage / max(1, length))
         return self.s.progress
 

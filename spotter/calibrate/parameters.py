@@ -43,7 +43,7 @@ PARAMETERS = {
     )
 }
 # mass is left out by default: a robot can be weighed, and a walking log fixes only the ratio mass / kp (a servo's
-# sag under load; results/README.md, calibration on jaxon)
+# sag under load, measured on jaxon: docs/results.md, calibration)
 DEFAULT_PARAMS = ("kp_scale", "frictionloss", "armature_scale", "damping_scale", "latency_steps")
 
 

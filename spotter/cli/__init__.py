@@ -5,14 +5,25 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import NoReturn
 
 from spotter.errors import SpotterError
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse's parser with its usage errors on one line, as every other user error (its subcommands' parsers are
+    of this class too): the usage block of `spotter train` runs to a dozen lines above the one that matters."""
+
+    def error(self, message: str) -> NoReturn:
+        command = self.prog.removeprefix("spotter").strip()
+        where = f"{command}: " if command else ""
+        self.exit(2, f"spotter: error: {where}{message} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
     from spotter.cli import baseline, bench, calibrate, evaluate, experiment, export, play, plot, robots, train
 
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="spotter",
         description="Reference-free bipedal motor skills with learned assistive force curricula (MuJoCo + rsl-rl).",
     )

@@ -5,9 +5,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
+
+MAX_SEED = 2**32 - 1  # NumPy's legacy seeding (the trainer's np.random.seed) takes no more; RunConfig.seed's bound
+MAX_ENVS = 2**31 - 1  # MuJoCo's batch and Warp count simulations in a C int
 
 
-def positive(kind, allow_zero: bool = False):
+def positive(kind, allow_zero: bool = False, at_most: float | None = None):
     def parse(text: str):
         try:
             value = kind(text)
@@ -15,9 +19,36 @@ def positive(kind, allow_zero: bool = False):
             raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
         if not (value > 0 or (allow_zero and value == 0)) or (kind is float and not math.isfinite(value)):
             raise argparse.ArgumentTypeError(f"must be {'>= 0' if allow_zero else 'positive'}, got {text}")
+        if at_most is not None and value > at_most:
+            raise argparse.ArgumentTypeError(f"must be at most {at_most}, got {text}")
         return value
 
     return parse
+
+
+def seed(text: str) -> int:
+    """A seed: a whole number from 0 to MAX_SEED (a larger one overflows NumPy's and torch's seeding)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a seed is a whole number, got {text!r}") from None
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"a seed is from 0 to {MAX_SEED} (2**32 - 1), got {text}")
+    return value
+
+
+def run_name(text: str) -> str:
+    """--name: one folder name, so that the run lands inside --runs (no path, no '..', nothing absolute)."""
+    if not text or text in (".", "..") or "/" in text or "\\" in text or not text.isprintable():
+        raise argparse.ArgumentTypeError(
+            f"a run name is one folder name inside --runs, without / or '..'; got {text!r}"
+        )
+    return text
+
+
+def warn(message: str) -> None:
+    """A one-line warning on stderr: the command goes on (a value clamped or outside what was trained)."""
+    print(f"spotter: warning: {message}", file=sys.stderr)
 
 
 def non_negative_int(text: str) -> int:
@@ -130,28 +161,65 @@ def add_episode_args(p: argparse.ArgumentParser, episodes: int) -> None:
     p.add_argument(
         "--duration", type=positive(float), help="seconds per episode (default: 20 s of walking, a jump's episode)"
     )
-    p.add_argument("--command", type=command, help="walk: VX,VY,WZ (default: the run's evaluation command)")
+    p.add_argument(
+        "--command",
+        type=command,
+        help="walk: VX,VY,WZ (default: the run's evaluation command); a value outside the trained range runs with a "
+        "warning, one past it by more than the range's width is refused",
+    )
 
 
 def chosen_checkpoint(args: argparse.Namespace) -> str:
-    """RUN as given, or with --best the run folder's best evaluated checkpoint (`checkpoint.best_checkpoint`)."""
-    import sys
+    """RUN as given (a run folder checked first, `check_run_folder`), or with --best the run folder's best evaluated
+    checkpoint (`checkpoint.best_checkpoint`)."""
     from pathlib import Path
 
     from spotter.errors import SpotterError
-
-    if not args.best:
-        return args.run
-    from spotter.evaluate import summary_line
-    from spotter.train.checkpoint import best_checkpoint
+    from spotter.train.checkpoint import best_checkpoint, check_run_folder
 
     run = Path(args.run)
+    if not args.best:
+        if run.is_dir():
+            check_run_folder(run)
+        return args.run
+    from spotter.evaluate import summary_line
+
     if not (run / "checkpoints").is_dir():
         raise SpotterError(f"--best needs a run folder with checkpoints; {run} is not one")
+    folder = check_run_folder(run)
+    evals = run / "evals.jsonl"
+    if not evals.is_file() or not evals.read_text().strip():  # nothing to pick from: its latest is not "best"
+        raise SpotterError(
+            f"--best: {run} has no periodic evaluations to pick from (eval.every = {folder.config.eval.every}); "
+            "without --best its latest checkpoint is used"
+        )
     ckpt, periodic = best_checkpoint(run)
     said = f" (its periodic evaluation: {summary_line(periodic)})" if periodic else " (none evaluated is kept)"
     print(f"best evaluated checkpoint: {ckpt}{said}", file=sys.stderr)
     return str(ckpt)
+
+
+def check_command(
+    command: tuple[float, ...], skill: str, names: list[str], low: list[float], high: list[float]
+) -> tuple[float, ...]:
+    """--command against the range the policy was trained on: a value past it by more than the range's width (at
+    least 0.05) is a SpotterError, since the policy never saw anything near it and its figures would mean nothing;
+    one outside the range within that margin runs, with a warning (e.g. 0 m/s to see a walk stand)."""
+    from spotter.errors import SpotterError
+
+    if len(command) != len(names):
+        raise SpotterError(f"{skill} takes {len(names)} command values ({', '.join(names)}), got {len(command)}")
+    rows = [(name, value, lo, hi, max(hi - lo, 0.05)) for name, value, lo, hi in zip(names, command, low, high)]
+    for name, value, lo, hi, margin in rows:  # every value checked before any warning: an error is the one line
+        if not lo - margin <= value <= hi + margin:
+            raise SpotterError(
+                f"--command: {name} {value:g} is far outside the range {lo:g} to {hi:g} the policy was trained on "
+                f"(at most {margin:g} past it)"
+            )
+    for name, value, lo, hi, _ in rows:
+        if not lo <= value <= hi:
+            warn(f"--command: {name} {value:g} is outside the range {lo:g} to {hi:g} the policy was trained on")
+    return command
 
 
 def print_result(result: dict) -> None:

@@ -4,10 +4,17 @@ from __future__ import annotations
 
 import argparse
 import json
+from typing import TYPE_CHECKING
 
 from spotter.errors import SpotterError
 
+if TYPE_CHECKING:
+    from spotter.robots import Robot
+
 DIRECTIONS = {"backward": (-1.0, 0.0), "forward": (1.0, 0.0), "left": (0.0, 1.0), "right": (0.0, -1.0)}
+# [rad] of yaw per footstep: the footstep planner turns each step by the yaw rate times the step time and has no
+# limit of its own (a humanoid's planner typically allows 0.4 to 0.5 rad)
+MAX_TURN_PER_STEP = 0.5
 
 
 def _push(text: str) -> tuple[float, float]:
@@ -56,15 +63,35 @@ def gait_line(g: dict) -> str:
     )
 
 
+def require_turn_rate(robot: Robot, turn: float) -> None:
+    """--turn within MAX_TURN_PER_STEP per footstep of the robot's step time (its speed limits are the walker's)."""
+    from spotter.baseline.walker import CapturePointWalker
+
+    step_time = CapturePointWalker(robot).config.step_time
+    top = MAX_TURN_PER_STEP / step_time
+    if abs(turn) > top:
+        raise SpotterError(
+            f"--turn {turn:g} rad/s is past {MAX_TURN_PER_STEP:g} rad per {step_time:.2f} s step: at most "
+            f"{top:.3f} rad/s for {robot.name}"
+        )
+
+
 def cmd_baseline_walk(args: argparse.Namespace) -> int:
     from spotter.baseline.simulate import Push, walk
     from spotter.cli.robot_args import load_from_args
+    from spotter.files import require_writable
     from spotter.robustness import load_physical_params
 
-    for path, suffixes in ((args.log, (".csv", ".npz")), (args.video, (".mp4",))):
+    for flag, path, suffixes in (("--log", args.log, (".csv", ".npz")), ("--video", args.video, (".mp4",))):
         if path and not path.lower().endswith(suffixes):
             raise SpotterError(f"{path}: expected a file ending in {' or '.join(suffixes)}")
+        if path:
+            require_writable(path, flag)
+    late = [start for _, start in args.push if start >= args.duration]
+    if late:
+        raise SpotterError(f"--push at {late[0]:g} s starts after the walk's end (--duration {args.duration:g} s)")
     robot = load_from_args(args)
+    require_turn_rate(robot, args.turn)
     sim_params = load_physical_params(args.params) if args.params else {}
     file_latency = sim_params.pop("latency_steps", 0.0)
     latency = args.latency if args.latency is not None else int(round(file_latency))
@@ -117,13 +144,13 @@ def cmd_baseline_bench(args: argparse.Namespace) -> int:
     from spotter.baseline.simulate import walk
     from spotter.cli.robot_args import load_from_args
     from spotter.robots import BUILTIN
+    from spotter.skills.walk import baseline_speed
 
     robots = [args.robot] if args.robot else list(BUILTIN)
     rows = []
     for name in robots:
         robot = load_from_args(args, name)
-        speed = 0.1 if robot.name == "kxr" else 0.2
-        rows.append(walk(robot, speed, args.duration).to_dict())
+        rows.append(walk(robot, baseline_speed(robot), args.duration).to_dict())
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
@@ -139,16 +166,18 @@ def cmd_baseline_bench(args: argparse.Namespace) -> int:
 
 
 def register(sub) -> None:
-    from spotter.cli.args import positive
+    from spotter.cli.args import finite, non_negative_int, positive, seed
     from spotter.cli.robot_args import add_robot_args
 
     base = sub.add_parser("baseline", help="the model-based baseline: capture-point walking with footstep changes")
     bsub = base.add_subparsers(dest="baseline_command", required=True)
     p = bsub.add_parser("walk", help="walk a robot with the capture-point controller; report distance and falls")
     add_robot_args(p, default="jaxon")
-    p.add_argument("--speed", type=float, default=0.2, help="forward speed command [m/s] (default 0.2)")
-    p.add_argument("--lateral", type=float, default=0.0, help="sideways speed command [m/s]")
-    p.add_argument("--turn", type=float, default=0.0, help="yaw rate command [rad/s]")
+    p.add_argument("--speed", type=finite, default=0.2, help="forward speed command [m/s] (default 0.2)")
+    p.add_argument("--lateral", type=finite, default=0.0, help="sideways speed command [m/s]")
+    p.add_argument(
+        "--turn", type=finite, default=0.0, help="yaw rate command [rad/s], at most 0.5 rad per step of the robot"
+    )
     p.add_argument("--duration", type=positive(float), default=20.0, help="simulated seconds (default 20)")
     p.add_argument("--push", type=_push, action="append", default=[], metavar="N@S", help="push of N newtons at S s")
     p.add_argument(
@@ -163,11 +192,17 @@ def register(sub) -> None:
     p.add_argument("--log", metavar="PATH", help="joint log, CSV or NPZ by the extension (columns: see the docs)")
     p.add_argument("--video", metavar="MP4", help="render the walk offscreen to this MP4")
     p.add_argument("--params", metavar="JSON", help="simulate with these physical parameters (spotter calibrate)")
-    p.add_argument("--latency", type=int, metavar="STEPS", help="control steps between a target and the servo")
     p.add_argument(
-        "--sensor-noise", type=float, default=0.0, metavar="DEG", help="N(0, DEG) noise on the logged joint positions"
+        "--latency", type=non_negative_int, metavar="STEPS", help="control steps between a target and the servo"
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
+    p.add_argument(
+        "--sensor-noise",
+        type=positive(float, allow_zero=True),
+        default=0.0,
+        metavar="DEG",
+        help="N(0, DEG) noise on the logged joint positions",
+    )
+    p.add_argument("--seed", type=seed, default=0, help="seed of the sensor noise")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=cmd_baseline_walk)
     p = bsub.add_parser("bench", help="real-time factor of the controller and simulation on one core")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from spotter.cli.args import MAX_ENVS, non_negative_int, positive
 from spotter.errors import SpotterError
 
 
@@ -15,8 +16,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from spotter.robots.check import require_standing
 
     robots = [r for r in args.robots.split(",") if r]
-    if args.num_envs < 1:
-        raise SpotterError(f"--num-envs must be at least 1, got {args.num_envs}")
+    if not 1 <= args.num_envs <= MAX_ENVS:
+        raise SpotterError(f"--num-envs must be from 1 to {MAX_ENVS}, got {args.num_envs}")
+    if args.backend == "mujoco" and args.device == "cuda":  # it would be ignored: the physics is on the CPU
+        raise SpotterError("--device cuda is Warp's device; the mujoco backend simulates on the CPU (--backend warp)")
     files = [r for r in robots if r not in BUILTIN]
     if args.robot_config and len(files) != 1:
         raise SpotterError(f"--robot-config needs exactly one robot file in --robots, got {len(files)}")
@@ -63,8 +66,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--robot-config", metavar="JSON", help="names, gains and home angles for the robot file")
     p.add_argument("--lock-joint", action="append", default=[], metavar="NAME", help="weld a joint (repeatable)")
     p.add_argument("--num-envs", type=int, default=64)
-    p.add_argument("--seconds", type=float, default=3.0, help="wall time per measurement")
-    p.add_argument("--threads", type=int, default=0, help="simulation threads (0: every core this process may use)")
+    p.add_argument("--seconds", type=positive(float), default=3.0, help="wall time per measurement")
+    p.add_argument(
+        "--threads", type=non_negative_int, default=0, help="simulation threads (0: every core this process may use)"
+    )
     p.add_argument(
         "--robust", action="store_true", help="with every robustness feature on (noise, pushes, domain randomisation)"
     )

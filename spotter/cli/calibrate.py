@@ -8,6 +8,7 @@ import io
 import json
 from pathlib import Path
 
+from spotter.cli.args import seed
 from spotter.errors import SpotterError
 
 
@@ -29,6 +30,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from spotter.calibrate.parameters import parse_params, parse_range
     from spotter.calibrate.rollout import Problem
     from spotter.cli.robot_args import load_from_args
+    from spotter.files import require_writable
     from spotter.robustness import identity_params
 
     # every input is checked before anything is written
@@ -41,8 +43,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         raise SpotterError(f"{args.log}: replay needs target_<joint> columns (the joint targets sent)")
     problem = Problem(robot, log, args.mode, log.window(*args.window))
     out = Path(args.out or f"runs/calibrate-{robot.name}-{args.method}")
-    if out.exists() and not out.is_dir():
-        raise SpotterError(f"{out} exists and is not a folder")
+    require_writable(out, "--out", folder=True)
     nominal = identity_params(robot)
     from spotter.calibrate.search import calibrate
 
@@ -136,7 +137,7 @@ def register(sub) -> None:
     p.add_argument("--mode", choices=MODES, default="controller", help="closed-loop controller or open-loop replay")
     p.add_argument("--window", type=_window, default=(None, None), metavar="START:END", help="loss window [s]")
     p.add_argument("--workers", type=int, default=0, help="parallel simulations (0: one per core)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=seed, default=0)
     p.add_argument("--out", help="output folder (default runs/calibrate-ROBOT-METHOD)")
     p.add_argument("--json", action="store_true", help="print best_params, best_loss, evaluations, wall_s as JSON")
     p.set_defaults(func=cmd_calibrate)

@@ -7,20 +7,28 @@ import json
 from pathlib import Path
 
 from spotter.cli.args import add_best_arg, add_episode_args, add_heading_gain_arg, add_robustness_args
-from spotter.cli.args import chosen_checkpoint, finite, print_result, robustness_from_args
+from spotter.cli.args import check_command, chosen_checkpoint, finite, print_result, robustness_from_args, seed
 from spotter.errors import SpotterError
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
     from spotter.evaluate import evaluate
-    from spotter.files import atomic_write_text
+    from spotter.files import atomic_write_text, require_writable
     from spotter.robustness import summarize
     from spotter.train.checkpoint import load_policy
     from spotter.train.trainer import meets_target
 
-    policy = load_policy(chosen_checkpoint(args))
-    command = args.command or policy.eval_command()
+    # where it writes is checked before the policy runs: a long evaluation must not fail at its last line
+    default_out = Path(args.run) / ("eval_best.json" if args.best else "eval.json")
+    out = Path(args.out) if args.out else (default_out if Path(args.run).is_dir() else None)
+    if out is not None:
+        require_writable(out, "--out")
     robustness = robustness_from_args(args)
+    policy = load_policy(chosen_checkpoint(args))
+    if args.command:
+        t = policy.task
+        check_command(args.command, t.name, t.command_names, t.command_low, t.command_high)
+    command = args.command or policy.eval_command()
     try:
         task = policy.task.with_heading_gain(args.heading_gain)
         result = evaluate(
@@ -39,8 +47,6 @@ def cmd_eval(args: argparse.Namespace) -> int:
     result["meets_target"] = meets_target(result)
     result["robustness"] = summarize(robustness)
     result["checkpoint_iteration"] = policy.infos.get("curriculum", {}).get("state", {}).get("iteration")
-    default_out = Path(args.run) / ("eval_best.json" if args.best else "eval.json")
-    out = Path(args.out) if args.out else (default_out if Path(args.run).is_dir() else None)
     if out is not None:
         atomic_write_text(out, json.dumps(result, indent=2))
     if args.json:
@@ -56,7 +62,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("eval", help="evaluate a trained policy, always unassisted; table and JSON")
     p.add_argument("run", help="run folder or checkpoint file")
     add_episode_args(p, episodes=32)
-    p.add_argument("--seed", type=int, default=12345)
+    p.add_argument("--seed", type=seed, default=12345)
     p.add_argument(
         "--init-noise",
         type=finite,

@@ -9,19 +9,24 @@ import time
 import typing
 from pathlib import Path
 
-from spotter.cli.args import finite
+from spotter.cli.args import finite, seed
 from spotter.errors import SpotterError
+
+if typing.TYPE_CHECKING:
+    from spotter.experiments.common import ExperimentSetup
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
     from spotter.experiments import EXPERIMENTS
     from spotter.experiments.common import write_result
+    from spotter.files import require_writable
     from spotter.host import host_info
 
     exp = EXPERIMENTS[args.experiment]
     root = Path(args.out)
-    out = root / args.experiment
+    out = require_writable(root / args.experiment, "--out", folder=True)
     settings = settings_from_args(exp.module.Settings, args, policies=str(root / "policies"))
+    require_policy_of_robot(settings)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     try:
@@ -46,9 +51,30 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     return 0
 
 
+def require_policy_of_robot(settings: ExperimentSetup) -> None:
+    """A given --policy (a run folder checked whole) must have been trained on the experiment's --robot: the
+    experiments compare it with the capture-point controller on that robot, and would otherwise compare a policy on
+    one robot with the controller on another."""
+    from spotter.robots.source import is_builtin
+    from spotter.train.checkpoint import policy_config
+
+    policy, robot = getattr(settings, "policy", None), getattr(settings, "robot", None)
+    if not policy or robot is None:
+        return
+    trained = policy_config(policy).robot
+    wanted = robot if is_builtin(robot) else str(Path(robot).resolve())
+    if trained.name != wanted:
+        raise SpotterError(
+            f"--policy {policy} was trained on {trained.source().stem}, not on --robot {robot}; give --robot "
+            f"{trained.name} or a policy of {robot}"
+        )
+
+
 def cmd_report(args: argparse.Namespace) -> int:
+    from spotter.files import require_writable
     from spotter.report import write_report
 
+    require_writable(args.out, "--out", folder=True)
     path = write_report(Path(args.out), run_missing=args.run_missing)
     print(f"wrote {path}")
     return 0
@@ -69,7 +95,7 @@ def add_settings_args(p: argparse.ArgumentParser, cls: type, skip: tuple[str, ..
         elif typing.get_origin(base) is tuple:
             p.add_argument(flag, action="append", default=None, metavar="NAME", help=text)
         else:
-            kind = {int: int, float: finite}.get(base, str)
+            kind = seed if f.name == "seed" else {int: int, float: finite}.get(base, str)
             p.add_argument(flag, type=kind, default=None, metavar=f.name.upper(), help=text)
 
 

@@ -9,7 +9,10 @@ from spotter.cli.args import add_best_arg, chosen_checkpoint
 
 def cmd_export(args: argparse.Namespace) -> int:
     from spotter.export import export_onnx
+    from spotter.files import require_writable
 
+    if args.out:  # the default lands beside the checkpoint
+        require_writable(args.out, "--out")
     print(f"wrote {export_onnx(chosen_checkpoint(args), args.out)}")
     return 0
 

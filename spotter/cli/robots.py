@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 from spotter.errors import SpotterError
 from spotter.cli.robot_args import add_robot_args
@@ -53,11 +52,12 @@ def cmd_robots_show(args: argparse.Namespace) -> int:
 
 
 def cmd_robots_render(args: argparse.Namespace) -> int:
+    from spotter.files import require_writable
     from spotter.render import render_frame, save_png
     from spotter.robots.robot import home_data
 
     robot = _load(args)
-    out = Path(args.out or f"{robot.name}.png")
+    out = require_writable(args.out or f"{robot.name}.png", "--out")
     data = home_data(robot.model)
     image = render_frame(robot.model, data, robot.height, args.width, args.height)
     save_png(image, out)
@@ -66,10 +66,14 @@ def cmd_robots_render(args: argparse.Namespace) -> int:
 
 
 def cmd_robots_xml(args: argparse.Namespace) -> int:
+    from spotter.files import atomic_write_text, require_writable
+
+    if args.out:
+        require_writable(args.out, "--out")
     robot = _load(args)
     xml = robot.to_xml()
     if args.out:
-        Path(args.out).write_text(xml)
+        atomic_write_text(args.out, xml)
         print(f"wrote {args.out}")
     else:
         sys.stdout.write(xml)
@@ -77,9 +81,11 @@ def cmd_robots_xml(args: argparse.Namespace) -> int:
 
 
 def cmd_robots_check(args: argparse.Namespace) -> int:
-    from spotter.files import atomic_write_text
+    from spotter.files import atomic_write_text, require_writable
     from spotter.robots.check import check_robot, config_for
 
+    if args.write_config:
+        require_writable(args.write_config, "--write-config")
     report, robot = check_robot(args.robot, args.robot_config, args.lock_joint)
     if args.write_config:
         if robot is None:

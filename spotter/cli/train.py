@@ -5,9 +5,13 @@ from __future__ import annotations
 import argparse
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from spotter.cli.args import add_params_arg, positive
+from spotter.cli.args import MAX_ENVS, add_params_arg, positive, run_name, seed
 from spotter.errors import SpotterError
+
+if TYPE_CHECKING:
+    from spotter.config.run import BudgetConfig, RunConfig
 
 EPILOG = """examples:
   spotter train walk/kxr                       kxr's measured walk preset (3000 iterations)
@@ -90,7 +94,8 @@ def _resume_conflicts(args: argparse.Namespace, parser_defaults: dict) -> list[s
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from spotter.config.run import CONFIG_FILE, load_run_config
+    from spotter.config.run import CONFIG_FILE
+    from spotter.files import require_writable
     from spotter.train.distributed import Processes
     from spotter.train.trainer import Trainer, run_trainer
 
@@ -104,9 +109,11 @@ def cmd_train(args: argparse.Namespace) -> int:
             raise SpotterError(
                 f"--resume continues a run as it was configured; only a new budget may be given, not {flag}"
             )
-        cfg = load_run_config(run_dir)
         from spotter.config.legacy import require_resumable
+        from spotter.train.checkpoint import check_run_folder
 
+        folder = check_run_folder(run_dir)  # config, robot and latest checkpoint, before anything is written
+        cfg = folder.config
         require_resumable(cfg)
         budget = budget_from_args(args)
         if budget is not None:  # a resumed run may get a new budget
@@ -114,6 +121,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         if args.print_config:
             print(cfg.to_toml(), end="")
             return 0
+        require_budget_left(cfg.budget, folder.done(), given=budget is not None)
         if procs.is_main and (budget is not None or not (run_dir / CONFIG_FILE).is_file()):
             from spotter.files import atomic_write_text
 
@@ -128,7 +136,8 @@ def cmd_train(args: argparse.Namespace) -> int:
             return 0
         stem = cfg.robot.source().stem  # a robot file's stem, not its path: the folder goes under --runs
         name = procs.share(args.name or f"{stem}-{cfg.skill.name}-{cfg.assist.mode}-{time.strftime('%Y%m%d-%H%M%S')}")
-        run_dir = Path(args.runs) / name
+        run_dir = require_writable(Path(args.runs) / name, "--runs", folder=True)
+        require_memory(cfg)
         if procs.agree(run_dir.exists() and any(run_dir.iterdir())):
             raise SpotterError(f"run folder {run_dir} exists; use --resume {run_dir} or another --name")
         if procs.is_main:
@@ -138,6 +147,59 @@ def cmd_train(args: argparse.Namespace) -> int:
     if procs.is_main:
         print(finished_lines(summary, run_dir))
     return 130 if summary["stopped_early"] else 0
+
+
+BUDGET_FLAGS = {"iterations": "--iterations", "env_steps": "--steps", "minutes": "--minutes"}
+
+
+def require_budget_left(budget: BudgetConfig, done: dict[str, float], given: bool) -> None:
+    """A resumed run's budget must be above what it has done: one already reached stops it at once (a budget is
+    the first of its limits reached), so it would only evaluate again and call that a resumed run."""
+    budget = budget.resolved()
+    for key, flag in BUDGET_FLAGS.items():
+        limit = getattr(budget, key)
+        if limit is not None and done[key] >= limit:
+            said = f"{flag} {limit:g}" if given else f"its budget of {limit:g} {key.replace('_', ' ')}"
+            raise SpotterError(
+                f"--resume: the run has done {done[key]:.4g} {key.replace('_', ' ')}, so {said} is already reached; "
+                f"give a larger budget, e.g. {flag} {2 * done[key]:.4g}"
+            )
+
+
+def require_memory(cfg: RunConfig) -> None:
+    """Refuse an env.num_envs whose rollout cannot fit in the memory available now, before the run folder is made
+    (otherwise MuJoCo's or torch's allocation fails, or the kernel kills the run part-way). The estimate is the
+    rollout storage of rsl-rl's PPO (per step and environment: both observations, actions, mean and std, six
+    scalars, in float32), doubled for the simulations and the update's copies, times the processes torchrun started
+    on this machine; the warp backend's are on its device."""
+    import os
+    from dataclasses import replace
+
+    from spotter.train.trainer import build_env
+
+    available = available_memory()
+    if cfg.env.backend != "mujoco" or available is None:
+        return
+    one = build_env(replace(cfg, env=replace(cfg.env, num_envs=1)), training=True)  # the layouts (a few ms)
+    obs = one.get_observations()
+    floats = obs["policy"].shape[1] + obs["critic"].shape[1] + 3 * one.num_actions + 6
+    processes = int(os.getenv("LOCAL_WORLD_SIZE", "1"))
+    need = 2 * 4 * floats * cfg.ppo.num_steps_per_env * cfg.env.num_envs * processes
+    if need > available:
+        raise SpotterError(
+            f"env.num_envs {cfg.env.num_envs} needs about {need / 2**30:,.1f} GiB of memory and "
+            f"{available / 2**30:,.1f} GiB is available; at most about {int(cfg.env.num_envs * available / need)} "
+            "environments fit"
+        )
+
+
+def available_memory() -> int | None:
+    """Bytes the kernel can still give (MemAvailable and free swap, Linux), None where it does not say."""
+    try:
+        fields = dict(line.split(":", 1) for line in Path("/proc/meminfo").read_text().splitlines() if ":" in line)
+        return 1024 * (int(fields["MemAvailable"].split()[0]) + int(fields.get("SwapFree", "0 kB").split()[0]))
+    except (OSError, KeyError, ValueError):
+        return None
 
 
 def finished_lines(summary: dict, run_dir: Path) -> str:
@@ -201,14 +263,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--iterations", type=positive(int), help="budget: PPO iterations")
     p.add_argument("--steps", type=positive(float), help="budget: environment steps (e.g. 2e7)")
-    p.add_argument("--seed", type=positive(int, allow_zero=True))
-    p.add_argument("--num-envs", type=positive(int), help="parallel environments (default 128)")
+    p.add_argument("--seed", type=seed, help="0 to 2**32 - 1")
+    p.add_argument("--num-envs", type=positive(int, at_most=MAX_ENVS), help="parallel environments (default 128)")
     p.add_argument("--threads", type=positive(int, allow_zero=True), help="simulation threads (0: every core)")
     add_backend_args(p)
     p.add_argument("--robust", action="store_true", help="train with noise, pushes and domain randomisation")
     add_params_arg(p)
     p.add_argument("--runs", default="runs", help="parent folder of run folders (default runs/)")
-    p.add_argument("--name", help="run folder name (default ROBOT-SKILL-ASSIST-TIMESTAMP)")
+    p.add_argument("--name", type=run_name, help="run folder name inside --runs (default ROBOT-SKILL-ASSIST-TIMESTAMP)")
     p.add_argument("--resume", metavar="RUN", help="continue a run folder from its latest checkpoint and stage")
     p.add_argument("--print-config", action="store_true", help="print the resolved configuration and exit")
     p.set_defaults(func=cmd_train)

@@ -1,7 +1,8 @@
 """Runs from before the config tree (a `config.json` of the flat TrainConfig, a checkpoint's `train_config`): the
 task was not recorded then, so it is rebuilt as that code built it (the skill's builder and the robot's preset,
-with the recorded reward weights and observation switches). Settings deleted since are dropped: evaluation is
-unassisted, so they do not change how such a run evaluates, exports or plays; a run that used one cannot resume.
+with the recorded reward weights and observation switches). Settings deleted since, and the weights of reward
+terms deleted since, are dropped: evaluation is unassisted and pays no reward, so they do not change how such a run
+evaluates, exports or plays; a run that recorded one cannot resume, whatever its value.
 """
 
 from __future__ import annotations
@@ -13,25 +14,21 @@ from spotter.assist.curriculum import CurriculumConfig
 from spotter.config.tree import ConfigError, from_dict
 from spotter.robustness import RobustnessConfig
 from spotter.sim.env import EnvConfig
+from spotter.skills.base import TaskConfig
 from spotter.train.ppo import PPOConfig
-
-# settings deleted from the tree, with the value that meant "off" (a run that set another cannot resume)
-DELETED_OFF = {
-    "assist.catch_tilt_deg": None,
-    "assist.release_tilt_deg": None,
-    "assist.roll_only": False,
-    "assist.vertical_share": 1.0,
-    "assist.cap": "scale",
-    "assist.pd_hold": 1.0,
-    "assist.points": "shoulders",
-    "curriculum.hold_floor": 1.0,
-    "curriculum.unassisted_start": 0.0,
-    "curriculum.adaptive_survival": 0.0,
-}
 
 
 def _known(cls, values: dict, section: str, dropped: dict) -> dict:
-    names = {f.name for f in fields(cls)}
+    """`values` of the fields `cls` has; the others go to `dropped` under `section`."""
+    return _kept(values, {f.name for f in fields(cls)}, section, dropped)
+
+
+def _known_weights(task: TaskConfig, weights: dict, dropped: dict) -> dict:
+    """The recorded weights of the terms `task` has; those of terms deleted since go to `dropped`."""
+    return _kept(weights, set(task.rewards), "skill.rewards", dropped)
+
+
+def _kept(values: dict, names: set[str], section: str, dropped: dict) -> dict:
     for k, v in values.items():
         if k not in names:
             dropped[f"{section}.{k}"] = v
@@ -58,7 +55,7 @@ def from_legacy(d: dict) -> "RunConfig":  # noqa: F821 (spotter.config.run impor
     env["robustness"] = RobustnessConfig.from_dict(env.get("robustness"))
     task = preset_task(d["skill"], robot, robot_cfg.name)
     task = replace(
-        task.with_weights(d.get("reward_weights", {})),
+        task.with_weights(_known_weights(task, d.get("reward_weights", {}), dropped)),
         observe_heading=observe_heading,
         target_filter_s=target_filter_s,
         heading_gain=0.0,  # and before the heading hold
@@ -92,14 +89,10 @@ def from_legacy(d: dict) -> "RunConfig":  # noqa: F821 (spotter.config.run impor
             command=None if d.get("eval_command") is None else tuple(d["eval_command"]),
         ),
     )
-    cfg.legacy_dropped = {k: v for k, v in dropped.items() if DELETED_OFF.get(k, object()) != _plain(v)}
+    cfg.legacy_dropped = dropped
     if not d.get("reward_weights"):  # older runs recorded only the changed weights: today's would be guessed
         cfg.legacy_dropped["skill.rewards"] = "not recorded"
     return cfg
-
-
-def _plain(v):
-    return tuple(v) if isinstance(v, list) else v
 
 
 def require_resumable(cfg) -> None:
@@ -108,6 +101,6 @@ def require_resumable(cfg) -> None:
     if used:
         key, value = next(iter(used.items()))
         raise ConfigError(
-            f"this run used {key} = {value!r}, a setting deleted since (results/ records it); it evaluates, "
-            "exports and plays, but cannot resume"
+            f"this run recorded {key} = {value!r}, a setting deleted since; it evaluates, exports and plays, but "
+            "cannot resume"
         )

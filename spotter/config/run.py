@@ -67,7 +67,7 @@ class EvalConfig:
 @dataclass
 class RunConfig:
     preset: str = "walk"  # what the run was resolved from (a record; the sections below are what it uses)
-    seed: int = checked(0, ge=0)
+    seed: int = checked(0, ge=0, le=2**32 - 1)  # NumPy's legacy seeding takes no more (spotter.cli.args.MAX_SEED)
     checkpoint_every: int = checked(50, ge=0)  # iterations between kept checkpoints (every evaluated one is kept)
     robot: RobotConfig = field(default_factory=RobotConfig)
     skill: TaskConfig | None = None  # the task, resolved for the robot
@@ -199,6 +199,17 @@ def check_run(cfg: RunConfig) -> None:
     for key in ("actor_hidden", "critic_hidden"):
         if not getattr(cfg.ppo, key):
             raise ConfigError(f"ppo.{key}: needs at least one layer")
+    batch = cfg.env.num_envs * cfg.ppo.num_steps_per_env  # each process's rollout (rsl-rl splits it)
+    if cfg.ppo.num_mini_batches > batch:
+        raise ConfigError(
+            f"ppo.num_mini_batches: at most the rollout's {batch} samples (env.num_envs {cfg.env.num_envs} x "
+            f"ppo.num_steps_per_env {cfg.ppo.num_steps_per_env}), got {cfg.ppo.num_mini_batches}"
+        )
+    if cfg.env.backend == "mujoco" and cfg.env.device == "cuda":  # it would be ignored: the physics is on the CPU
+        raise ConfigError(
+            "env.device: cuda is Warp's device; the mujoco backend simulates on the CPU cores (--backend warp, or "
+            "--device auto)"
+        )
     t = cfg.skill
     for key in ("command_low", "command_high"):
         if len(getattr(t, key)) != len(t.command_names):

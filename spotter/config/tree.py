@@ -57,7 +57,12 @@ def _check_bounds(key: str, value: Any, checks: dict) -> None:
         for name, bound in checks.items():
             ok, symbol = _BOUNDS[name]
             if not ok(item, bound):
-                raise ConfigError(f"{key}: must be {symbol} {bound:g}, got {item:g}")
+                raise ConfigError(f"{key}: must be {symbol} {_number(bound)}, got {_number(item)}")
+
+
+def _number(x: float) -> str:
+    """Whole numbers in full (a seed's bound is 4294967295, not 4.29497e+09), others as %g."""
+    return str(x) if isinstance(x, int) else f"{x:g}"
 
 
 def _type_name(tp: Any) -> str:

@@ -19,7 +19,7 @@ class Settings(ExperimentSetup):
     video: bool = checked(True, help="write the MP4 of one episode")
     seed: int = checked(0, help="evaluation seed")
     # one leg's knee locked took longer than the two-legged preset's 2000 iterations of then: the measured gait
-    # first met the target at iteration 3900 (results/gait/README.md, "kxr with its left knee locked")
+    # first met the target at iteration 3900 (docs/results.md)
     iterations: int | None = checked(
         4000, gt=0, help="training budget in PPO iterations when no policy is given (default 4000)"
     )

@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 
 from spotter.errors import SpotterError
+from spotter.robots.geometry import highest_point, lowest_point, sole_of_geoms
 from spotter.robots.robot import Robot, RobotConfig, ours, root_id
 
 # collision bits: robot geoms touch the floor, not each other (the two feet get an explicit pair)
@@ -167,65 +168,6 @@ def _set_collision(
     return (soles[0], soles[1]), foot_geoms
 
 
-def _geom_id(model: mujoco.MjModel, name: str) -> int:
-    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
-
-
-def _geom_points(model: mujoco.MjModel, g: int) -> np.ndarray:
-    """Points that bound geom g, in its body's frame: a mesh's vertices, else its bounding box's corners."""
-    rot = np.zeros(9)
-    mujoco.mju_quat2Mat(rot, model.geom_quat[g])
-    if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
-        mesh = model.geom_dataid[g]
-        local = model.mesh_vert[model.mesh_vertadr[mesh] : model.mesh_vertadr[mesh] + model.mesh_vertnum[mesh]]
-    else:
-        center, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
-        signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
-        local = center + signs * half
-    return model.geom_pos[g] + local @ rot.reshape(3, 3).T
-
-
-def _sole_of_geoms(
-    spec: mujoco.MjSpec, model: mujoco.MjModel, geom_names: list[str], home: np.ndarray, qpos_adr: np.ndarray
-) -> list[float]:
-    """The contact point of a foot in its frame: the bottom centre of the box around its colliding geoms (spheres
-    or capsules at heel and toe, as feet-only models have), taken level with the floor in the home pose, so that a
-    foot body whose frame is tilted or turned (a URDF's joint frames) still gets its sole. A foot of one geom
-    whose frame is level at home keeps the geom's own bottom face."""
-    body = int(model.geom_bodyid[_geom_id(model, geom_names[0])])
-    data = mujoco.MjData(model)
-    data.qpos[qpos_adr] = home
-    mujoco.mj_kinematics(model, data)
-    rot = data.xmat[body].reshape(3, 3)
-    if len(geom_names) == 1 and abs(rot[2, 2] - 1.0) < 1e-9:
-        return _sole_point(spec, model, geom_names[0])
-    world = np.concatenate([_geom_points(model, _geom_id(model, n)) for n in geom_names]) @ rot.T
-    lo, hi = world.min(axis=0), world.max(axis=0)
-    bottom = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2]])
-    return (rot.T @ bottom).tolist()  # points are relative to the body's origin: back to its frame
-
-
-def _sole_point(spec: mujoco.MjSpec, model: mujoco.MjModel, geom_name: str) -> list[float]:
-    """The sole's contact point in its foot's frame: the bottom face's centre of an upright box sole or of a mesh
-    sole's vertices, else the geom's centre. Foot position and slip are measured there: measured at the foot
-    body's origin (the ankle, 3 cm above kxr's sole and 10 cm above jaxon's), a foot rocking on the floor read as
-    slip, and a foot lifted a millimetre read as the clearance of a swing."""
-    geom = spec.geom(geom_name)
-    g = _geom_id(model, geom_name)
-    if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:  # its vertices in the foot's frame
-        mesh, rot = model.geom_dataid[g], np.zeros(9)
-        mujoco.mju_quat2Mat(rot, model.geom_quat[g])
-        verts = model.mesh_vert[model.mesh_vertadr[mesh] : model.mesh_vertadr[mesh] + model.mesh_vertnum[mesh]]
-        pts = model.geom_pos[g] + verts @ rot.reshape(3, 3).T
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
-        return [float(lo[0] + hi[0]) / 2, float(lo[1] + hi[1]) / 2, float(lo[2])]
-    pos = np.asarray(geom.pos, dtype=float)
-    upright = np.allclose(np.asarray(geom.quat), [1.0, 0.0, 0.0, 0.0])
-    if geom.type == mujoco.mjtGeom.mjGEOM_BOX and upright:
-        pos = pos - np.array([0.0, 0.0, float(geom.size[2])])
-    return pos.tolist()
-
-
 def _add_sites_and_sensors(
     spec: mujoco.MjSpec, model: mujoco.MjModel, config: RobotConfig, soles: tuple[str, str]
 ) -> None:
@@ -250,7 +192,7 @@ def _add_sites_and_sensors(
     for foot, side, sole in zip(config.feet, ("left", "right"), soles):
         body = _body(spec, foot, "foot")
         geoms = [g.name for g in body.geoms if _collides(g)] or [sole]
-        site(body, f"foot_{side}", _sole_of_geoms(spec, model, geoms, home, qpos_adr.astype(np.int64)))
+        site(body, f"foot_{side}", sole_of_geoms(spec, model, geoms, home, qpos_adr.astype(np.int64)))
 
     def sensor(name: str, kind, objtype, objname: str, **extra) -> None:
         if objtype == O.mjOBJ_SITE:
@@ -291,36 +233,6 @@ def _add_sites_and_sensors(
     sensor("com_pos", S.mjSENS_SUBTREECOM, O.mjOBJ_BODY, root.name)
 
 
-def _z_span(model: mujoco.MjModel, data: mujoco.MjData, g: int) -> tuple[float, float]:
-    """Lowest and highest world z of geom g (exact for boxes, spheres, capsules, cylinders and meshes), after
-    mj_kinematics."""
-    size, R, z = model.geom_size[g], data.geom_xmat[g].reshape(3, 3), float(data.geom_xpos[g][2])
-    t = int(model.geom_type[g])  # a plain int: numpy ints are not equal to MuJoCo enums under `in`
-    if t == mujoco.mjtGeom.mjGEOM_MESH:
-        mesh = model.geom_dataid[g]
-        adr, n = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
-        heights = z + model.mesh_vert[adr : adr + n] @ R[2]
-        return float(heights.min()), float(heights.max())
-    if t == mujoco.mjtGeom.mjGEOM_BOX:
-        half = float(np.abs(R[2]) @ size)
-    elif t == mujoco.mjtGeom.mjGEOM_SPHERE:
-        half = float(size[0])
-    elif t in (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER):
-        half = float(abs(R[2, 2]) * size[1] + size[0])
-    else:
-        half = float(model.geom_rbound[g])
-    return z - half, z + half
-
-
-def _lowest_point(model: mujoco.MjModel, data: mujoco.MjData, geoms: list[int]) -> float:
-    return min(_z_span(model, data, g)[0] for g in geoms)
-
-
-def _highest_point(model: mujoco.MjModel, data: mujoco.MjData) -> float:
-    geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0]
-    return max(_z_span(model, data, g)[1] for g in geoms)
-
-
 def _prepare_spec(spec: mujoco.MjSpec, config: RobotConfig, lock: list[str]) -> RobotConfig:
     """A free root joint, the locked joints welded, the file's actuators, sensors and keys removed, Spotter's options
     and floor added; returns the config less the locked joints."""
@@ -352,10 +264,10 @@ def _home_pose(
     data.qpos[qpos_adr] = home
     mujoco.mj_kinematics(model, data)
     sole_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in foot_geoms]  # every foot geom
-    base_height = -_lowest_point(model, data, sole_ids) + 1e-4
+    base_height = -lowest_point(model, data, sole_ids) + 1e-4
     data.qpos[2] = base_height
     mujoco.mj_kinematics(model, data)
-    height = _highest_point(model, data)
+    height = highest_point(model, data)
     return data.qpos.copy(), base_height, height
 
 

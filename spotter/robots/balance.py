@@ -32,10 +32,13 @@ def _sole_points(model: mujoco.MjModel, data: mujoco.MjData, bodies: list[int]) 
 
 
 def _offset(model: mujoco.MjModel, data: mujoco.MjData, root: int, feet: list[int]) -> tuple[float, float]:
-    """The centre of mass's x ahead of the soles' middle, and the soles' half-length [m]."""
+    """The centre of mass's x ahead of the soles' middle, and the soles' half-length [m] (0, 0: feet without
+    collision geometry, whose soles a config gives later)."""
     mujoco.mj_kinematics(model, data)
     mujoco.mj_comPos(model, data)
     pts = _sole_points(model, data, feet)
+    if not len(pts):
+        return 0.0, 0.0
     lo, hi = float(pts[:, 0].min()), float(pts[:, 0].max())
     return float(data.subtree_com[root][0]) - (lo + hi) / 2, (hi - lo) / 2
 
@@ -59,8 +62,11 @@ def _leg_pitch_joints(model: mujoco.MjModel, data: mujoco.MjData, parts: Parts) 
     return out
 
 
-def balance_home(model: mujoco.MjModel, root: int, parts: Parts, home: dict[str, float], notes: list[str]) -> None:
-    """Lean `home` (joint -> angle, edited in place) until the centre of mass is over the soles' middle."""
+def balance_home(
+    model: mujoco.MjModel, root: int, parts: Parts, home: dict[str, float], notes: list[str], source: list[str]
+) -> None:
+    """Lean `home` (joint -> angle, edited in place) until the centre of mass is over the soles' middle; what was
+    done is added to `source` (the home pose's provenance)."""
     if parts.feet is None:
         return
     data = mujoco.MjData(model)
@@ -71,7 +77,7 @@ def balance_home(model: mujoco.MjModel, root: int, parts: Parts, home: dict[str,
     feet = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f) for f in parts.feet]
     offset, half = _offset(model, data, root, feet)
     legs = _leg_pitch_joints(model, data, parts)
-    if abs(offset) <= CENTRED_SHARE * half or len(legs) != 2:
+    if half <= 0 or abs(offset) <= CENTRED_SHARE * half or len(legs) != 2:
         return
 
     def leaned(lean: float) -> np.ndarray:
@@ -104,6 +110,7 @@ def balance_home(model: mujoco.MjModel, root: int, parts: Parts, home: dict[str,
     for hip, ankle, _, _ in legs:
         for j in (hip, ankle):
             home[mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)] = float(q[model.jnt_qposadr[j]])
+    source.append(f"leaned {np.degrees(b):.1f} deg at the hips and ankles over the feet")
     notes.append(
         f"home pose leaned by {np.degrees(b):.1f} deg at the hips and ankles: its centre of mass was {offset * 100:.1f}"
         f" cm {'ahead of' if offset > 0 else 'behind'} the soles' middle ({half * 200:.1f} cm long)"

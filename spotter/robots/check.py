@@ -11,6 +11,7 @@ episodes that end at once.
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -18,6 +19,7 @@ import mujoco
 import numpy as np
 
 from spotter.errors import SpotterError
+from spotter.gait import cadence_band
 from spotter.robots.robot import Robot, home_data, ours
 
 STAND_SECONDS = 5.0
@@ -233,6 +235,7 @@ def check_robot(
         how: dict[str, str] = {}
         missing: list[str] = []
         notes = list(robot.notes)
+        home_source, gain_sources = "the robot's description", {j: "the robot's description" for j in robot.joint_names}
     else:
         from spotter.robots.import_config import load_user_config
         from spotter.robots.importer import build_robot
@@ -256,6 +259,7 @@ def check_robot(
         else:
             robot = build_robot(fm, parts, user, lock)
             notes = list(robot.notes)
+        home_source, gain_sources = fm.home_source, fm.gain_sources
     stand = stand_test(robot) if robot is not None else None
     report = {
         "robot": name_or_path,
@@ -268,6 +272,11 @@ def check_robot(
         "stand_summary": stand.summary() if stand else "not tested: the robot could not be built",
         "mass_kg": round(robot.mass, 4) if robot else None,
         "dof": int(robot.nu) if robot else None,
+        # what the skills scale by, and how the robot's home pose and servo gains were decided
+        "leg_length_m": round(robot.base_height, 4) if robot else None,
+        "gait_band_steps_per_s": [round(f, 3) for f in cadence_band(robot.base_height)] if robot else None,
+        "home_source": home_source,
+        "gains_source": dict(Counter(gain_sources.values())),
         "notes": notes,
     }
     return report, robot

@@ -154,18 +154,24 @@ def _actuator_params(
         inert = inertia.get(j, 0.0)
         if servo is not None:
             kp, kd = servo.kp, servo.kd
+            fm.gain_sources[j] = "the file's position actuator"
         elif inert > 0:
             kp, kd = inert * omega**2, 2 * SERVO_DAMPING_RATIO * inert * omega
             derived.append(j)
+            fm.gain_sources[j] = "reflected inertia"
         else:
             kp = torque / FULL_TORQUE_ERROR
             kd = kp / 50.0
+            fm.gain_sources[j] = "torque limit"
         if j in leg_joints and "kp" not in params and kp < stance_kp:
             # keep the damping ratio the file's gains had (or critical damping if they had none)
             ratio = kd / (2 * np.sqrt(kp * inert)) if kp > 0 and inert > 0 and kd > 0 else SERVO_DAMPING_RATIO
             kp = stance_kp
             kd = max(kd, 2 * ratio * np.sqrt(kp * inert))
             raised.append(j)
+            fm.gain_sources[j] = "raised to the stance stiffness"
+        if "kp" in params or "kd" in params:
+            fm.gain_sources[j] = "config"
         kp, kd = params.get("kp", kp), params.get("kd", kd)
         home = float(params.get("home", fm.home.get(j, 0.0)))
         lo, hi = ranges[j] or (-np.pi, np.pi)
@@ -243,7 +249,9 @@ def resolve_config(fm: FileModel, parts: Parts, user: dict, notes: list[str]) ->
         if how != "config" and named.get(role) is not None:
             value = named[role] if role != "leg_joints" else f"{len(parts.leg_joints)} joints"
             notes.append(f"inferred {role.replace('_', ' ')}: {value!r} ({how})")
-    balance_home(fm.model, fm.root, parts, fm.home, notes)
+    leaned: list[str] = []
+    balance_home(fm.model, fm.root, parts, fm.home, notes, leaned)
+    fm.home_source = ", ".join([fm.home_source, *leaned])
     actuators = _actuator_params(fm, user, notes, parts.leg_joints)
     return RobotConfig(
         name=user.get("name", fm.path.stem),

@@ -38,6 +38,9 @@ class FileModel:
     limits: dict[str, tuple[float, float]] = field(default_factory=dict)  # joint -> (torque, velocity); 0: none
     servos: dict[str, Servo] = field(default_factory=dict)
     home: dict[str, float] = field(default_factory=dict)  # joint -> angle of the file's home keyframe
+    # where the home pose and each joint's gains came from, as `spotter robots check --json` reports them
+    home_source: str = "zero pose (no keyframe named like a home)"
+    gain_sources: dict[str, str] = field(default_factory=dict)  # joint -> "file", "reflected inertia", ...
     passive: set[str] = field(default_factory=set)  # hinges without an actuator of ours (mimic followers)
     notes: list[str] = field(default_factory=list)
 
@@ -114,9 +117,13 @@ def _read_actuators(spec: mujoco.MjSpec, fm: FileModel, ranges: dict[str, tuple[
                 ctrlrange = (mid - act.inheritrange * half, mid + act.inheritrange * half)
             elif act.inheritrange <= 0 and ctrl_limited:
                 ctrlrange = (float(act.ctrlrange[0]) / g, float(act.ctrlrange[1]) / g)
-            gain, bias = (compiled.actuator_gainprm[i], compiled.actuator_biasprm[i]) if compiled else (
-                act.gainprm,
-                act.biasprm,
+            gain, bias = (
+                (compiled.actuator_gainprm[i], compiled.actuator_biasprm[i])
+                if compiled
+                else (
+                    act.gainprm,
+                    act.biasprm,
+                )
             )
             kp, kd = float(gain[0]) * g * g, -float(bias[2]) * g * g
             fm.servos[act.target] = Servo(kp, max(kd, 0.0), torque, ctrlrange)
@@ -168,6 +175,7 @@ def _home_from_keys(spec: mujoco.MjSpec, model: mujoco.MjModel, fm: FileModel) -
         if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE:
             fm.home[mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)] = float(qpos[model.jnt_qposadr[j]])
     fm.notes.append(f"home pose from keyframe {name!r}")
+    fm.home_source = f"keyframe {name!r}"
 
 
 def _choose_root(spec: mujoco.MjSpec, notes: list[str]) -> None:

@@ -3,8 +3,9 @@
 `package://NAME/...` paths are resolved against the file's own package folder (an ancestor folder named NAME or
 holding a package.xml of that name, or a sibling folder NAME); collision meshes MuJoCo cannot load (COLLADA .dae
 and the like) become their bounding box when the mesh can be read, and are dropped otherwise (a foot can then
-get a sole box from the config); visuals are dropped (only collision shapes are simulated). MuJoCo itself turns
-`<mimic>` into an equality constraint and keeps links joined by fixed joints as bodies of their own.
+get a sole box from the config); an absent collision mesh is an error, as MuJoCo makes it in an MJCF; visuals are
+dropped (only collision shapes are simulated). MuJoCo itself turns `<mimic>` into an equality constraint and keeps
+links joined by fixed joints as bodies of their own.
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
+
+from spotter.errors import SpotterError
 
 MUJOCO_MESHES = (".stl", ".obj", ".msh")  # what MuJoCo's mesh loader reads
 
@@ -182,10 +185,12 @@ def _collision_meshes(root: ET.Element, base: Path, notes: list[str]) -> None:
             path = resolve_uri(uri, base)
             if uri.startswith("package://") and path is not None:
                 resolved_packages.add(uri[len("package://") :].split("/", 1)[0])
-            if path is None:
-                link.remove(col)
-                notes.append(f"dropped a collision mesh of link {link.get('name')!r}: {uri} is absent")
-            elif path.suffix.lower() in MUJOCO_MESHES:
+            if path is None:  # as MuJoCo refuses an MJCF's absent mesh: dropping it would change what collides
+                raise SpotterError(
+                    f"the collision mesh of link {link.get('name')!r} is missing: {uri} (relative to {base}); "
+                    "restore it or delete that <collision>"
+                )
+            if path.suffix.lower() in MUJOCO_MESHES:
                 mesh.set("filename", str(path))
             else:
                 try:

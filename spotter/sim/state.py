@@ -24,8 +24,8 @@ def quat_z_axis(q: Any) -> Any:
 def heading_direction(q: Any) -> Any:
     """(N, 2) cos and sin of the heading (`quat_yaw`) of (N, 4) w-x-y-z quaternions, from their components by
     products and one square root, which round the same everywhere: NumPy's atan2 rounds differently on CPUs with
-    and without AVX-512, and a force computed from it made kxr's walk runs part between them (results/gait/README.md,
-    "NumPy's kernels decide where seeds part"). Straight up or down (no heading) it is (1, 0), as atan2(0, 0) = 0."""
+    and without AVX-512, and a force computed from it made the same kxr walk run learn differently on the two kinds
+    of CPU. Straight up or down (no heading) it is (1, 0), as atan2(0, 0) = 0."""
     xp = namespace(q)
     w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
     sin, cos = 2 * (w * z + x * y), 1 - 2 * (y * y + z * z)

@@ -1,14 +1,21 @@
-"""A skill is data: its commands, reward terms with weights, episode length and fall conditions."""
+"""A skill's task is data (its commands, reward terms with weights, episode length and fall conditions); the skill
+itself (`Skill`) builds that task for a robot and says how an evaluation judges it."""
 
 from __future__ import annotations
 
+import inspect
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
 from spotter.config.tree import checked
 from spotter.sim.policy_io import heading_hold_setting, yaw_rate_range
 from spotter.skills.rewards import TERMS
+
+if TYPE_CHECKING:
+    from spotter.robots import Robot
 
 
 @dataclass
@@ -53,7 +60,7 @@ class TaskConfig:
     critic_flight_state: bool = False
     # the policy also sees the heading turned since the episode start (the IMU's yaw, unwrapped): a rotation jump's
     # robot otherwise cannot tell standing before its turn from standing after it, so it hopped on after turning
-    # and could not correct a short turn (rounds 20 and 21 of results/README.md)
+    # and could not correct a short turn
     observe_heading: bool = False
     # a heading hold on the yaw-rate command (column "wz") [1/s]: the policy sees, and eq. 1 tracks, the commanded
     # yaw rate plus this gain times the heading the command has turned through less the heading turned, clipped to
@@ -104,8 +111,8 @@ class TaskConfig:
 
     def for_learning(self) -> "TaskConfig":
         """The task a learner trains on: without the heading hold, which steers a trained walk (evaluation,
-        experiments, deployment): trained with it, kxr's preset met the gait on 2 seeds of 3 instead of 3
-        (results/gait/README.md, "The heading hold"). `build_env` and the gymnasium wrapper use it."""
+        experiments, deployment): trained with it, kxr's preset met the gait on 2 seeds of 3 instead of 3.
+        `build_env` and the gymnasium wrapper use it."""
         return replace(self, heading_gain=0.0)
 
     def with_heading_gain(self, gain: float | None) -> "TaskConfig":
@@ -117,3 +124,64 @@ class TaskConfig:
             gain, self.name, self.command_names, self.command_low, self.command_high, self.heading_max_rate
         )
         return replace(self, heading_gain=gain, heading_max_rate=limit)
+
+
+# a skill other than the walk meets its target when at least this share of its evaluation episodes succeed
+TARGET_SUCCESS_RATE = 0.7
+
+
+class Skill(ABC):
+    """A skill: the builder of its task for a robot (commands, reward terms, episode) and what its evaluation is:
+    episode length, default command, figures with the success criterion, and the target a run is judged by.
+
+    Calling it builds the task; it has its builder's signature, against which a preset's `skill.params` are
+    checked (`spotter.config.run.build_task`)."""
+
+    def __init__(self, name: str, build: Callable[..., TaskConfig]):
+        self.name = name
+        self.build = build
+        self.__signature__ = inspect.signature(build)
+
+    def __call__(self, robot: Robot, **params) -> TaskConfig:
+        return self.build(robot, **params)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r})"
+
+    def eval_seconds(self, episode_length_s: float) -> float:
+        """Seconds per evaluation episode, given the training episode's length: by default one training episode."""
+        return float(episode_length_s)
+
+    def default_eval_command(self, task: TaskConfig) -> tuple[float, ...]:
+        """The command evaluations use unless told one: by default the middle of each command's training range."""
+        return tuple(0.5 * (lo + hi) for lo, hi in zip(task.command_low, task.command_high))
+
+    @abstractmethod
+    def metrics(self, episodes: dict[str, np.ndarray], command: tuple[float, ...], leg_length: float) -> dict:
+        """An evaluation's figures from per-episode arrays (`spotter.evaluate`'s rollout), with `success_rate`: the
+        share of episodes that meet the skill's success criterion."""
+
+    def replay_metrics(self, episodes: dict[str, np.ndarray], command: tuple[float, ...], leg_length: float) -> dict:
+        """The figures of a replay without the environment's bookkeeping (`spotter play`: survival, time and the
+        gait recorder's arrays only): by default the fall rate and the mean survival."""
+        return {
+            "command": list(command),
+            "fall_rate": float(1.0 - episodes["survived"].mean()),
+            "mean_survival_s": float(episodes["time"].mean()),
+        }
+
+    def meets_target(self, result: dict) -> bool:
+        """Whether an evaluation's figures (`metrics`) meet the skill's target: by default a success rate of at least
+        `TARGET_SUCCESS_RATE`."""
+        return bool(result.get("success_rate", 0.0) >= TARGET_SUCCESS_RATE)
+
+    @abstractmethod
+    def headline(self, result: dict) -> str:
+        """The skill's figures for a one-line summary of an evaluation, after its fall and success rates."""
+
+
+def finite_mean(x: np.ndarray, mask: np.ndarray | None = None) -> float | None:
+    """Mean of the finite entries of `x` (those under `mask`); None when there are none."""
+    x = np.asarray(x, dtype=float) if mask is None else np.asarray(x, dtype=float)[mask]
+    x = x[np.isfinite(x)]
+    return float(np.mean(x)) if len(x) else None

@@ -82,7 +82,7 @@ class FlightTracker:
 
 
 class FootTimer:
-    """Per-foot swing bookkeeping for walking: time in the air, and the swing that just ended at a touchdown."""
+    """Per-foot swing bookkeeping for walking: how long each foot has been in the air, and on the floor."""
 
     def __init__(self, num_envs: int, dt: float, arrays: Arrays | None = None):
         a = arrays or Arrays.numpy()
@@ -90,22 +90,13 @@ class FootTimer:
         self.dt = dt
         self.air_time = a.zeros((num_envs, 2))  # [s] the foot has been off the floor (0 while in contact)
         self.contact_time = a.zeros((num_envs, 2))  # [s] the foot has been on the floor (0 while in the air)
-        self.touchdown = a.bools((num_envs, 2))  # landed this step
-        self.last_swing = a.zeros((num_envs, 2))  # [s] duration of the swing that ended at the touchdown
-        self.contact = a.bools((num_envs, 2))
 
     def update(self, s: SimState) -> None:
         xp = self.xp
         contact = s.foot_contact
-        self.touchdown = contact & ~self.contact
-        self.last_swing = xp.where(self.touchdown, self.air_time, self.last_swing)
         self.air_time = xp.where(contact, 0.0, self.air_time + self.dt)
         self.contact_time = xp.where(contact, self.contact_time + self.dt, 0.0)
-        self.contact = contact & True  # a copy
 
     def reset(self, ids: Any) -> None:
         self.air_time[ids] = 0.0
         self.contact_time[ids] = 0.0
-        self.touchdown[ids] = False
-        self.last_swing[ids] = 0.0
-        self.contact[ids] = True  # episodes start standing on both feet

@@ -6,20 +6,28 @@ jump: command = (apex rise [m]); success = a flight phase whose apex rise is wit
 spin_jump: command = (apex rise [m], yaw turn [rad]); 180 and 360 degree variants; success = a flight phase,
       a landed yaw within 20 degrees of the command, standing at least 2 s after the landing. The continuous
       variant (`spin_jump_continuous`) pays each jump's turn again, so the robot keeps jumping around.
-Sizes scale with the robot: the commanded rise is a share of the leg length.
+Sizes scale with the robot: the commanded rise is a share of the leg length. Evaluated over one training episode
+at the middle of the command range.
 """
 
 from __future__ import annotations
 
 import math
+from abc import abstractmethod
+from functools import partial
+
+import numpy as np
 
 from spotter.robots import Robot
-from spotter.skills.base import RewardTerm, TaskConfig
+from spotter.skills.base import RewardTerm, Skill, TaskConfig, finite_mean
+from spotter.skills.flight import APEX_TOLERANCE
 
 JUMP_RISE = (0.10, 0.25)  # commanded apex rise as a share of leg length
 WHOLE_BODY = (r"hip|knee|ankle|_leg_", r"shoulder_pitch|shoulder_roll|arm_shx|arm_ely|elbow|arm_elx", r"back_bk|chest")
 # the exploration noise, the spotter's initial support and the spin jump's slower handover are in their presets
 HELD = (r"neck|head|wrist|gripper|shoulder_yaw|arm_shz|arm_uwy|arm_mwx|arm_lwy|collar",)
+STAND_AFTER_S = 2.0  # [s] a jump succeeds when the robot still stands this long after its landing
+YAW_TOLERANCE = np.radians(20.0)  # a rotation jump succeeds when it landed within this of the commanded turn
 
 
 def _common_terms() -> dict[str, RewardTerm]:
@@ -68,7 +76,8 @@ def spin_jump_task(robot: Robot, turn: float = math.pi, continuous: bool = False
         "spin_tracking": RewardTerm("spin_tracking", 3.0, {"kernel": 4.0, "continuous": continuous}),
         "spin_rate": RewardTerm("spin_rate", 0.5, {"rate": turn / 0.3, "until_turned": not continuous}),
         "jump_height": RewardTerm("jump_height", 1.0, {"kernel": 2.0, "until_turned": not continuous}),
-        "tilt_rate": RewardTerm("tilt_rate", -0.05),
+        # eq. 7 without the yaw rate, which the turn needs
+        "tilt_rate": RewardTerm("torso_angular_velocity", -0.05, {"exclude_yaw": True}),
         **_common_terms(),
     }
     name = "spin_jump_continuous" if continuous else ("spin_jump" if turn == math.pi else "spin_jump_360")
@@ -88,3 +97,94 @@ def spin_jump_task(robot: Robot, turn: float = math.pi, continuous: bool = False
         action_joints=WHOLE_BODY,
         held_joints=HELD,
     )
+
+
+class FlightSkill(Skill):
+    """The jumps: evaluated over one training episode at the middle of the command range, each judged on its
+    flights and on standing after the landing."""
+
+    def metrics(self, episodes: dict[str, np.ndarray], command: tuple[float, ...], leg_length: float) -> dict:
+        success, figures = self.judge(episodes, command)
+        return flight_metrics(episodes, command) | figures | {"success_rate": float(success.mean())}
+
+    @abstractmethod
+    def judge(self, episodes: dict[str, np.ndarray], command: tuple[float, ...]) -> tuple[np.ndarray, dict]:
+        """(episodes,) bool: which episodes meet the skill's success criterion, and the skill's own figures."""
+
+    def headline(self, result: dict) -> str:
+        line = (
+            f"flights {result['flight_rate']:.0%}, apex {result['apex_rise_mean_m']:.3f} / "
+            f"{result['apex_rise_cmd_m']:.3f} m"
+        )
+        if result.get("landed_yaw_error_deg") is not None:
+            line += f", landed yaw error {result['landed_yaw_error_deg']:.0f} deg"
+        return line
+
+
+class Jump(FlightSkill):
+    """Success: a flight whose apex rise is within `APEX_TOLERANCE` of the command, then standing `STAND_AFTER_S`."""
+
+    def __init__(self, name: str):
+        super().__init__(name, jump_task)
+
+    def judge(self, episodes: dict[str, np.ndarray], command: tuple[float, ...]) -> tuple[np.ndarray, dict]:
+        rise_cmd = float(command[0])
+        apex_ok = np.abs(episodes["apex"] - rise_cmd) <= APEX_TOLERANCE * rise_cmd
+        return _flew(episodes) & apex_ok & _stood(episodes), {}
+
+
+class SpinJump(FlightSkill):
+    """Success: a flight, a yaw turned in the air within `YAW_TOLERANCE` of the command, then standing
+    `STAND_AFTER_S`. `continuous`: the robot keeps jumping around, each flight's turn commanded again."""
+
+    def __init__(self, name: str, turn: float, continuous: bool = False):
+        super().__init__(name, partial(spin_jump_task, turn=turn, continuous=continuous))
+        self.continuous = continuous
+
+    def judge(self, episodes: dict[str, np.ndarray], command: tuple[float, ...]) -> tuple[np.ndarray, dict]:
+        ep, flew = episodes, _flew(episodes)
+        turn = float(command[1])
+        target = turn * (np.maximum(ep["flights"], 1) if self.continuous else 1.0)
+        yaw_err = np.abs(ep["yaw_in_air"] - target)
+        success = flew & (yaw_err <= YAW_TOLERANCE) & _stood(ep)
+        figures = {
+            "turn_cmd_rad": turn,
+            "landed_yaw_error_deg": float(np.degrees(yaw_err[flew].mean())) if flew.any() else None,
+            "yaw_in_air_mean_deg": float(np.degrees(ep["yaw_in_air"].mean())),
+        }
+        if not self.continuous:
+            # the turn summed over the flights counts five 36-degree hops as a 180-degree rotation jump; these say
+            # whether one flight made the turn (the largest turn of a single flight, towards the command)
+            one_flight = np.sign(turn) * ep["max_flight_yaw"]
+            figures |= {
+                "largest_flight_turn_deg": float(np.degrees(one_flight[flew].mean())) if flew.any() else None,
+                "one_flight_success_rate": float((success & (np.abs(one_flight - abs(turn)) <= YAW_TOLERANCE)).mean()),
+            }
+        return success, figures
+
+
+def flight_metrics(ep: dict[str, np.ndarray], command: tuple[float, ...]) -> dict:
+    """The figures every jump reports: falls, flights and their apex rise, survival, and the chatter of the joint
+    targets with the torque it costs (the walk's figures, on every skill)."""
+    flew = _flew(ep)
+    return {
+        "command": [float(c) for c in command],
+        "fall_rate": float(1.0 - ep["survived"].mean()),
+        "flight_rate": float(flew.mean()),
+        "apex_rise_mean_m": float(ep["apex"][flew].mean()) if flew.any() else 0.0,
+        "apex_rise_cmd_m": float(command[0]),
+        "flights_mean": float(ep["flights"].mean()),
+        "mean_survival_s": float(ep["time"].mean()),
+        "high_freq_share": finite_mean(ep["high_freq_share"]),
+        "leg_torque_norm_nm": float(ep["leg_torque_norm"].mean()),
+        "leg_torque_saturated_share": finite_mean(ep["torque_saturated"]),
+    }
+
+
+def _flew(ep: dict[str, np.ndarray]) -> np.ndarray:
+    return ep["flights"] > 0
+
+
+def _stood(ep: dict[str, np.ndarray]) -> np.ndarray:
+    """Survived, and stood at least `STAND_AFTER_S` after the last landing."""
+    return ep["survived"] & (ep["since_landing"] >= STAND_AFTER_S)

@@ -74,7 +74,7 @@ def _columns(axes: tuple[int, ...]) -> slice | list[int]:
 
 # eq. 1: command tracking k_cmd * exp(-k_e_cmd * |delta s_cmd|^2), each error in units of its kernel width.
 # s is the base velocity low-pass filtered over ~0.2 s where the env provides it: the instantaneous velocity of a
-# small robot under exploration noise is mostly foot chatter, which drowned the term (measured: run round2)
+# small robot under exploration noise is mostly foot chatter, which drowned the term
 def command_tracking(ctx: RewardContext, kernel: float = 4.0, axes: tuple[int, ...] = (0, 1, 2)) -> Any:
     """exp(-kernel |err|^2) over the chosen command axes (0 vx, 1 vy, 2 yaw rate), each error over its width."""
     s, xp = ctx.state, ctx.xp
@@ -91,8 +91,8 @@ def command_tracking(ctx: RewardContext, kernel: float = 4.0, axes: tuple[int, .
 # eq. 2: action smoothness |theta_d - theta_d_prev| [rad]. `before_filter`: of the policy's own targets; the walk's
 # joint-target filter passes a step-to-step alternation at a fifth of its size, so the sent targets hide it.
 # `after_landing` (the jumps, `jump/atlas`): counted only on the ground after a flight, where the jumps'
-# targets chattered while standing, so that a weight large enough to still them does not also slow the take-off.
-# Counted in the air too after the first landing (4eaf483), atlas's seed 2 gave up jumping (results/gait/README.md)
+# targets chattered while standing, so that a weight large enough to still them does not also slow the take-off;
+# counted in the air too after the first landing, it made atlas give up jumping on one seed of three
 def action_smoothness(ctx: RewardContext, before_filter: bool = False, after_landing: bool = False) -> Any:
     if before_filter:
         change = vector_norm(ctx.policy_target - ctx.prev_policy_target, axis=1)
@@ -139,7 +139,7 @@ def torso_angular_velocity(ctx: RewardContext, exclude_yaw: bool = False) -> Any
 # eq. 8: foot clearance sum_i exp(-k |f_d_i - h_d|^2) over feet in the air (a foot on the floor is not
 # "dragging"; paying both feet always would pay hopping); h_d as a fraction of leg length. Paid for the first
 # `max_swing_s` of each swing only: paid for as long as a foot stays up, the term taught standing on one leg
-# with the other at h_d (measured: round 4 stood in single support 99 % of the time, speed 0)
+# with the other at h_d (a walk trained so stood in single support 99 % of the time, at speed 0)
 def foot_clearance(
     ctx: RewardContext, height: float = 0.08, kernel: float = 400.0, max_swing_s: float | None = None
 ) -> Any:
@@ -151,41 +151,22 @@ def foot_clearance(
     return xp.sum(xp.exp(-kernel * (h - height) ** 2) * paid, axis=1)
 
 
-# not in the seed: a step reward paid once per touchdown, min(swing, max_s) - min_s, for a foot landing while
-# the other stands (a step, not a hop), when a motion is commanded: rounds 5-27's walk (weight 0 now:
-# `single_stance` replaced it). Swings shorter than min_s pay nothing; a penalty on them (the widely used
-# air-time form) was measured in round 28 and lost (results/gait/README.md). Value per touchdown (divided by dt,
-# since the env multiplies every term by dt).
-def step_air_time(ctx: RewardContext, min_s: float = 0.15, max_s: float = 0.4) -> Any:
-    f, xp = ctx.feet, ctx.xp
-    if f is None:
-        return ctx.per_env(0.0)
-    # the other foot stood before: not a hop landing
-    other_standing = xp.flip(ctx.state.foot_contact, axis=1) & ~xp.flip(f.touchdown, axis=1)
-    swing = xp.clip(xp.clip(f.last_swing, None, max_s) - min_s, 0.0, None)
-    return xp.sum(swing * (f.touchdown & other_standing), axis=1) * _commanded_motion(ctx) / ctx.dt
-
-
 # not in the seed: single stance held, paid every step while exactly one foot stands, as the shorter of the stance
 # foot's time on the floor and the swing foot's time in the air, capped at `max_s`, when a motion is commanded
-# (Isaac Lab's and mjlab's biped air-time term). Reason: a step reward pays short swings as long as they pass
-# its minimum; this one pays a gait by how long each single stance lasts, so tapping (stances and swings of a
-# few control steps) earns almost nothing and a pendulum-length stance the most. Nothing once the swing foot has
-# been up `until_s`: paid for as long as it lasts, a robot stood on one leg for whole episodes (round 28's seed 2,
-# as round 4 did for eq. 8).
-def single_stance(ctx: RewardContext, max_s: float = 0.2, until_s: float = 0.5, tracking_kernel: float = 0.0) -> Any:
-    """`tracking_kernel` > 0: the stance is paid as much as the linear velocity tracks the command (eq. 1's kernel
-    over vx, vy), so stepping in place earns little of it; 0: paid whatever the speed."""
+# (Isaac Lab's and mjlab's biped air-time term). Reason: a step reward paid per touchdown pays short swings as long
+# as they pass its minimum, and the walks trained with one tapped at 12-19 steps/s (a penalty on the short swings,
+# the widely used air-time form, did not end it); this term pays a gait by how long each single stance lasts, so
+# tapping (stances and swings of a few control steps) earns almost nothing and a pendulum-length stance the most.
+# Nothing once the swing foot has been up `until_s`: paid for as long as it lasts, a robot learnt to stand on one
+# leg for whole episodes (as eq. 8 taught without its `max_swing_s`).
+def single_stance(ctx: RewardContext, max_s: float = 0.2, until_s: float = 0.5) -> Any:
     f, xp = ctx.feet, ctx.xp
     if f is None:
         return ctx.per_env(0.0)
     contact = ctx.state.foot_contact
     in_mode = xp.where(contact, f.contact_time, f.air_time)
     single = (xp.sum(contact, axis=1) == 1) & (xp.max(f.air_time, axis=1) <= until_s)
-    paid = xp.clip(xp.min(in_mode, axis=1), None, max_s) * single * _commanded_motion(ctx) / max_s
-    if tracking_kernel > 0.0:
-        paid = paid * command_tracking(ctx, kernel=tracking_kernel, axes=(0, 1))
-    return paid
+    return xp.clip(xp.min(in_mode, axis=1), None, max_s) * single * _commanded_motion(ctx) / max_s
 
 
 # not in the seed, and not reference-free: the labelled gait-clock variant (`walk_clock`) only. The share of
@@ -210,9 +191,9 @@ def assistance(ctx: RewardContext) -> Any:
 # the weight of k_T (times `CurriculumConfig.penalty_allowance`), so that assistance and allowance together,
 # k_T (cap - |F|) / (m g), are never negative. Reason: mid-way through the Stage-2 ramp the largest penalty
 # (k_T 1.9 x cap 0.7 m g) outweighs the alive pay (0.5) of a robot that has not yet jumped, so ending the
-# episode by a fall could pay. (It was not what made the jumps' Stage 2 collapse: round 16 of results/README.md
-# collapsed with it; the spotter's starting support was.) The allowance is a constant per environment and
-# iteration, so the gradient towards less force is that of eq. 9.
+# episode by a fall could pay. (It was not what made the jumps' Stage 2 collapse, which came with it too; the
+# spotter's starting support did.) The allowance is a constant per environment and iteration, so the gradient
+# towards less force is that of eq. 9.
 def assist_allowance(ctx: RewardContext) -> Any:
     if ctx.assist_cap is None:
         return ctx.per_env(0.0)
@@ -227,9 +208,9 @@ def alive(ctx: RewardContext) -> Any:
 
 # not in the seed as such: the apex-rise error while airborne, a dense hint towards leaving the ground (the jump's
 # eq. 1, `jump_tracking`, pays only after the landing). Paid in every flight: paid only until the first flight was
-# complete, the rotation jump never found jumping (round 19 of results/README.md). `until_turned` (the rotation
-# jumps): only until the commanded turn is done; paid in every flight, the robot hopped on after turning and
-# seldom stood the 2 s that success asks for (round 20). `until_jumped` (`jump/atlas`): only until a
+# complete, the rotation jump never found jumping. `until_turned` (the rotation jumps): only until the commanded
+# turn is done; paid in every flight, the robot hopped on after turning and seldom stood the 2 s that success asks
+# for. `until_jumped` (`jump/atlas`): only until a
 # completed flight rose high enough to count as the jump; there the hint paid every hop, and with eq. 2 counted
 # on the ground after a landing, atlas's seed 2 hopped on instead of standing
 def jump_height(ctx: RewardContext, kernel: float = 4.0, until_turned: bool = False, until_jumped: bool = False) -> Any:
@@ -259,11 +240,11 @@ def _landed_kernel(ctx: RewardContext, relative_error: Any, kernel: float) -> An
 
 # eq. 1 for the jump: the command is the apex rise; paid on the ground after a flight, for as long as the robot
 # stays up (landing and standing count, as for the rotation jump), error of the episode's best apex relative to
-# the command. Round 9 of results/README.md paid the rise only while airborne: the assisted policy jumped and
-# fell, and gave jumping up when the assistance went. Round 12 paid the last flight's apex: the policy hopped 4-8
-# times an episode and seldom stood the 2 s that success asks for. Round 13 paid only the first jump: the
-# policy never found jumping. With the best apex another hop can only cost (no pay in the air, the risk of a
-# fall) once a good jump is done, and trying again higher still pays while learning
+# the command. Paid for the rise while airborne, the assisted policy jumped and fell, and gave jumping up when the
+# assistance went; paid for the last flight's apex, it hopped 4-8 times an episode and seldom stood the 2 s that
+# success asks for; paid for the first jump only, it never found jumping. With the best apex another hop can only
+# cost (no pay in the air, the risk of a fall) once a good jump is done, and trying again higher still pays while
+# learning
 def jump_tracking(ctx: RewardContext, kernel: float = 4.0) -> Any:
     target = ctx.xp.clip(ctx.command[:, 0], 1e-3, None)
     return _landed_kernel(ctx, (ctx.flight.jump_apex - target) / target, kernel)
@@ -279,7 +260,7 @@ def spin_tracking(ctx: RewardContext, kernel: float = 4.0, continuous: bool = Fa
 
 # not in the seed: eq. 1 on the turn of the single flight that turned most. Reason: `spin_tracking` pays the turn
 # summed over the flights, which a turn split into several hops meets as well as one rotation jump; paid beside
-# it (the sum gives small hops a path to the full turn: eq. 1 on one flight alone never found jumping, results/gait).
+# it (the sum gives small hops a path to the full turn: eq. 1 on one flight alone never found jumping).
 # With it kxr's hops merged into one flight of 150-180 degrees (spin_jump/kxr-one-flight)
 def flight_turn(ctx: RewardContext, kernel: float = 4.0) -> Any:
     f, xp = ctx.flight, ctx.xp
@@ -291,17 +272,12 @@ def flight_turn(ctx: RewardContext, kernel: float = 4.0) -> Any:
 
 # not in the seed: yaw rate towards the commanded turn while airborne. Reason: the turn is paid only after
 # landing; without a dense hint the first rotation is a rare event. `until_turned`: only while the yaw turned in
-# the air is short of the command (round 18 of results/README.md, paid always, turned 270-390 degrees in 10-16 hops)
+# the air is short of the command (paid always, the robot turned 270-390 degrees in 10-16 hops)
 def spin_rate(ctx: RewardContext, rate: float = 6.0, until_turned: bool = False) -> Any:
     f, xp = ctx.flight, ctx.xp
     direction = xp.sign(ctx.command[:, 1])
     short = _turn_short(ctx) if until_turned else True
     return xp.clip(ctx.state.yaw_rate * direction / rate, 0.0, 1.0) * f.airborne * short
-
-
-# eq. 7 for the rotation jump: torso angular velocity without the commanded yaw motion
-def tilt_rate(ctx: RewardContext) -> Any:
-    return vector_norm(ctx.state.gyro[:, :2], axis=1)
 
 
 TERMS = {
@@ -315,7 +291,6 @@ TERMS = {
         foot_slip,
         torso_angular_velocity,
         foot_clearance,
-        step_air_time,
         single_stance,
         gait_schedule,
         assistance,
@@ -326,6 +301,5 @@ TERMS = {
         spin_tracking,
         flight_turn,
         spin_rate,
-        tilt_rate,
     )
 }

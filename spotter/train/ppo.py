@@ -38,7 +38,7 @@ class PPOConfig:
     symmetry: bool = False
     # the gradient penalty of Lipschitz-constrained policies (`spotter.train.lipschitz`): coef x E ||d mu/d o||_F^2
     # on the joint actions, over the normalised observation; 0 trains without it. 0.02 in kxr's jump, where it
-    # ended the targets' step-to-step alternation that held the servos at their limit (results/gait/README.md)
+    # ended the targets' step-to-step alternation that held the servos at their limit
     lipschitz_coef: float = checked(0.0, ge=0)
 
 

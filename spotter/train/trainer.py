@@ -29,26 +29,15 @@ from spotter.errors import SpotterError
 from spotter.evaluate import evaluate, summary_line
 from spotter.files import atomic_write_text
 from spotter.host import device_name, host_info
-from spotter.gait import MAX_FALL_RATE
 from spotter.robots import Robot
 from spotter.sim.env import SpotterEnv
-from spotter.skills.base import TaskConfig
+from spotter.skills import skill_named
 from spotter.train.distributed import Processes
 from spotter.train.lipschitz import GradientPenalty
 from spotter.train.ppo import make_ppo
 
 
 HOSTS_FILE = "hosts.jsonl"
-SEED_EVAL_SPEED = 0.2  # [m/s] the seed's walk evaluation command
-EVAL_SHARE_OF_MAX = 0.75  # a robot too small for it walks at this share of its top commanded speed
-
-
-def default_eval_command(task: TaskConfig) -> tuple[float, ...]:
-    """walk: the seed's 0.2 m/s forward, or 3/4 of the robot's top commanded speed if that is less (kxr: 0.15 m/s);
-    jumps: the middle of the range."""
-    if task.name.startswith("walk"):
-        return (round(min(SEED_EVAL_SPEED, EVAL_SHARE_OF_MAX * task.command_high[0]), 3), 0.0, 0.0)
-    return tuple(0.5 * (lo + hi) for lo, hi in zip(task.command_low, task.command_high))
 
 
 def build_env(cfg: RunConfig, robot: Robot | None = None, rank: int = 0, training: bool = False) -> SpotterEnv:
@@ -108,7 +97,7 @@ class Trainer:
             except ValueError as err:
                 raise SpotterError(f"ppo.symmetry: {err} (--set ppo.symmetry=false trains without it)") from None
         self.curriculum = Curriculum(cfg.curriculum, cfg.assist.mode)
-        self.eval_command = cfg.eval.command or default_eval_command(cfg.skill)
+        self.eval_command = cfg.eval.command or skill_named(cfg.skill.name).default_eval_command(cfg.skill)
         self.ckpt_dir = self.run_dir / "checkpoints"
         self.ckpt_dir.mkdir(parents=True, exist_ok=True)
         self.alg = make_ppo(self.env, cfg.ppo, self.procs.ppo_config(), device=self.env.device)
@@ -394,15 +383,9 @@ class Trainer:
 
 
 def meets_target(result: dict) -> bool:
-    """The walk target: every walk criterion of the evaluation's means (`spotter.gait.walk_criteria`: falls in at
-    most 10 % of episodes, speed within 25 % of the command, a natural step frequency, feet that do not slide,
-    swings that clear the floor), for a forward command. Other skills: a success rate of at least 70 %."""
-    if not str(result.get("skill", "")).startswith("walk"):
-        return bool(result.get("success_rate", 0.0) >= 0.7)
-    criteria = result.get("criteria") or {}
-    return (
-        bool(criteria) and all(criteria.values()) and result["fall_rate"] <= MAX_FALL_RATE and result["speed_cmd"] != 0
-    )
+    """Whether an evaluation meets its skill's target (`Skill.meets_target`: the walk's every gait criterion, the
+    jumps' success rate)."""
+    return skill_named(result["skill"]).meets_target(result)
 
 
 @contextlib.contextmanager
