@@ -3,14 +3,16 @@ deployment.
 
 No MuJoCo, and written against the array API (`spotter.sim.arrays`): the deployment runner calls it with NumPy
 arrays, the training environment with NumPy or torch ones, so deployment builds exactly what training built.
-Observation block order and scales are `policy_layout`'s; the exported ONNX file carries the same layout as
-metadata. `joint_targets` turns actions into joint position targets; `servo_slew` is the servo's
+The observation's blocks are declared once, in `OBS_BLOCKS` (name, size, scale, value): `policy_layout` and
+`policy_observation` both read them, and the exported ONNX file carries the layout as metadata. `joint_targets` turns actions into joint position targets; `servo_slew` is the servo's
 speed limit that the simulated robot applies to them.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -18,6 +20,58 @@ import numpy as np
 from spotter.sim.arrays import namespace
 
 OBS_SCALES = {"gyro": 0.25, "joint_vel": 0.05}
+
+
+@dataclass(frozen=True)
+class ObsBlock:
+    """One block of the policy observation, declared once: its name, its size for a robot and task, its scale
+    (recorded in the layout and the ONNX metadata), and its value from the raw signals, scaled. `used` says
+    whether a policy has the block at all (the gait clock and the heading turned are optional)."""
+
+    name: str
+    size: Callable[[dict], int]
+    scale: Callable[[dict], float]
+    value: Callable[[dict, dict], Any]
+    used: Callable[[dict], bool] = lambda dims: True
+
+
+# In order. `dims`: num_joints, num_actions, num_commands, scales, gait_clock, heading; `sig`: the signals that
+# `policy_observation` takes. Each value is written as the scale says (a product or, for the command's range and
+# the heading, a quotient), so that the same numbers come out as before the blocks were declared.
+OBS_BLOCKS = (
+    ObsBlock("gyro", lambda d: 3, lambda d: d["scales"]["gyro"], lambda s, d: s["gyro"] * d["scales"]["gyro"]),
+    ObsBlock("roll_pitch", lambda d: 2, lambda d: 1.0, lambda s, d: s["roll_pitch"]),
+    ObsBlock("joint_pos_minus_home", lambda d: d["num_joints"], lambda d: 1.0, lambda s, d: s["joint_pos"] - s["home"]),
+    ObsBlock(
+        "joint_vel",
+        lambda d: d["num_joints"],
+        lambda d: d["scales"]["joint_vel"],
+        lambda s, d: s["joint_vel"] * d["scales"]["joint_vel"],
+    ),
+    ObsBlock("last_action", lambda d: d["num_actions"], lambda d: 1.0, lambda s, d: s["last_action"]),
+    ObsBlock(
+        "command_over_range", lambda d: d["num_commands"], lambda d: 1.0, lambda s, d: s["command"] / s["command_scale"]
+    ),
+    ObsBlock("gait_clock_sin_cos", lambda d: 2, lambda d: 1.0, lambda s, d: s["clock"], lambda d: d["gait_clock"]),
+    ObsBlock(
+        "heading_turned",
+        lambda d: 1,
+        lambda d: 1.0 / np.pi,
+        lambda s, d: s["heading_turned"][:, None] / math.pi,
+        lambda d: d["heading"],
+    ),
+)
+
+
+def _dims(num_joints: int, num_actions: int, num_commands: int, scales: dict, gait_clock: bool, heading: bool) -> dict:
+    return {
+        "num_joints": num_joints,
+        "num_actions": num_actions,
+        "num_commands": num_commands,
+        "scales": scales,
+        "gait_clock": gait_clock,
+        "heading": heading,
+    }
 
 
 def policy_layout(
@@ -28,21 +82,9 @@ def policy_layout(
     gait_clock: bool = False,
     heading: bool = False,
 ) -> list[tuple[str, int, float]]:
-    """(name, size, scale) of each block of the policy observation, in order."""
-    clock = [("gait_clock_sin_cos", 2, 1.0)] if gait_clock else []
-    turned = [("heading_turned", 1, 1.0 / np.pi)] if heading else []
-    return (
-        [
-            ("gyro", 3, scales["gyro"]),
-            ("roll_pitch", 2, 1.0),
-            ("joint_pos_minus_home", num_joints, 1.0),
-            ("joint_vel", num_joints, scales["joint_vel"]),
-            ("last_action", num_actions, 1.0),
-            ("command_over_range", num_commands, 1.0),
-        ]
-        + clock
-        + turned
-    )
+    """(name, size, scale) of each block of the policy observation, in order (from `OBS_BLOCKS`)."""
+    dims = _dims(num_joints, num_actions, num_commands, scales, gait_clock, heading)
+    return [(b.name, b.size(dims), b.scale(dims)) for b in OBS_BLOCKS if b.used(dims)]
 
 
 def gait_clock(time_s: Any, period_s: float) -> Any:
@@ -68,21 +110,22 @@ def policy_observation(
 ) -> Any:
     """(N, obs) from (N, 3) torso gyro [rad/s], (N, 2) roll and pitch [rad], (N, nu) joint positions [rad] and
     velocities [rad/s], the home pose, (N, na) last actions and (N, nc) commands; where the policy has them, the
-    (N, 2) gait clock and the (N,) heading turned since the episode start [rad]."""
+    (N, 2) gait clock and the (N,) heading turned since the episode start [rad]. The blocks of `OBS_BLOCKS`."""
     xp = namespace(gyro)
-    return xp.concat(
-        [
-            gyro * scales["gyro"],
-            roll_pitch,
-            joint_pos - home,
-            joint_vel * scales["joint_vel"],
-            last_action,
-            command / command_scale,
-        ]
-        + ([clock] if clock is not None else [])
-        + ([heading_turned[:, None] / math.pi] if heading_turned is not None else []),
-        axis=1,
-    )
+    signals = {
+        "gyro": gyro,
+        "roll_pitch": roll_pitch,
+        "joint_pos": joint_pos,
+        "joint_vel": joint_vel,
+        "home": home,
+        "last_action": last_action,
+        "command": command,
+        "command_scale": command_scale,
+        "clock": clock,
+        "heading_turned": heading_turned,
+    }
+    dims = {"scales": scales, "gait_clock": clock is not None, "heading": heading_turned is not None}
+    return xp.concat([b.value(signals, dims) for b in OBS_BLOCKS if b.used(dims)], axis=1)
 
 
 class HeadingTracker:
