@@ -37,7 +37,7 @@ def test_zoo_policy_evaluates_to_its_recorded_numbers(name):
 
 def test_own_robot_results_hold_their_evaluation_and_video():
     # public robots' runs: the evaluation and a video, no checkpoint (the files are not ours to ship)
-    for folder in sorted((ZOO / "own-robots").iterdir()):
+    for folder in sorted(p for p in (ZOO / "own-robots").iterdir() if p.is_dir()):
         files = {p.name for p in folder.iterdir()}
         assert "eval.json" in files and any(f.endswith(".mp4") for f in files), folder.name
         assert json.loads((folder / "eval.json").read_text())["episodes"] == 32
