@@ -110,6 +110,7 @@ print(hashlib.sha256(np.ascontiguousarray(env.sim.qpos).tobytes()).hexdigest())
 """
 
 
+@pytest.mark.slow
 def test_the_pd_prior_steps_the_same_with_numpys_avx2_kernels():
     """kxr's walk (the PD prior's forces act on the physics) on NumPy's AVX-512 kernels and on its AVX2 ones, which
     a CPU without AVX-512 runs: the same states to the bit, so a seed trains the same on both kinds of CPU."""
@@ -207,6 +208,7 @@ def _train(tmp_path: Path, name: str, iterations: int, assist: str = "learned", 
     return tmp_path / name
 
 
+@pytest.mark.slow
 def test_every_evaluated_iteration_keeps_its_checkpoint(tmp_path):
     run = _train(tmp_path, "r3", 3)  # evaluations at 2 (and the final one); periodic checkpoints only every 50
     assert sorted(p.name for p in (run / "checkpoints").glob("model_*.pt")) == ["model_2.pt", "model_3.pt"]
@@ -267,6 +269,7 @@ def test_two_iteration_training_run_and_resume_keeps_stage(tmp_path):
     assert hosts[0]["physics"] == "mujoco on cpu"
 
 
+@pytest.mark.slow
 def test_held_gait_rolls_a_checkpoint_out_held_and_alone(tmp_path):
     import importlib.util
 
@@ -300,6 +303,7 @@ def test_noisy_eval_adds_the_policy_s_own_exploration_noise(tmp_path):
     torch.testing.assert_close(spread.std(dim=0)[0], std, rtol=0.15, atol=0.0)
 
 
+@pytest.mark.slow
 def test_plain_ppo_eval_and_plot(tmp_path, capsys):
     run = _train(tmp_path, "plain", 2, assist="none")
     capsys.readouterr()
@@ -313,6 +317,7 @@ def test_plain_ppo_eval_and_plot(tmp_path, capsys):
     assert (run / "plots" / "learning_curves.png").stat().st_size > 1000
 
 
+@pytest.mark.slow
 def test_eval_best_takes_the_run_s_best_evaluated_checkpoint(tmp_path, capsys):
     run = _train(tmp_path, "best", 4, assist="none")
     evals = [json.loads(line) for line in (run / "evals.jsonl").read_text().splitlines()]

@@ -25,6 +25,7 @@ with open(f"{sys.argv[2]}/rank{os.environ['RANK']}.txt", "w") as out:
 """
 
 
+@pytest.mark.slow
 def test_two_processes_keep_one_policy_and_one_run_folder(tmp_path):
     torchrun = shutil.which("torchrun", path=str(Path(sys.executable).parent))
     if torchrun is None:

@@ -188,6 +188,7 @@ def test_terrain_experiment(tmp_path):
     )
 
 
+@pytest.mark.slow
 def test_asymmetric_trains_its_policy_and_assist_trend_reads_the_run(tmp_path):
     """No --policy: the experiment trains (a few seconds here), evaluates, and assist-trend reads that run."""
     args = ["--episodes", "2", "--no-video", "--minutes", "0.05", "--out", str(tmp_path)]

@@ -87,6 +87,7 @@ def test_runner_matches_the_training_observation(trained, robots):
     assert abs(float(env.seen_command[0, 2] - env.command[0, 2])) > 0.01
 
 
+@pytest.mark.slow
 def test_runner_tracks_the_heading_as_the_rotation_jump_was_trained(tmp_path):
     """A rotation jump's policy sees the heading it turned: the runner integrates it from the IMU the same way."""
     import torch
@@ -129,6 +130,7 @@ print("ok")
     assert out.stdout.strip() == "ok"
 
 
+@pytest.mark.slow
 def test_play_json_halved_dt_latency_and_video(trained, tmp_path, capsys):
     capsys.readouterr()
     assert (

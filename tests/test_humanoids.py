@@ -43,6 +43,7 @@ def test_public_humanoid_stands_with_no_config(name):
     assert robot is not None and (robot.kp > 0).all() and (robot.kd >= 0).all()
 
 
+@pytest.mark.slow
 def test_foot_is_the_last_colliding_body_of_the_ankle_chain():
     # G1 and OP3 end their legs ankle_pitch -> ankle_roll with the sole on the roll link: both links say "ankle"
     from spotter.robots.check import check_robot
@@ -55,6 +56,7 @@ def test_foot_is_the_last_colliding_body_of_the_ankle_chain():
         assert report["inferred"]["feet"] == feet
 
 
+@pytest.mark.slow
 def test_floor_pairs_are_rewritten_and_pair_only_soles_collide():
     # Apollo's scene names its floor in <contact><pair>s; G1's feet-only soles collide only through such pairs
     from spotter.robots import load_robot
@@ -76,6 +78,7 @@ def test_dampratio_gains_are_resolved_not_negative():
     assert (robot.kd > 0).all()
 
 
+@pytest.mark.slow
 def test_sole_site_is_on_the_floor_at_home():
     # feet of several geoms (heel and toe capsules) and tilted foot frames: the site sits at the sole's bottom
     from spotter.robots import load_robot
@@ -89,6 +92,7 @@ def test_sole_site_is_on_the_floor_at_home():
             assert abs(d.site_xpos[site][2]) < 0.005
 
 
+@pytest.mark.slow
 def test_check_json_says_the_robots_scale_and_where_its_home_and_gains_came_from():
     from spotter.gait import cadence_band
     from spotter.robots.check import check_robot

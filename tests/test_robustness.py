@@ -46,6 +46,7 @@ def test_initial_joint_noise(robots):
     assert abs(q[:, inside].mean()) < 0.005
 
 
+@pytest.mark.slow
 def test_pushes_bodies_magnitude_and_gaps(robots):
     robot = robots["kxr"]
     env = env_with(robot, n=64, pushes=PushConfig(enabled=True, duration_s=0.1))

@@ -47,6 +47,7 @@ def _compare(w, b, worlds, what):
         )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["kxr", "jaxon", "atlas"])
 def test_warp_cpu_reproduces_batchsim(robots, name):
     robot = robots[name]
@@ -101,6 +102,7 @@ def test_forward_refreshes_only_what_was_written(robots):
     assert abs(float(w.xipos[1, z, 2] - w.xipos[0, z, 2]) - 0.05) < 1e-5
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("skill", ["walk", "jump"])
 def test_ppo_iterations_on_warp_cpu(tmp_path, skill, capsys):
     from spotter.cli import main
@@ -116,6 +118,7 @@ def test_ppo_iterations_on_warp_cpu(tmp_path, skill, capsys):
     assert 'backend = "warp"' in config and 'device = "cpu"' in config
 
 
+@pytest.mark.slow
 def test_bench_warp_rows(robots):
     from spotter.bench import bench_robot, format_table
 
