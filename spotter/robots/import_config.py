@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -232,6 +233,21 @@ def _assist_points(fm: FileModel, parts: Parts, user: dict, notes: list[str]) ->
     return (parts.torso, (0.0, half, 0.0)), (parts.torso, (0.0, -half, 0.0))
 
 
+GENERIC_STEMS = ("scene", "robot", "model", "main")  # file names that say nothing of the robot
+GENERIC_FOLDERS = ("xml", "xmls", "mjcf", "urdf", "urdfs", "models", "assets", "robots")
+
+
+def robot_name(path: Path) -> str:
+    """The robot's name from its file: the file's stem, unless that is a scene's or model's generic name
+    (Menagerie's `unitree_g1/scene.xml`, Playground's `op3/xmls/scene_mjx_feetonly.xml`): then the folder's."""
+    if not path.stem.lower().startswith(GENERIC_STEMS):
+        return path.stem
+    for folder in path.resolve().parents:
+        if folder.name and folder.name.lower() not in GENERIC_FOLDERS:
+            return folder.name
+    return path.stem
+
+
 def resolve_config(fm: FileModel, parts: Parts, user: dict, notes: list[str]) -> RobotConfig:
     """The RobotConfig of a file: the config's names and gains, the rest inferred; an error names what is missing."""
     if parts.feet is None:
@@ -254,7 +270,7 @@ def resolve_config(fm: FileModel, parts: Parts, user: dict, notes: list[str]) ->
     fm.home_source = ", ".join([fm.home_source, *leaned])
     actuators = _actuator_params(fm, user, notes, parts.leg_joints)
     return RobotConfig(
-        name=user.get("name", fm.path.stem),
+        name=user.get("name", robot_name(fm.path)),
         torso=parts.torso,
         pelvis=parts.pelvis,
         feet=parts.feet,
