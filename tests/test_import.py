@@ -107,3 +107,18 @@ def test_bad_files_give_one_line_errors(tmp_path, capsys, content, message):
     err = capsys.readouterr().err
     assert code == 2
     assert err.startswith("spotter: error:") and err.count("\n") == 1 and "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    "path, name",
+    [
+        ("unitree_g1/scene.xml", "unitree_g1"),
+        ("op3/xmls/scene_mjx_feetonly.xml", "op3"),
+        ("unitree_g1/g1.xml", "g1"),
+        ("my_bot/urdf/robot.urdf", "my_bot"),
+    ],
+)
+def test_a_scene_files_robot_is_named_after_its_folder(tmp_path, path, name):
+    from spotter.robots.import_config import robot_name
+
+    assert robot_name(tmp_path / path) == name
