@@ -18,7 +18,7 @@ from spotter.skills import make_task
 from spotter.torques import TorqueLog, torque_averages
 
 ROOT = Path(__file__).resolve().parents[1]
-KXR_WALK = ROOT / "results" / "kxr-walk-round7" / "learned" / "checkpoint.pt"
+KXR_WALK = ROOT / "zoo" / "walk-kxr" / "checkpoint.pt"
 
 
 def test_torque_averages_of_a_constant_log():
@@ -125,7 +125,8 @@ def test_torque_and_push_experiments_and_the_report(tmp_path, capsys):
     assert (tmp_path / "torque" / "torques.png").is_file()
     assert {"cpu", "simd", "openblas_coretype", "spotter_commit"} <= set(res["meta"])  # the host: results part by CPU
     args = ["--robot", "kxr", "--speed", "0.1", "--trials", "2", "--start", "2.5", "--after", "1"]
-    assert any("(no heading hold)" in note for note in res["notes"])  # the walk was recorded without one
+    # the committed walk was exported with the heading hold: no note says it lacks one
+    assert not any("(no heading hold)" in note for note in res["notes"])
     # the learned walk steered with the heading hold, as `spotter eval --heading-gain`
     assert main(["experiment", "push", *args, "--heading-gain", "0.5", "--out", str(tmp_path), *policy]) == 0
     res = json.loads((tmp_path / "push" / "results.json").read_text())

@@ -1,4 +1,5 @@
 import json
+from pathlib import Path
 
 import mujoco
 import pytest
@@ -122,3 +123,13 @@ def test_a_scene_files_robot_is_named_after_its_folder(tmp_path, path, name):
     from spotter.robots.import_config import robot_name
 
     assert robot_name(tmp_path / path) == name
+
+
+def test_an_unnamed_hinge_gets_a_name_instead_of_crashing(tmp_path):
+    # a keyframe and an unnamed joint once crashed MuJoCo (a None name looked up); now the joint is named
+    fixture = Path(__file__).parent / "fixtures" / "robots" / "keyframe_biped.xml"
+    path = tmp_path / "unnamed.xml"
+    path.write_text(fixture.read_text().replace('<joint name="lhip_roll"', "<joint", 1))
+    robot = load_robot(str(path))
+    assert "lthigh_hinge0" in robot.joint_names
+    assert any("unnamed hinge" in note for note in robot.notes)

@@ -122,7 +122,7 @@ def register(sub) -> None:
         help="fit simulation parameters to a recorded joint log (seed eq. 10); writes a parameter file",
         description="Runs the capture-point controller (or replays the logged joint targets) in simulation for "
         "each candidate parameter set and keeps the one with the smallest sum_t |q_sim(t) - q_real(t)|. Log "
-        "format: the one `spotter baseline walk --log` writes (README, 'Calibration').",
+        "format: the one `spotter baseline walk --log` writes (docs/cli.md, `spotter calibrate`).",
     )
     add_robot_args(p, default="jaxon")
     p.add_argument("--log", required=True, help="joint log, CSV or NPZ")

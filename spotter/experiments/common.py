@@ -9,6 +9,7 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from spotter.robots.import_config import robot_name
 from spotter.config.tree import checked
 from spotter.errors import SpotterError
 from spotter.files import atomic_write_text
@@ -82,7 +83,7 @@ def learned_policy(
     if policy:
         path = Path(policy)
         return _chosen(path) if path.is_dir() else checkpoint_path(policy)
-    stem = robot if robot in BUILTIN else Path(robot).stem  # a robot file's runs are named by its stem
+    stem = robot if robot in BUILTIN else robot_name(Path(robot))  # a robot file's runs: its robot's name
     name = f"{stem}-{skill}" + (f"-lock-{'-'.join(lock_joints)}" if lock_joints else "") + (f"-{tag}" if tag else "")
     run = policies / name
     if (run / "summary.json").is_file() and (run / "checkpoints" / "latest.pt").is_file():

@@ -72,7 +72,9 @@ def balance_home(
     data = mujoco.MjData(model)
     base = model.qpos0.copy()
     for name, angle in home.items():
-        base[model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)]] = angle
+        j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        if j >= 0:  # a hinge of a scene's prop, removed with it, is not the robot's
+            base[model.jnt_qposadr[j]] = angle
     data.qpos[:] = base
     feet = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f) for f in parts.feet]
     offset, half = _offset(model, data, root, feet)

@@ -110,7 +110,8 @@ def _home_inertia(fm: FileModel) -> tuple[dict[str, float], float, float, float]
     d = mujoco.MjData(m)
     for name, angle in fm.home.items():
         j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
-        d.qpos[m.jnt_qposadr[j]] = angle
+        if j >= 0:  # a hinge of a scene's prop, removed with it, is not the robot's
+            d.qpos[m.jnt_qposadr[j]] = angle
     mujoco.mj_forward(m, d)
     full = np.zeros((m.nv, m.nv))
     mujoco.mj_fullM(m, d, full)
@@ -240,9 +241,10 @@ GENERIC_FOLDERS = ("xml", "xmls", "mjcf", "urdf", "urdfs", "models", "assets", "
 def robot_name(path: Path) -> str:
     """The robot's name from its file: the file's stem, unless that is a scene's or model's generic name
     (Menagerie's `unitree_g1/scene.xml`, Playground's `op3/xmls/scene_mjx_feetonly.xml`): then the folder's."""
-    if not path.stem.lower().startswith(GENERIC_STEMS):
+    first = path.stem.lower().split("_")[0]
+    if first not in GENERIC_STEMS:
         return path.stem
-    for folder in path.resolve().parents:
+    for folder in list(path.resolve().parents)[:3]:  # the file's own folder, or the one above a xmls/ folder
         if folder.name and folder.name.lower() not in GENERIC_FOLDERS:
             return folder.name
     return path.stem

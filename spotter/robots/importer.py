@@ -19,8 +19,9 @@ Config keys (all optional; what is missing is inferred from common names and rep
 
 Angles are radians. `sole` [length, width(, drop)] [m] gives a foot without collision geometry a box sole, its
 bottom `drop` below the foot body's origin (default 0). Gains not given default to the file's position actuator,
-else full torque at 0.25 rad of error (kp = torque / 0.25) and kd = kp / 50; a torque the file does not give
-defaults to m g h / 4 (mass, height of the model).
+else to kp = I w^2, kd = 2 zeta I w from the joint's reflected inertia I at home (`import_config`); leg joints
+softer than the stance stiffness are raised to it; a torque the file does not give defaults to m g h / 4 (mass,
+height of the model).
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ from spotter.errors import SpotterError
 from spotter.robots.infer import word_rank
 from spotter.robots.urdf import clean_urdf, mimic_joints, urdf_limits
 
-HOME_KEY_WORDS = ("home", "stand", "init")
+HOME_KEY_WORDS = ("home", "stand", "knees_bent", "init")  # stand_bent_knees: "stand"
 
 
 @dataclass(frozen=True)
@@ -163,6 +163,8 @@ def _home_from_keys(spec: mujoco.MjSpec, model: mujoco.MjModel, fm: FileModel) -
     """Joint angles of the keyframe named like home/stand/init (qpos in `model`'s layout)."""
     keys = [(k.name, np.asarray(k.qpos, dtype=float)) for k in spec.keys]
     ranked = [(rank, name, qpos) for name, qpos in keys if (rank := word_rank(name, HOME_KEY_WORDS)) is not None]
+    if not ranked and len(keys) == 1:  # the file's only keyframe, whatever its name
+        ranked = [(0, keys[0][0], keys[0][1])]
     if not ranked:
         if keys:
             fm.notes.append(f"no keyframe named like {'/'.join(HOME_KEY_WORDS)}: home angles are 0 (within range)")
@@ -172,8 +174,9 @@ def _home_from_keys(spec: mujoco.MjSpec, model: mujoco.MjModel, fm: FileModel) -
         fm.notes.append(f"keyframe {name!r} has {len(qpos)} qpos values, the model {model.nq}: not used")
         return
     for j in range(model.njnt):
-        if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE:
-            fm.home[mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)] = float(qpos[model.jnt_qposadr[j]])
+        joint = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
+        if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE and joint:
+            fm.home[joint] = float(qpos[model.jnt_qposadr[j]])
     fm.notes.append(f"home pose from keyframe {name!r}")
     fm.home_source = f"keyframe {name!r}"
 
@@ -239,6 +242,23 @@ def _floor_pairs(spec: mujoco.MjSpec, notes: list[str]) -> None:
         )
 
 
+def _name_hinges(spec: mujoco.MjSpec, notes: list[str]) -> None:
+    """Unnamed hinge joints get a name from their body (`<body>_hinge<k>`): Spotter addresses joints by name (its
+    servos, home angles, the config's patterns)."""
+    taken = {j.name for j in spec.joints if j.name}
+    named = []
+    for j in spec.joints:
+        if j.type == mujoco.mjtJoint.mjJNT_HINGE and not j.name:
+            k, base = 0, f"{j.parent.name or 'body'}_hinge"
+            while f"{base}{k}" in taken:
+                k += 1
+            j.name = f"{base}{k}"
+            taken.add(j.name)
+            named.append(j.name)
+    if named:
+        notes.append(f"named the file's unnamed hinge joints: {few_names(named)}")
+
+
 def read_mjcf(path: Path) -> FileModel:
     try:
         spec = mujoco.MjSpec.from_file(str(path))
@@ -247,6 +267,7 @@ def read_mjcf(path: Path) -> FileModel:
     _absolute_asset_dirs(spec, path.parent)
     notes: list[str] = []
     _floor_pairs(spec, notes)
+    _name_hinges(spec, notes)
     original = spec.copy()  # the file's actuators and keys, read once the stripped spec has compiled
     sensors = len(spec.sensors)
     for el in [*spec.actuators, *spec.sensors, *spec.keys]:
