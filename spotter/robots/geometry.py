@@ -79,8 +79,10 @@ def z_span(model: mujoco.MjModel, data: mujoco.MjData, g: int) -> tuple[float, f
         half = float(np.abs(R[2]) @ size)
     elif t == mujoco.mjtGeom.mjGEOM_SPHERE:
         half = float(size[0])
-    elif t in (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER):
+    elif t == mujoco.mjtGeom.mjGEOM_CAPSULE:  # the axis' half-length projected, plus the end spheres' radius
         half = float(abs(R[2, 2]) * size[1] + size[0])
+    elif t == mujoco.mjtGeom.mjGEOM_CYLINDER:  # the axis projected, plus the rim disc's extent along z
+        half = float(abs(R[2, 2]) * size[1] + size[0] * np.sqrt(max(0.0, 1.0 - R[2, 2] ** 2)))
     else:
         half = float(model.geom_rbound[g])
     return z - half, z + half
