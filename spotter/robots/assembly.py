@@ -131,6 +131,21 @@ def _add_actuators(spec: mujoco.MjSpec, config: RobotConfig, ranges: dict[str, t
         act.ctrlrange = list(p.ctrlrange or ranges[jname] or (-np.pi, np.pi))
 
 
+def _name_foot_geoms(spec: mujoco.MjSpec, config: RobotConfig) -> None:
+    """Every colliding geom of the feet named (`spotter_sole_<side>[_<i>]` where the file gave none), before the
+    spec is compiled: the soles and the foot sites are then found by name in the compiled model."""
+    for side, foot in zip(("left", "right"), config.feet):
+        geoms = [g for g in _body(spec, foot, "foot").geoms if _collides(g)]
+        if not geoms:
+            raise SpotterError(
+                f"foot body {foot!r} has no collision geometry; give the config a sole box, "
+                '"sole": [length, width] (m), or name another body in "feet"'
+            )
+        for i, g in enumerate(geoms):
+            if not g.name:
+                g.name = ours(f"sole_{side}" if i == 0 else f"sole_{side}_{i}")
+
+
 def _collides(geom: mujoco.MjsGeom) -> bool:
     """Whether the file meant the geom to collide (visual geoms have contype = conaffinity = 0)."""
     return bool(geom.contype or geom.conaffinity)
@@ -152,14 +167,6 @@ def _set_collision(
     foot_geoms: list[str] = []
     for side, foot in zip(("left", "right"), config.feet):
         geoms = [g for g in _body(spec, foot, "foot").geoms if _collides(g)]
-        if not geoms:
-            raise SpotterError(
-                f"foot body {foot!r} has no collision geometry; give the config a sole box, "
-                '"sole": [length, width] (m), or name another body in "feet"'
-            )
-        for i, g in enumerate(geoms):
-            if not g.name:
-                g.name = ours(f"sole_{side}" if i == 0 else f"sole_{side}_{i}")
         # the sole is the geom with the largest bounding box (any type, meshes included)
         sole = max(geoms, key=lambda g: float(np.prod(np.maximum(model.geom_aabb[g.id, 3:], 1e-3))))
         soles.append(sole.name)
@@ -277,12 +284,11 @@ def assemble(
     """Instrument a bare kinematic spec (floating root body first under the world) into a `Robot`."""
     lock = list(lock or [])
     config = _prepare_spec(spec, config, lock)
+    _name_foot_geoms(spec, config)
     bare = spec.compile()
     _add_actuators(spec, config, joint_ranges(bare, list(config.actuators)))
     soles, foot_geoms = _set_collision(spec, bare, config)
-    # compiled again with the soles named: geoms are looked up by name (a spec's element ids need not be the
-    # compiled model's indices)
-    _add_sites_and_sensors(spec, spec.compile(), config, soles)
+    _add_sites_and_sensors(spec, bare, config, soles)
     model = spec.compile()
 
     joint_names = list(config.actuators)

@@ -13,7 +13,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from spotter.robots.geometry import aabb_corners
 from spotter.robots.infer import Parts
+from spotter.robots.robot_file import home_qpos
 
 PITCH_AXIS = 0.9  # a joint whose world axis at home has |y| above this is a pitch joint
 CENTRED_SHARE = 0.5  # the centre of mass within this share of the soles' half-length of their middle: balanced
@@ -22,12 +24,10 @@ MAX_LEAN = 0.35  # [rad] the largest lean tried
 
 def _sole_points(model: mujoco.MjModel, data: mujoco.MjData, bodies: list[int]) -> np.ndarray:
     """World points bounding the colliding geoms of `bodies` (their bounding boxes' corners)."""
-    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
     out = []
     for g in range(model.ngeom):
         if int(model.geom_bodyid[g]) in bodies and (model.geom_contype[g] or model.geom_conaffinity[g]):
-            local = model.geom_aabb[g, :3] + signs * model.geom_aabb[g, 3:]
-            out.append(data.geom_xpos[g] + local @ data.geom_xmat[g].reshape(3, 3).T)
+            out.append(data.geom_xpos[g] + aabb_corners(model, g) @ data.geom_xmat[g].reshape(3, 3).T)
     return np.concatenate(out) if out else np.zeros((0, 3))
 
 
@@ -70,11 +70,7 @@ def balance_home(
     if parts.feet is None:
         return
     data = mujoco.MjData(model)
-    base = model.qpos0.copy()
-    for name, angle in home.items():
-        j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
-        if j >= 0:  # a hinge of a scene's prop, removed with it, is not the robot's
-            base[model.jnt_qposadr[j]] = angle
+    base = home_qpos(model, home)
     data.qpos[:] = base
     feet = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f) for f in parts.feet]
     offset, half = _offset(model, data, root, feet)

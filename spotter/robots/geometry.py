@@ -10,6 +10,14 @@ def geom_id(model: mujoco.MjModel, name: str) -> int:
     return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
 
 
+_CORNERS = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+
+
+def aabb_corners(model: mujoco.MjModel, g: int) -> np.ndarray:
+    """(8, 3) corners of geom g's bounding box, in the geom's own frame."""
+    return model.geom_aabb[g, :3] + _CORNERS * model.geom_aabb[g, 3:]
+
+
 def geom_points(model: mujoco.MjModel, g: int) -> np.ndarray:
     """Points that bound geom g, in its body's frame: a mesh's vertices, else its bounding box's corners."""
     rot = np.zeros(9)
@@ -18,9 +26,7 @@ def geom_points(model: mujoco.MjModel, g: int) -> np.ndarray:
         mesh = model.geom_dataid[g]
         local = model.mesh_vert[model.mesh_vertadr[mesh] : model.mesh_vertadr[mesh] + model.mesh_vertnum[mesh]]
     else:
-        center, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
-        signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
-        local = center + signs * half
+        local = aabb_corners(model, g)
     return model.geom_pos[g] + local @ rot.reshape(3, 3).T
 
 

@@ -13,7 +13,7 @@ from spotter.files import read_json
 from spotter.robots.balance import balance_home
 from spotter.robots.infer import BodyTree, Parts
 from spotter.robots.robot import ActuatorParams, RobotConfig
-from spotter.robots.robot_file import FileModel, few_names, hinge_ranges
+from spotter.robots.robot_file import FileModel, few_names, hinge_ranges, home_qpos
 
 DEFAULT_VELOCITY = 10.0  # [rad/s]
 FULL_TORQUE_ERROR = 0.25  # [rad] position error at which the default kp reaches the torque limit
@@ -108,10 +108,7 @@ def _home_inertia(fm: FileModel) -> tuple[dict[str, float], float, float, float]
     [m] (root above the lowest point) and centre-of-mass height [m] above that point, in the home pose."""
     m = fm.model
     d = mujoco.MjData(m)
-    for name, angle in fm.home.items():
-        j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
-        if j >= 0:  # a hinge of a scene's prop, removed with it, is not the robot's
-            d.qpos[m.jnt_qposadr[j]] = angle
+    d.qpos[:] = home_qpos(m, fm.home)
     mujoco.mj_forward(m, d)
     full = np.zeros((m.nv, m.nv))
     mujoco.mj_fullM(m, d, full)

@@ -284,6 +284,17 @@ def read_mjcf(path: Path) -> FileModel:
     return fm
 
 
+def home_qpos(model: mujoco.MjModel, home: dict[str, float]) -> np.ndarray:
+    """`model`'s qpos0 with the joints of `home` (joint -> angle) at their angles. A joint the model lacks (a hinge
+    of a scene's prop, removed with it) is not the robot's and is skipped."""
+    qpos = model.qpos0.copy()
+    for name, angle in home.items():
+        j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        if j >= 0:
+            qpos[model.jnt_qposadr[j]] = angle
+    return qpos
+
+
 def hinge_ranges(model: mujoco.MjModel) -> dict[str, tuple[float, float] | None]:
     out: dict[str, tuple[float, float] | None] = {}
     for j in range(model.njnt):
