@@ -39,6 +39,7 @@ def config_from_description(desc: RobotDescription) -> RobotConfig:
         timestep=desc.timestep,
         substeps=desc.substeps,
         foot_friction=desc.foot_friction,
+        baseline_speed=desc.baseline_speed,
     )
 
 

@@ -63,6 +63,9 @@ class RobotDescription:
     timestep: float = 0.005  # [s] physics
     substeps: int = 4  # physics steps per control step
     foot_friction: float = 0.8
+    # [m/s] the capture-point baseline's benchmark speed where the walk's evaluation speed is past what it walks
+    # (None: that speed)
+    baseline_speed: float | None = None
     notes: tuple[str, ...] = field(default=())
 
     def joints(self) -> list[Joint]:

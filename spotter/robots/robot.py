@@ -49,6 +49,7 @@ class RobotConfig:
     timestep: float = 0.005
     substeps: int = 4
     foot_friction: float = 0.8
+    baseline_speed: float | None = None  # [m/s] see RobotDescription.baseline_speed
 
 
 @dataclass

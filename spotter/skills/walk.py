@@ -31,10 +31,6 @@ HEADING_GAIN = 0.5
 EVAL_S = 20.0
 SEED_EVAL_SPEED = 0.2  # [m/s] the seed's walk evaluation command
 EVAL_SHARE_OF_MAX = 0.75  # a robot too small for it walks at this share of its top commanded speed
-# [m/s] the capture-point baseline's walking speed where it is not the walk's evaluation speed for the robot's legs
-# (`baseline_speed`): kxr's controller figures (its real-time factor, its gait) were measured at 0.1 m/s, below the
-# 0.154 m/s its leg length gives
-BASELINE_SPEEDS = {"kxr": 0.1}
 
 
 def walk_task(robot: Robot, max_forward_speed: float | None = None, heading_gain: float = HEADING_GAIN) -> TaskConfig:
@@ -131,8 +127,9 @@ def eval_speed(top_speed: float) -> float:
 
 def baseline_speed(robot: Robot) -> float:
     """[m/s] the forward speed the capture-point baseline is benchmarked at: the walk's evaluation speed for a top
-    speed of one leg length per second (the walk's default range), unless `BASELINE_SPEEDS` gives the robot's."""
-    return BASELINE_SPEEDS.get(robot.name, eval_speed(DEFAULT_FORWARD_PER_LEG * leg_length(robot)))
+    speed of one leg length per second (the walk's default range), unless the robot's description gives its own."""
+    own = robot.config.baseline_speed
+    return own if own is not None else eval_speed(DEFAULT_FORWARD_PER_LEG * leg_length(robot))
 
 
 class Walk(Skill):

@@ -154,4 +154,7 @@ def description() -> RobotDescription:
         timestep=0.005,
         substeps=4,
         foot_friction=0.8,
+        # the capture-point controller walks kxr up to 0.12 m/s and falls at 0.15 (the walk's evaluation speed for
+        # its legs is 0.154): its benchmark figures are measured at 0.1
+        baseline_speed=0.1,
     )
