@@ -21,7 +21,18 @@ from spotter.skills.base import RewardTerm, Skill, TaskConfig, finite_mean
 LOCOMOTION_JOINTS = (r"hip|knee|ankle|_leg_", r"shoulder_pitch|shoulder_roll|arm_shx|arm_ely|elbow|arm_elx")
 HELD_JOINTS = (r"neck|head|wrist|gripper|shoulder_yaw|arm_shz|arm_uwy|arm_mwx|arm_lwy|collar",)
 GRAVITY = 9.81
-DEFAULT_FORWARD_PER_LEG = 1.0  # [1/s]: max forward speed = leg length per second, unless a preset says
+# The walk's size scaling (one rule for every robot, so that an unseen robot gets sensible settings): times by the
+# leg's pendulum time sqrt(L/g), speeds by sqrt(g L) (a Froude number), lengths by L, forces by m g.
+# [1] top commanded forward speed over sqrt(g L), unless a preset says: kxr's 0.2 m/s is 0.14, the public 3 kg
+# OP3 walked a gait at 0.16 (its 0.245 m/s). A top speed of one leg length per second instead gave the 51 kg H1
+# 0.32 and a command range above the 0.2 m/s evaluation speed (it walked 0.26 m/s for 0.2)
+FROUDE_SPEED = 0.15
+# [1/s] eq. 5's contact switching costs this many per second of the pendulum time per switch (jaxon's -2 per switch,
+# with which its three seeds walked; at -0.05 the heavy robots shuffled at 9-12 steps/s: jaxon, atlas, G1)
+SWITCH_COST = 6.0
+# eq. 6's slip in units of the walk's top speed (the speed scale of the tracking and of the slip criterion): kxr's
+# and jaxon's presets weight it 0.49 and 0.46 so
+SLIP_WEIGHT = 0.5
 MAX_YAW_RATE = 0.25  # [rad/s] the commanded turning range, also the heading hold's limit
 # [1/s] the heading hold on a trained walk's yaw-rate command (`TaskConfig.heading_gain`; not in training): the
 # committed walks turned 0.24 (kxr), 0.37 (jaxon) and 0.45 rad (atlas) in 20 s without it, 0.04 / 0.17 / 0.29
@@ -35,10 +46,10 @@ EVAL_SHARE_OF_MAX = 0.75  # a robot too small for it walks at this share of its 
 
 def walk_task(robot: Robot, max_forward_speed: float | None = None, heading_gain: float = HEADING_GAIN) -> TaskConfig:
     """The walk on `robot`; `max_forward_speed` [m/s] tops the commanded range (the built-in robots' presets set
-    theirs), by default one leg length per second; `heading_gain` [1/s]: the heading hold on the yaw-rate command
+    theirs), by default `FROUDE_SPEED` sqrt(g L); `heading_gain` [1/s]: the heading hold on the yaw-rate command
     (`TaskConfig.heading_gain`; 0: none)."""
     leg = leg_length(robot)
-    vmax = DEFAULT_FORWARD_PER_LEG * leg if max_forward_speed is None else float(max_forward_speed)
+    vmax = default_top_speed(robot) if max_forward_speed is None else float(max_forward_speed)
     if not vmax > 0:
         raise ValueError(f"max_forward_speed must be positive, got {max_forward_speed}")
     if not heading_gain >= 0:
@@ -63,9 +74,10 @@ def walk_task(robot: Robot, max_forward_speed: float | None = None, heading_gain
             "action_smoothness": RewardTerm("action_smoothness", -0.05),
             "energy": RewardTerm("energy", -0.02),
             "foot_parallel": RewardTerm("foot_parallel", 0.1),
-            "contact_switch": RewardTerm("contact_switch", -0.05),
-            # eq. 6 weighted so that it matters: at -0.1 the walks slid their feet as fast as they moved
-            "foot_slip": RewardTerm("foot_slip", -0.5),
+            "contact_switch": RewardTerm("contact_switch", -SWITCH_COST * pendulum_s),
+            # eq. 6 (slip in leg lengths per second) weighted so that it matters: at -0.1 kxr's walks slid their feet
+            # as fast as they moved
+            "foot_slip": RewardTerm("foot_slip", -SLIP_WEIGHT * leg / vmax),
             "torso_angular_velocity": RewardTerm("torso_angular_velocity", -0.05),
             # eq. 8 weighted up: swing phases at the desired height are worth exploring
             "foot_clearance": RewardTerm(
@@ -119,6 +131,11 @@ def leg_length(robot: Robot) -> float:
     return robot.base_height
 
 
+def default_top_speed(robot: Robot) -> float:
+    """[m/s] the top commanded forward speed of a robot's walk without a preset: `FROUDE_SPEED` sqrt(g L)."""
+    return FROUDE_SPEED * math.sqrt(GRAVITY * leg_length(robot))
+
+
 def eval_speed(top_speed: float) -> float:
     """[m/s] the walk's evaluation speed for a top commanded speed: the seed's 0.2 m/s, or `EVAL_SHARE_OF_MAX` of
     the top speed when that is less (kxr's preset: 0.15 m/s)."""
@@ -127,9 +144,9 @@ def eval_speed(top_speed: float) -> float:
 
 def baseline_speed(robot: Robot) -> float:
     """[m/s] the forward speed the capture-point baseline is benchmarked at: the walk's evaluation speed for a top
-    speed of one leg length per second (the walk's default range), unless the robot's description gives its own."""
+    speed of the walk's default range, unless the robot's description gives its own."""
     own = robot.config.baseline_speed
-    return own if own is not None else eval_speed(DEFAULT_FORWARD_PER_LEG * leg_length(robot))
+    return own if own is not None else eval_speed(default_top_speed(robot))
 
 
 class Walk(Skill):
