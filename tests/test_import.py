@@ -120,9 +120,11 @@ def test_bad_files_give_one_line_errors(tmp_path, capsys, content, message):
     ],
 )
 def test_a_scene_files_robot_is_named_after_its_folder(tmp_path, path, name):
-    from spotter.robots.import_config import robot_name
+    from spotter.robots.source import RobotSource, robot_name
 
     assert robot_name(tmp_path / path) == name
+    # the run folder's default name (`spotter train --robot FILE` without --name) uses it too
+    assert RobotSource(str(tmp_path / path)).stem == name
 
 
 def test_an_unnamed_hinge_gets_a_name_instead_of_crashing(tmp_path):

@@ -7,7 +7,6 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from spotter.robots.import_config import robot_name
 from spotter.cli.args import MAX_ENVS, add_params_arg, positive, run_name, seed
 from spotter.errors import SpotterError
 
@@ -135,7 +134,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         if args.print_config:
             print(cfg.to_toml(), end="")
             return 0
-        stem = robot_name(cfg.robot.source())  # a robot file's name, not its path: the folder goes under --runs
+        stem = cfg.robot.source().stem  # a robot file's name, not its path: the folder goes under --runs
         name = procs.share(args.name or f"{stem}-{cfg.skill.name}-{cfg.assist.mode}-{time.strftime('%Y%m%d-%H%M%S')}")
         run_dir = require_writable(Path(args.runs) / name, "--runs", folder=True)
         require_memory(cfg)

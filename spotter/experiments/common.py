@@ -9,11 +9,11 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from spotter.robots.import_config import robot_name
 from spotter.config.tree import checked
 from spotter.errors import SpotterError
 from spotter.files import atomic_write_text
 from spotter.robots import BUILTIN
+from spotter.robots.source import robot_name
 from spotter.train.checkpoint import best_checkpoint, checkpoint_path
 
 

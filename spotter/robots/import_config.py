@@ -14,6 +14,7 @@ from spotter.robots.balance import balance_home
 from spotter.robots.infer import BodyTree, Parts
 from spotter.robots.robot import ActuatorParams, RobotConfig
 from spotter.robots.robot_file import FileModel, few_names, hinge_ranges, home_qpos
+from spotter.robots.source import robot_name
 
 DEFAULT_VELOCITY = 10.0  # [rad/s]
 FULL_TORQUE_ERROR = 0.25  # [rad] position error at which the default kp reaches the torque limit
@@ -229,22 +230,6 @@ def _assist_points(fm: FileModel, parts: Parts, user: dict, notes: list[str]) ->
     half = max(abs(tree.lateral(tree.id(parts.feet[0])) - tree.lateral(tree.id(parts.feet[1]))) / 2, 0.02)
     notes.append(f"assist points default to {half:.3g} m left and right of the torso body {parts.torso!r}")
     return (parts.torso, (0.0, half, 0.0)), (parts.torso, (0.0, -half, 0.0))
-
-
-GENERIC_STEMS = ("scene", "robot", "model", "main")  # file names that say nothing of the robot
-GENERIC_FOLDERS = ("xml", "xmls", "mjcf", "urdf", "urdfs", "models", "assets", "robots")
-
-
-def robot_name(path: Path) -> str:
-    """The robot's name from its file: the file's stem, unless that is a scene's or model's generic name
-    (Menagerie's `unitree_g1/scene.xml`, Playground's `op3/xmls/scene_mjx_feetonly.xml`): then the folder's."""
-    first = path.stem.lower().split("_")[0]
-    if first not in GENERIC_STEMS:
-        return path.stem
-    for folder in list(path.resolve().parents)[:3]:  # the file's own folder, or the one above a xmls/ folder
-        if folder.name and folder.name.lower() not in GENERIC_FOLDERS:
-            return folder.name
-    return path.stem
 
 
 def resolve_config(fm: FileModel, parts: Parts, user: dict, notes: list[str]) -> RobotConfig:

@@ -49,8 +49,8 @@ class RobotSource:
 
     @property
     def stem(self) -> str:
-        """A short name for run folders: the built-in name or the file's stem."""
-        return self.robot if is_builtin(self.robot) else Path(self.robot).stem
+        """A short name for run folders: the built-in name or the robot file's `robot_name`."""
+        return self.robot if is_builtin(self.robot) else robot_name(Path(self.robot))
 
     def verify(self) -> None:
         """A SpotterError when a recorded file is missing or its content differs from what was recorded."""
@@ -78,3 +78,19 @@ class RobotSource:
 
     def as_dict(self) -> dict:
         return asdict(self)
+
+
+GENERIC_STEMS = ("scene", "robot", "model", "main")  # file names that say nothing of the robot
+GENERIC_FOLDERS = ("xml", "xmls", "mjcf", "urdf", "urdfs", "models", "assets", "robots")
+
+
+def robot_name(path: Path) -> str:
+    """The robot's name from its file: the file's stem, unless that is a scene's or model's generic name
+    (Menagerie's `unitree_g1/scene.xml`, Playground's `op3/xmls/scene_mjx_feetonly.xml`): then the folder's."""
+    first = path.stem.lower().split("_")[0]
+    if first not in GENERIC_STEMS:
+        return path.stem
+    for folder in list(path.resolve().parents)[:3]:  # the file's own folder, or the one above a xmls/ folder
+        if folder.name and folder.name.lower() not in GENERIC_FOLDERS:
+            return folder.name
+    return path.stem
