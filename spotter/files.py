@@ -57,3 +57,31 @@ def save_figure(fig, path: Path) -> Path:
     plt.close(fig)
     tmp.replace(path)
     return path
+
+
+def atomic_torch_save(obj: dict, path: Path) -> None:
+    """`torch.save` through a temporary file and a rename: a checkpoint is whole or absent, never cut short."""
+    import torch  # here, so that the package's light tools do not load torch
+
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
+
+
+def drop_rows_after(path: Path, iteration: int) -> int:
+    """Remove the JSON lines of iterations after `iteration` (a run that died after its last checkpoint redoes
+    them on resume, so they would appear twice); returns how many went."""
+    if not path.is_file():
+        return 0
+    lines = path.read_text().splitlines()
+
+    def keep(line: str) -> bool:
+        try:
+            return json.loads(line).get("iteration", 0) <= iteration
+        except json.JSONDecodeError:  # a line cut short when the run died
+            return False
+
+    kept = [line for line in lines if line.strip() and keep(line)]
+    if len(kept) < len(lines):
+        atomic_write_text(path, "".join(line + "\n" for line in kept))
+    return len(lines) - len(kept)

@@ -19,6 +19,7 @@ import numpy as np
 
 from spotter.errors import SpotterError
 from spotter.files import read_json
+from spotter.sim.policy_io import OBS_BLOCK_NAMED
 
 if TYPE_CHECKING:
     from spotter.sim.env import SpotterEnv
@@ -113,9 +114,9 @@ class ObservationNoise:
         self.cfg, self.rng = cfg, env.rng
         layout = env.observation_layout()
         std = []
-        scales = {"gyro": cfg.gyro_std, "roll_pitch": cfg.euler_std, "joint_pos_minus_home": cfg.joint_pos_std}
-        for name, size, obs_scale in layout:
-            std.extend([scales.get(name, 0.0) * obs_scale] * size)
+        for name, size, obs_scale in layout:  # each block's sensor noise, as `OBS_BLOCKS` names it
+            noise_field = OBS_BLOCK_NAMED[name].noise
+            std.extend([(getattr(cfg, noise_field) if noise_field else 0.0) * obs_scale] * size)
         self.std = env.arrays.constant(cfg.level * np.asarray(std))
 
     def apply(self, policy_obs: np.ndarray) -> np.ndarray:

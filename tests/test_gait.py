@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from spotter.skills.walk import walk_metrics
 from spotter.gait import GaitRecorder, cadence_band, spectral_share_above, walk_criteria
+from spotter.skills.walk import walk_metrics
 
 DT = 0.02
 GROUND = 0.05  # standing height of both sole sites [m]
@@ -161,7 +161,7 @@ def test_servos_at_their_limit_count_as_saturated_by_the_share_of_leg_joints_and
 
 
 def test_the_walk_target_needs_every_criterion():
-    from spotter.train.trainer import meets_target
+    from spotter.skills import meets_target
 
     result = {"skill": "walk", "fall_rate": 0.0, "speed_cmd": 0.15, "criteria": {"no_fall": True, "speed": True}}
     assert meets_target(result)

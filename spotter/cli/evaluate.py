@@ -6,8 +6,18 @@ import argparse
 import json
 from pathlib import Path
 
-from spotter.cli.args import add_best_arg, add_episode_args, add_heading_gain_arg, add_robustness_args
-from spotter.cli.args import check_command, chosen_checkpoint, finite, print_result, robustness_from_args, seed
+from spotter.cli.args import (
+    add_best_arg,
+    add_episode_args,
+    add_heading_gain_arg,
+    add_robustness_args,
+    check_command,
+    chosen_checkpoint,
+    finite,
+    print_result,
+    robustness_from_args,
+    seed,
+)
 from spotter.errors import SpotterError
 
 
@@ -15,8 +25,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
     from spotter.evaluate import evaluate
     from spotter.files import atomic_write_text, require_writable
     from spotter.robustness import summarize
+    from spotter.skills import meets_target
     from spotter.train.checkpoint import load_policy
-    from spotter.train.trainer import meets_target
 
     # where it writes is checked before the policy runs: a long evaluation must not fail at its last line
     default_out = Path(args.run) / ("eval_best.json" if args.best else "eval.json")

@@ -29,8 +29,8 @@ def run(settings: Settings, out: Path) -> ExperimentResult:
     from spotter.evaluate import evaluate
     from spotter.export import export_onnx
     from spotter.play import play
+    from spotter.skills import meets_target
     from spotter.train.checkpoint import load_policy
-    from spotter.train.trainer import meets_target
 
     lock = tuple(settings.lock) + tuple(j for j in settings.lock_joint if j not in settings.lock)
     ckpt = policy_for(settings, lock_joints=lock)

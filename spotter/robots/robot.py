@@ -8,6 +8,7 @@ the two assist points) and the sensors the environments read. Everything it adds
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 
 import mujoco
@@ -165,3 +166,22 @@ def home_data(model: mujoco.MjModel, forward: bool = True) -> mujoco.MjData:
     if forward:
         mujoco.mj_forward(model, data)
     return data
+
+
+def action_joint_index(robot: Robot, patterns: tuple[str, ...] | None) -> np.ndarray:
+    """Indices of the joints whose names match one of `patterns` (a skill's driven joints); None: every joint."""
+    if patterns is None:
+        return np.arange(robot.nu)
+    index = [i for i, name in enumerate(robot.joint_names) if any(re.search(p, name) for p in patterns)]
+    # an imported robot whose names follow no known convention: the policy drives every joint
+    return np.array(index) if index else np.arange(robot.nu)
+
+
+def torso_height_at_home(robot: Robot) -> float:
+    """[m] the torso body's height in the home pose."""
+    return float(home_data(robot.model).xpos[robot.torso_body][2])
+
+
+def com_height_at_home(robot: Robot) -> float:
+    """[m] the whole robot's centre of mass height in the home pose."""
+    return float(home_data(robot.model).subtree_com[root_id(robot.model)][2])

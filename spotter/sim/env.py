@@ -8,12 +8,11 @@ on Warp's device on the warp backend, where the physics already is, so a GPU run
 
 Observation groups: `policy` holds what a real robot measures (gyro, roll/pitch, joint positions and
 velocities, last action, command); `critic` adds privileged state (base velocity, height, contacts, foot
-heights, assist forces).
+heights, assist forces: `spotter.sim.critic`).
 """
 
 from __future__ import annotations
 
-import re
 from dataclasses import asdict, dataclass, field, replace
 from typing import Literal
 
@@ -23,11 +22,12 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 from spotter.assist import ASSISTANTS, AssistConfig
-from spotter.robots import Robot
 from spotter.config.tree import checked
-from spotter.robots.robot import home_data, root_id
+from spotter.robots import Robot
+from spotter.robots.robot import action_joint_index, com_height_at_home, torso_height_at_home
 from spotter.robustness import Robustness, RobustnessConfig
 from spotter.sim.arrays import Array, Arrays, Random
+from spotter.sim.critic import critic_observation
 from spotter.sim.falls import fallen
 from spotter.sim.mirror import EnvMirror, env_mirror
 from spotter.sim.physics import BatchSim
@@ -80,7 +80,7 @@ class SpotterEnv(VecEnv):
         self.num_envs = self.env_cfg.num_envs
         self.assist_cfg = assist or AssistConfig(mode="none")
         assistant_class = ASSISTANTS[self.assist_cfg.mode]
-        self.action_index = _action_index(robot, task.action_joints)  # joints the policy drives
+        self.action_index = action_joint_index(robot, task.action_joints)  # joints the policy drives
         self.num_joint_actions = len(self.action_index)
         self.num_actions = self.num_joint_actions + assistant_class.num_actions
         self.dt = robot.control_dt
@@ -97,7 +97,7 @@ class SpotterEnv(VecEnv):
             self.sim = BatchSim(robot, self.num_envs, nthread=self.env_cfg.nthread)
             self.arrays = Arrays.numpy()
         a = self.arrays
-        self.home_torso_z = _torso_height_at_home(robot)
+        self.home_torso_z = torso_height_at_home(robot)
         self.action_index = a.constant(self.action_index)
         self.assistant = assistant_class(self.assist_cfg, self)
         self.reader = StateReader(robot, a)
@@ -131,7 +131,7 @@ class SpotterEnv(VecEnv):
         self.diverged_count = a.ints(n)  # per environment, since construction
         self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=self.device)
         self.last_terms: dict[str, Array] = {}
-        self.flight = FlightTracker(n, _com_height_at_home(robot), self.dt, arrays=a)
+        self.flight = FlightTracker(n, com_height_at_home(robot), self.dt, arrays=a)
         self.feet = FootTimer(n, self.dt, arrays=a)
         self.filtered_velocity = a.zeros((n, 3))  # heading-frame vx, vy, yaw rate, low-pass filtered
         self._filter_alpha = min(1.0, self.dt / max(self.env_cfg.velocity_filter_s, 1e-9))
@@ -356,41 +356,11 @@ class SpotterEnv(VecEnv):
             clock=self._clock(),
             heading_turned=self.heading.turned if self.task.observe_heading else None,
         )
-        leg, xp, dtype = self.scale.leg_length, self.arrays.xp, self.arrays.float_dtype
-        critic = xp.concat(
-            [
-                policy,
-                s.torso_linvel / leg,
-                self.filtered_velocity / self._filtered_velocity_scale,
-                (s.torso_pos[:, 2:3] - self.home_torso_z) / leg,
-                xp.astype(s.foot_contact, dtype),
-                s.foot_pos[:, :, 2] / leg,
-                xp.reshape(self.assist_force, (self.num_envs, 6)) / self.scale.weight,
-                xp.astype(self.assistant.state.level * self.assistant.state.assisted, dtype)[:, None],
-            ]
-            + ([self._flight_state()] if self.task.critic_flight_state else []),
-            axis=1,
-        )
+        critic = critic_observation(self, policy)
         if self.robust.noise is not None:
             policy = self.robust.noise.apply(policy)  # the critic keeps the clean values
         to_torch = self.arrays.to_torch
         return TensorDict({"policy": to_torch(policy), "critic": to_torch(critic)}, batch_size=[self.num_envs])
-
-    def _flight_state(self) -> Array:
-        """(N, 5) the jumps' history for the critic: airborne, flights completed (0, 1, 2 or more, over 2), time
-        since the last landing (capped at 2 s, over 2 s), the best apex rise of the completed flights over the leg
-        length, yaw turned in the air over pi."""
-        f, xp, dtype = self.flight, self.arrays.xp, self.arrays.float_dtype
-        return xp.stack(
-            [
-                xp.astype(f.airborne, dtype),
-                xp.astype(xp.clip(f.flights, None, 2), dtype) / 2.0,
-                xp.clip(f.since_landing, None, 2.0) / 2.0,
-                f.jump_apex / self.scale.leg_length,
-                f.yaw_in_air / np.pi,
-            ],
-            axis=1,
-        )
 
     def _episode_time(self):
         """(N,) [s] since each episode began, in float64 on both paths: in float32 a phase that a half period ends
@@ -422,19 +392,3 @@ class SpotterEnv(VecEnv):
 
     def close(self) -> None:
         pass
-
-
-def _action_index(robot: Robot, patterns: tuple[str, ...] | None) -> np.ndarray:
-    if patterns is None:
-        return np.arange(robot.nu)
-    index = [i for i, name in enumerate(robot.joint_names) if any(re.search(p, name) for p in patterns)]
-    # an imported robot whose names follow no known convention: the policy drives every joint
-    return np.array(index) if index else np.arange(robot.nu)
-
-
-def _torso_height_at_home(robot: Robot) -> float:
-    return float(home_data(robot.model).xpos[robot.torso_body][2])
-
-
-def _com_height_at_home(robot: Robot) -> float:
-    return float(home_data(robot.model).subtree_com[root_id(robot.model)][2])

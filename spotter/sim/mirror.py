@@ -19,6 +19,8 @@ import numpy as np
 
 from spotter.robots.robot import Robot, home_data, root_id
 from spotter.sim.arrays import host
+from spotter.sim.critic import critic_blocks
+from spotter.sim.policy_io import OBS_BLOCK_NAMED
 
 if TYPE_CHECKING:
     from spotter.sim.env import SpotterEnv
@@ -131,25 +133,23 @@ def env_mirror(env: SpotterEnv) -> EnvMirror:
         raise ValueError(f"no mirror for {assist_outputs} assist outputs")
     # the learned spotter's two world-frame forces, left point first
     actions = [joint_actions] + ([SignedPermutation.swap_pairs(VECTOR)] if assist_outputs == 6 else [])
-    policy = [
-        SignedPermutation.signs(*AXIAL),  # gyro
-        SignedPermutation.signs(-1.0, 1.0),  # roll, pitch
-        joints,  # joint positions minus home
-        joints,  # joint velocities
-        joint_actions,  # last action (joint part)
-        SignedPermutation.signs(*task.command_mirror),
-    ] + ([SignedPermutation.signs(-1.0)] if task.observe_heading else [])
-    critic = policy + [
-        SignedPermutation.signs(*VECTOR),  # torso linear velocity
-        SignedPermutation.signs(1.0, -1.0, -1.0),  # filtered heading-frame vx, vy, yaw rate
-        SignedPermutation.identity(1),  # torso height
-        SignedPermutation.swap_pairs(np.ones(1)),  # foot contacts
-        SignedPermutation.swap_pairs(np.ones(1)),  # foot heights
-        SignedPermutation.swap_pairs(VECTOR),  # assist forces
-        SignedPermutation.identity(1),  # assistance level
-    ]
-    if task.critic_flight_state:
-        critic.append(SignedPermutation.signs(1.0, 1.0, 1.0, 1.0, -1.0))  # ..., yaw turned in the air
+    # each block as its declaration names its reflection (`OBS_BLOCKS`, `CRITIC_BLOCKS`)
+    reflect = {
+        "axial": SignedPermutation.signs(*AXIAL),  # an angular velocity
+        "roll_pitch": SignedPermutation.signs(-1.0, 1.0),
+        "joints": joints,
+        "joint_actions": joint_actions,
+        "command": SignedPermutation.signs(*task.command_mirror),
+        "heading": SignedPermutation.signs(-1.0),  # the heading turned
+        "vector": SignedPermutation.signs(*VECTOR),
+        "heading_velocity": SignedPermutation.signs(1.0, -1.0, -1.0),  # heading-frame vx, vy, yaw rate
+        "scalar": SignedPermutation.identity(1),
+        "per_foot": SignedPermutation.swap_pairs(np.ones(1)),
+        "per_foot_vector": SignedPermutation.swap_pairs(VECTOR),
+        "flight": SignedPermutation.signs(1.0, 1.0, 1.0, 1.0, -1.0),  # ..., yaw turned in the air
+    }
+    policy = [reflect[OBS_BLOCK_NAMED[name].reflect] for name, _, _ in env.observation_layout()]
+    critic = policy + [reflect[block.reflect] for block in critic_blocks(task)]
     mirror = EnvMirror(
         SignedPermutation.concat(policy), SignedPermutation.concat(critic), SignedPermutation.concat(actions)
     )

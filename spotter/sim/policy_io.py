@@ -3,9 +3,11 @@ deployment.
 
 No MuJoCo, and written against the array API (`spotter.sim.arrays`): the deployment runner calls it with NumPy
 arrays, the training environment with NumPy or torch ones, so deployment builds exactly what training built.
-The observation's blocks are declared once, in `OBS_BLOCKS` (name, size, scale, value): `policy_layout` and
-`policy_observation` both read them, and the exported ONNX file carries the layout as metadata. `joint_targets` turns actions into joint position targets; `servo_slew` is the servo's
-speed limit that the simulated robot applies to them.
+The observation's blocks are declared once, in `OBS_BLOCKS` (name, size, scale, value, mirror, noise):
+`policy_layout`, `policy_observation`, the observation noise and the symmetry mirror all read them, and the exported
+ONNX file carries the layout as metadata. The critic's extra blocks are declared the same way in
+`spotter.sim.critic`. `joint_targets` turns actions into joint position targets; `servo_slew` is the servo's speed
+limit that the simulated robot applies to them.
 """
 
 from __future__ import annotations
@@ -25,13 +27,18 @@ OBS_SCALES = {"gyro": 0.25, "joint_vel": 0.05}
 @dataclass(frozen=True)
 class ObsBlock:
     """One block of the policy observation, declared once: its name, its size for a robot and task, its scale
-    (recorded in the layout and the ONNX metadata), and its value from the raw signals, scaled. `used` says
-    whether a policy has the block at all (the gait clock and the heading turned are optional)."""
+    (recorded in the layout and the ONNX metadata), and its value from the raw signals, scaled. `reflect` names how
+    a left-right mirror maps it (`spotter.sim.mirror`: an "axial" vector, "roll_pitch", the "joints", the
+    "joint_actions", the skill's "command", the "heading" turned, the gait "clock"); `noise` names the `NoiseConfig`
+    field of its sensor's noise (None: noiseless). `used` says whether a policy has the block at all (the gait clock
+    and the heading turned are optional)."""
 
     name: str
     size: Callable[[dict], int]
     scale: Callable[[dict], float]
     value: Callable[[dict, dict], Any]
+    reflect: str
+    noise: str | None = None
     used: Callable[[dict], bool] = lambda dims: True
 
 
@@ -39,28 +46,56 @@ class ObsBlock:
 # `policy_observation` takes. Each value is written as the scale says (a product or, for the command's range and
 # the heading, a quotient), so that the same numbers come out as before the blocks were declared.
 OBS_BLOCKS = (
-    ObsBlock("gyro", lambda d: 3, lambda d: d["scales"]["gyro"], lambda s, d: s["gyro"] * d["scales"]["gyro"]),
-    ObsBlock("roll_pitch", lambda d: 2, lambda d: 1.0, lambda s, d: s["roll_pitch"]),
-    ObsBlock("joint_pos_minus_home", lambda d: d["num_joints"], lambda d: 1.0, lambda s, d: s["joint_pos"] - s["home"]),
+    ObsBlock(
+        "gyro",
+        lambda d: 3,
+        lambda d: d["scales"]["gyro"],
+        lambda s, d: s["gyro"] * d["scales"]["gyro"],
+        "axial",
+        "gyro_std",
+    ),
+    ObsBlock("roll_pitch", lambda d: 2, lambda d: 1.0, lambda s, d: s["roll_pitch"], "roll_pitch", "euler_std"),
+    ObsBlock(
+        "joint_pos_minus_home",
+        lambda d: d["num_joints"],
+        lambda d: 1.0,
+        lambda s, d: s["joint_pos"] - s["home"],
+        "joints",
+        "joint_pos_std",
+    ),
     ObsBlock(
         "joint_vel",
         lambda d: d["num_joints"],
         lambda d: d["scales"]["joint_vel"],
         lambda s, d: s["joint_vel"] * d["scales"]["joint_vel"],
+        "joints",
     ),
-    ObsBlock("last_action", lambda d: d["num_actions"], lambda d: 1.0, lambda s, d: s["last_action"]),
+    ObsBlock("last_action", lambda d: d["num_actions"], lambda d: 1.0, lambda s, d: s["last_action"], "joint_actions"),
     ObsBlock(
-        "command_over_range", lambda d: d["num_commands"], lambda d: 1.0, lambda s, d: s["command"] / s["command_scale"]
+        "command_over_range",
+        lambda d: d["num_commands"],
+        lambda d: 1.0,
+        lambda s, d: s["command"] / s["command_scale"],
+        "command",
     ),
-    ObsBlock("gait_clock_sin_cos", lambda d: 2, lambda d: 1.0, lambda s, d: s["clock"], lambda d: d["gait_clock"]),
+    ObsBlock(
+        "gait_clock_sin_cos",
+        lambda d: 2,
+        lambda d: 1.0,
+        lambda s, d: s["clock"],
+        "clock",
+        used=lambda d: d["gait_clock"],
+    ),
     ObsBlock(
         "heading_turned",
         lambda d: 1,
         lambda d: 1.0 / np.pi,
         lambda s, d: s["heading_turned"][:, None] / math.pi,
-        lambda d: d["heading"],
+        "heading",
+        used=lambda d: d["heading"],
     ),
 )
+OBS_BLOCK_NAMED = {b.name: b for b in OBS_BLOCKS}
 
 
 def _dims(num_joints: int, num_actions: int, num_commands: int, scales: dict, gait_clock: bool, heading: bool) -> dict:

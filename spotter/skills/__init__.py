@@ -32,9 +32,15 @@ def skill_named(name: str) -> Skill:
     return SKILLS[name]
 
 
+def meets_target(result: dict) -> bool:
+    """Whether an evaluation meets its skill's target (`Skill.meets_target`: the walk's every gait criterion, the
+    jumps' success rate)."""
+    return skill_named(result["skill"]).meets_target(result)
+
+
 def make_task(skill: str, robot: Robot, **params) -> TaskConfig:
     """The skill's builder alone (tests, tools); a run's task also has its preset's values (`spotter.config`)."""
     return skill_named(skill)(robot, **params)
 
 
-__all__ = ["SKILLS", "Skill", "skill_named", "make_task", "TaskConfig", "RewardTerm"]
+__all__ = ["SKILLS", "Skill", "skill_named", "meets_target", "make_task", "TaskConfig", "RewardTerm"]

@@ -5,16 +5,14 @@ curriculum needs between iterations: statistics for the stage logic, a periodic 
 the skill's success criteria, budgets by iterations, env steps or wall time, atomic checkpoints that carry
 the curriculum state, TensorBoard scalars and a progress line.
 
-Run folder:  config.toml (the resolved tree)  metrics.jsonl (one line per iteration)  evals.jsonl  checkpoints/{latest,model_N}.pt
-             hosts.jsonl (the machine and commit of each start and resume)  tb/ (TensorBoard)  plots/ (spotter plot)
+Run folder:  config.toml (the resolved tree)  metrics.jsonl (one line per iteration)  evals.jsonl
+             checkpoints/{latest,model_N}.pt  hosts.jsonl (the machine and commit of each start and resume)
+             tb/ (TensorBoard)  plots/ (spotter plot)
 """
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
-import signal
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -23,11 +21,10 @@ import numpy as np
 import torch
 
 from spotter.assist.curriculum import Curriculum, IterationStats
-from spotter.train.stats import StatsCollector, StatsSmoother
 from spotter.config.run import CONFIG_FILE, RunConfig
 from spotter.errors import SpotterError
 from spotter.evaluate import evaluate, summary_line
-from spotter.files import atomic_write_text
+from spotter.files import atomic_torch_save, atomic_write_text, drop_rows_after
 from spotter.host import device_name, host_info
 from spotter.robots import Robot
 from spotter.sim.env import SpotterEnv
@@ -35,7 +32,8 @@ from spotter.skills import skill_named
 from spotter.train.distributed import Processes
 from spotter.train.lipschitz import GradientPenalty
 from spotter.train.ppo import make_ppo
-
+from spotter.train.signals import stop_on_signals
+from spotter.train.stats import StatsCollector, StatsSmoother
 
 HOSTS_FILE = "hosts.jsonl"
 
@@ -46,31 +44,6 @@ def build_env(cfg: RunConfig, robot: Robot | None = None, rank: int = 0, trainin
     robot = robot or cfg.load_robot()
     task = cfg.skill.for_learning() if training else cfg.skill
     return SpotterEnv(robot, task, replace(cfg.env, seed=cfg.seed + 1000 * rank), assist=cfg.assist)
-
-
-def _atomic_torch_save(obj: dict, path: Path) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(obj, tmp)
-    os.replace(tmp, path)
-
-
-def _drop_rows_after(path: Path, iteration: int) -> int:
-    """Remove the JSON lines of iterations after `iteration` (a run that died after its last checkpoint redoes
-    them on resume, so they would appear twice); returns how many went."""
-    if not path.is_file():
-        return 0
-    lines = path.read_text().splitlines()
-
-    def keep(line: str) -> bool:
-        try:
-            return json.loads(line).get("iteration", 0) <= iteration
-        except json.JSONDecodeError:  # a line cut short when the run died
-            return False
-
-    kept = [line for line in lines if line.strip() and keep(line)]
-    if len(kept) < len(lines):
-        atomic_write_text(path, "".join(line + "\n" for line in kept))
-    return len(lines) - len(kept)
 
 
 def _fmt_time(seconds: float) -> str:
@@ -163,9 +136,9 @@ class Trainer:
             "joint_names": self.robot.joint_names,
         }
         path = self.ckpt_dir / "latest.pt"
-        _atomic_torch_save(data, path)
+        atomic_torch_save(data, path)
         if tag:
-            _atomic_torch_save(data, self.ckpt_dir / f"model_{tag}.pt")
+            atomic_torch_save(data, self.ckpt_dir / f"model_{tag}.pt")
         return path
 
     def _load(self, path: Path) -> None:
@@ -177,7 +150,7 @@ class Trainer:
         self.iteration = int(data["iter"])
         if self.procs.is_main:  # process 0 owns the logs
             for log in ("metrics.jsonl", "evals.jsonl"):
-                _drop_rows_after(self.run_dir / log, self.iteration)
+                drop_rows_after(self.run_dir / log, self.iteration)
         self.procs.agree(True)  # the others wait until they are trimmed
         self.curriculum.load_state_dict(infos["curriculum"])
         self.env_steps, self.wall_s = int(infos["env_steps"]), float(infos["wall_s"])
@@ -305,7 +278,7 @@ class Trainer:
         self.alg.train_mode()
         result["iteration"], result["env_steps"], result["wall_s"] = self.iteration, self.env_steps, self.wall_s
         result["eval_wall_s"] = time.perf_counter() - t0
-        met = meets_target(result)
+        met = skill_named(result["skill"]).meets_target(result)
         result["meets_target"] = met
         if met and self.first_success is None:
             self.first_success = {"iteration": self.iteration, "env_steps": self.env_steps, "wall_s": self.wall_s}
@@ -380,34 +353,6 @@ class Trainer:
     def _print(self, text: str) -> None:
         if not self.quiet:
             print(text, flush=True)
-
-
-def meets_target(result: dict) -> bool:
-    """Whether an evaluation meets its skill's target (`Skill.meets_target`: the walk's every gait criterion, the
-    jumps' success rate)."""
-    return skill_named(result["skill"]).meets_target(result)
-
-
-@contextlib.contextmanager
-def stop_on_signals(trainer: "Trainer"):
-    """Ctrl-C or SIGTERM: the trainer finishes its iteration and checkpoints; a second Ctrl-C aborts at once."""
-
-    def stop(signum, frame):
-        trainer.request_stop()
-        print("stopping after this iteration (Ctrl-C again to abort at once)", flush=True)
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():  # handlers can only be set from the main thread
-        yield
-        return
-    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
 
 
 def run_trainer(trainer: Trainer) -> dict:
