@@ -73,14 +73,7 @@ def evaluate(
     duration_s = skill.eval_seconds(task.episode_length_s) if duration_s is None else duration_s
     overrides = dict(env_overrides or {})
     overrides["robustness"] = with_initial_noise(overrides.get("robustness"), initial_noise_deg)
-    per_episode: list[dict[str, np.ndarray]] = []
-    done_episodes = 0
-    while done_episodes < episodes:
-        n = min(MAX_BATCH, episodes - done_episodes)
-        env = unassisted_env(robot, task, command, duration_s, n, seed=seed + done_episodes, **overrides)
-        per_episode.append(_rollout(policy, env, duration_s))
-        done_episodes += n
-    ep = {k: np.concatenate([b[k] for b in per_episode]) for k in per_episode[0]}
+    ep = rollout_episodes(policy, robot, task, command, episodes, duration_s, seed, overrides)
     metrics = skill.metrics(ep, command, robot.base_height)
     initial = overrides["robustness"].noise
     return metrics | {
@@ -92,6 +85,28 @@ def evaluate(
         if initial.enabled
         else 0.0,
     }
+
+
+def rollout_episodes(
+    policy: Policy,
+    robot: Robot,
+    task: TaskConfig,
+    command: tuple[float, ...],
+    episodes: int,
+    duration_s: float,
+    seed: int = 12345,
+    env_overrides: dict | None = None,
+) -> dict[str, np.ndarray]:
+    """Per-episode arrays (net displacement `dx`, `survived`, `slip`, the gait figures, ...) of `episodes`
+    unassisted episodes at a fixed command, in batches of at most `MAX_BATCH` environments."""
+    per_episode: list[dict[str, np.ndarray]] = []
+    done_episodes = 0
+    while done_episodes < episodes:
+        n = min(MAX_BATCH, episodes - done_episodes)
+        env = unassisted_env(robot, task, command, duration_s, n, seed=seed + done_episodes, **(env_overrides or {}))
+        per_episode.append(_rollout(policy, env, duration_s))
+        done_episodes += n
+    return {k: np.concatenate([b[k] for b in per_episode]) for k in per_episode[0]}
 
 
 def with_initial_noise(robustness: RobustnessConfig | None, deg: float) -> RobustnessConfig:

@@ -84,17 +84,22 @@ def walk(
     record: bool = False,
     log_noise_deg: float = 0.0,
     seed: int = 0,
+    initial_noise_deg: float = 0.0,
 ) -> WalkResult:
     """Walk from the home pose at a constant command, or at `commands[k]` (vx, vy,
     wz) on control step k. `sim_params` (physical parameters, see `spotter.robustness.with_params`) and
     `latency_steps` (control steps between a target and the servo) change the simulated robot only: the
     controller keeps its nominal model, as on a real robot. `record` keeps the log table in `result.table`;
-    `log_noise_deg` adds N(0, std) encoder noise to the logged joint positions only (synthetic "real" logs)."""
+    `log_noise_deg` adds N(0, std) encoder noise to the logged joint positions only (synthetic "real" logs);
+    `initial_noise_deg` starts every joint N(0, std) off its home angle, as `spotter eval` starts its episodes
+    (both drawn from `seed`)."""
     from spotter.robustness import with_params
 
     m = with_params(robot, sim_params) if sim_params else robot.model
     with MjEpisode(robot, m, video_size=video_size if video else None) as ep:
         walker = CapturePointWalker(robot, config)
+        if initial_noise_deg > 0:
+            _perturb_joints(ep, initial_noise_deg, seed)
         if commands is None:
             walker.config.check_command(speed, lateral)
         walker.reset(ep.data)
@@ -116,6 +121,13 @@ def walk(
     if video and ep.frames:
         write_video(ep.frames, video, fps=30)
     return result
+
+
+def _perturb_joints(ep: MjEpisode, deg: float, seed: int) -> None:
+    r, q = ep.robot, ep.data.qpos
+    noise = np.random.default_rng(seed).normal(0.0, np.radians(deg), len(r.qpos_adr))
+    q[r.qpos_adr] = np.clip(q[r.qpos_adr] + noise, r.joint_range[:, 0], r.joint_range[:, 1])
+    mujoco.mj_forward(ep.model, ep.data)
 
 
 @dataclass

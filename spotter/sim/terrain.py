@@ -1,4 +1,5 @@
-"""Rough floors for the experiments: small free-rolling pipes scattered on the walking path, high-friction soles.
+"""Rough floors for the experiments: small free-rolling pipes scattered on the walking path, and soles of another
+friction (high-friction socks, slippery ground).
 
 Pipes are free bodies added after the robot (its qpos, bodies and sensors keep their indices) and collide with the
 floor, the robot and each other; the home keyframe gets their resting poses, so every reset puts them back."""
@@ -91,3 +92,35 @@ def with_terrain(robot: Robot, field: PipeField | None = None, sole_friction: fl
     key.qpos = qpos_home.tolist()
     model = spec.compile()
     return replace(robot, spec=spec, model=model, qpos_home=qpos_home)
+
+
+def contact_friction(robot: Robot) -> float:
+    """The sliding friction of the soles' contact with the floor in the robot's own model: MuJoCo takes the larger
+    of the two geoms' coefficients (kxr's soles say 0.8, the floor 1.0: its feet meet the floor at 1.0)."""
+    m = robot.model
+    floor = max(float(m.geom_friction[g, 0]) for g in range(m.ngeom) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE)
+    return max(floor, *(float(m.geom_friction[g, 0]) for g in _sole_geoms(robot)))
+
+
+def with_sole_friction(robot: Robot, sliding: float, spin: bool = False) -> Robot:
+    """A copy of `robot` whose feet meet the floor at sliding friction `sliding` whatever the floor's (the soles'
+    geoms get a higher contact priority, so MuJoCo uses their coefficients). `spin`: also torsional and rolling
+    friction, scaled from MuJoCo's defaults by `sliding` over the model's own `contact_friction`, and acting
+    (condim 6): rubber dots resist a foot turning on the floor, which a point-contact model (condim 3) ignores."""
+    ratio = sliding / contact_friction(robot)
+    spec = robot.spec.copy()
+    for foot in robot.config.feet:
+        for geom in spec.body(foot).geoms:
+            if geom.contype or geom.conaffinity:
+                torsion, rolling = list(geom.friction)[1:]
+                geom.friction = [sliding, torsion * ratio, rolling * ratio] if spin else [sliding, torsion, rolling]
+                geom.priority = 1
+                if spin:
+                    geom.condim = 6
+    return replace(robot, spec=spec, model=spec.compile())
+
+
+def _sole_geoms(robot: Robot) -> list[int]:
+    m = robot.model
+    feet = {m.body(foot).id for foot in robot.config.feet}
+    return [g for g in range(m.ngeom) if m.geom_bodyid[g] in feet and (m.geom_contype[g] or m.geom_conaffinity[g])]

@@ -247,6 +247,7 @@ def walk_metrics(ep: dict[str, np.ndarray], command: tuple[float, ...], leg_leng
         "speed_cmd": float(vx_cmd),
         "speed_mean": speed_mean,
         "speed_mean_all": finite_mean(speed),
+        "distance_m": finite_mean(ep["dx"]),  # net forward distance per episode, falls included [m]
         "speed_error_rel": abs(speed_mean - vx_cmd) / abs(vx_cmd) if (vx_cmd and surv.any()) else None,
         "lateral_drift_m_per_s": finite_mean(np.abs(ep["dy"]) / t),
         "yaw_drift_rad": finite_mean(np.abs(ep["yaw"] - wz_cmd * t)),
