@@ -189,6 +189,48 @@ def test_terrain_experiment(tmp_path):
     )
 
 
+def test_sole_friction_is_the_contacts_friction(robots):
+    import mujoco
+
+    from spotter.sim.terrain import contact_friction, with_sole_friction
+
+    robot = robots["kxr"]
+    # kxr's soles say 0.8 and the floor 1.0: MuJoCo's contacts take the larger, so its feet meet the floor at 1.0
+    assert contact_friction(robot) == pytest.approx(1.0)
+    for mu, spin in ((0.3, False), (1.8, True)):
+        soled = with_sole_friction(robot, mu, spin=spin)
+        d = mujoco.MjData(soled.model)
+        mujoco.mj_resetDataKeyframe(soled.model, d, 0)
+        for _ in range(20):
+            mujoco.mj_step(soled.model, d)
+        feet = set(robot.foot_bodies)
+        sole = [c for c in d.contact[: d.ncon] if {int(soled.model.geom_bodyid[g]) for g in c.geom} & feet]
+        assert sole, "the feet stand on the floor"
+        for c in sole:  # what the solver uses, whatever the floor's own coefficient
+            assert c.friction[0] == pytest.approx(mu)
+            assert c.dim == (6 if spin else 3)
+            if spin:  # torsional friction scaled with the sliding one from MuJoCo's default 0.005
+                assert c.friction[2] == pytest.approx(0.005 * mu / 1.0)
+
+
+@pytest.mark.skipif(not KXR_WALK.is_file(), reason="the committed kxr walk policy is missing")
+def test_friction_experiment_on_a_short_sweep(tmp_path, capsys):
+    args = ["--points", "2", "--seeds", "2", "--duration", "1.5", "--out", str(tmp_path), "--policy", str(KXR_WALK)]
+    assert main(["experiment", "friction", *args]) == 0
+    res = json.loads((tmp_path / "friction" / "results.json").read_text())
+    # the sweep's two ends and the model's own value, for each controller
+    assert res["data"]["frictions"] == [0.2, 1.0, 2.0]
+    assert [(r[0], r[1]) for r in res["rows"]] == [(c, mu) for c in ("capture point", "learned") for mu in (0.2, 1.0, 2.0)]
+    assert all(r[3] == 2 and 0 <= r[4] <= 2 for r in res["rows"])
+    assert all(r[5] > 0 for r in res["rows"] if r[4] == 0)  # a walk that did not fall went forward
+    walks = res["data"]["per_walk"]["capture point"]["1"]
+    assert walks[0]["distance_m"] != walks[1]["distance_m"]  # the walks of a point start differently
+    assert (tmp_path / "friction" / "friction_sweep.png").stat().st_size > 1000
+    # a sweep the wrong way round: one line, exit 2, before anything is written
+    assert main(["experiment", "friction", "--low", "2", "--high", "1", "--out", str(tmp_path / "bad")]) == 2
+    assert "must be below" in capsys.readouterr().err and not (tmp_path / "bad").exists()
+
+
 @pytest.mark.slow
 def test_asymmetric_trains_its_policy_and_assist_trend_reads_the_run(tmp_path):
     """No --policy: the experiment trains (a few seconds here), evaluates, and assist-trend reads that run."""
@@ -257,7 +299,7 @@ def test_experiments_train_a_robot_file_with_its_config(tmp_path, monkeypatch):
     common.learned_policy(tmp_path, "jaxon", "walk", None)  # no budget given: the preset's (a budget of iterations)
     assert calls[1][1]["budget"] is None
     parser = build_parser()
-    for name in ("torque", "push", "terrain", "asymmetric", "assist-trend"):
+    for name in ("torque", "push", "terrain", "friction", "asymmetric", "assist-trend"):
         args = parser.parse_args(["experiment", name, "--robot", "bot.xml", "--robot-config", "bot.json"])
         assert (args.robot, args.robot_config) == ("bot.xml", "bot.json")
 

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from spotter.config.tree import checked
+from spotter.errors import SpotterError
 from spotter.experiments.common import ExperimentResult, ExperimentSetup, policy_for, policy_note
 from spotter.sim.terrain import contact_friction, with_sole_friction
 
@@ -42,11 +43,13 @@ class Settings(ExperimentSetup):
     duration: float = checked(20.0, gt=0, help="seconds per walk (default 20)")
     seed: int = checked(0, help="seed of the first walk's initial joint noise")
 
+    def __post_init__(self) -> None:  # checked when the flags are read, before any training or walking
+        if not self.low < self.high:
+            raise SpotterError(f"--low {self.low:g} must be below --high {self.high:g}")
+
 
 def sweep(settings: Settings, nominal: float) -> list[float]:
     """The friction values walked: `points` geometrically spaced from `low` to `high`, and `nominal`."""
-    if not settings.low < settings.high:
-        raise ValueError(f"--low {settings.low:g} must be below --high {settings.high:g}")
     values = np.geomspace(settings.low, settings.high, settings.points)
     return sorted({round(float(v), 3) for v in values} | {round(nominal, 3)})
 
@@ -126,7 +129,7 @@ def run(settings: Settings, out: Path) -> ExperimentResult:
 
     full = settings.load_robot()
     nominal = contact_friction(full)
-    frictions = sweep(settings, nominal)  # a bad sweep is an error before any training or walking
+    frictions = sweep(settings, nominal)
     policy = load_policy(str(ckpt := policy_for(settings)))
     task = settings.policy_task(policy)
     speeds = {
