@@ -27,9 +27,11 @@ GRAVITY = 9.81
 # OP3 walked a gait at 0.16 (its 0.245 m/s). A top speed of one leg length per second instead gave the 51 kg H1
 # 0.32 and a command range above the 0.2 m/s evaluation speed (it walked 0.26 m/s for 0.2)
 FROUDE_SPEED = 0.15
-# [1/s] eq. 5's contact switching costs this many per second of the pendulum time per switch (jaxon's -2 per switch,
-# with which its three seeds walked; at -0.05 the heavy robots shuffled at 9-12 steps/s: jaxon, atlas, G1)
-SWITCH_COST = 6.0
+# [1/s] eq. 5's contact switching costs this many times the pendulum time sqrt(L/g) per switch: a gait at the natural
+# cadence (about 0.47 sqrt(g/L) steps/s, two switches a step) then pays about 1.4 per second against the tracking
+# reward's 4, and a shuffle at five times that cadence more than it can earn. At a flat -0.05 per switch the heavy
+# robots shuffled at 9-12 steps/s (jaxon, atlas, G1); at 6 (jaxon's -2) H1 and G1 stood still in Stage 3
+SWITCH_COST = 1.5
 # eq. 6's slip in units of the walk's top speed (the speed scale of the tracking and of the slip criterion): kxr's
 # and jaxon's presets weight it 0.49 and 0.46 so
 SLIP_WEIGHT = 0.5
