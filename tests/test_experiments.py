@@ -216,8 +216,9 @@ def test_sole_friction_is_the_contacts_friction(robots):
 @pytest.mark.skipif(not KXR_WALK.is_file(), reason="the committed kxr walk policy is missing")
 def test_friction_experiment_on_a_short_sweep(tmp_path, capsys):
     args = ["--points", "2", "--seeds", "2", "--duration", "1.5", "--out", str(tmp_path), "--policy", str(KXR_WALK)]
-    assert main(["experiment", "friction", *args]) == 0
+    assert main(["experiment", "friction", *args, "--swing-height", "0.5"]) == 0
     res = json.loads((tmp_path / "friction" / "results.json").read_text())
+    assert any("swing apex 0.5 x its tuned height" in note for note in res["notes"])
     # the sweep's two ends and the model's own value, for each controller
     assert res["data"]["frictions"] == [0.2, 1.0, 2.0]
     assert [(r[0], r[1]) for r in res["rows"]] == [(c, mu) for c in ("capture point", "learned") for mu in (0.2, 1.0, 2.0)]

@@ -8,12 +8,13 @@ capture-point controller's model assumes and the learned walk was trained on) ea
 by that only). Reported per controller and friction: falls, the net forward distance per walk (falls included, up to
 the fall), and the feet's slip while on the floor (m/s, the walks that did not fall). `--spin` gives the soles
 torsional and rolling friction that act (condim 6) and scale with the sliding one, as rubber dots resist a turning
-foot.
+foot. `--swing-height` lowers the capture-point controller's swing apex (a share of its tuned height): a swing foot
+that scuffs the floor slides on slippery soles and catches on grippy ones.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +42,9 @@ class Settings(ExperimentSetup):
         None, gt=0, help="learned policy's forward speed [m/s] (default: its evaluation command's)"
     )
     duration: float = checked(20.0, gt=0, help="seconds per walk (default 20)")
+    swing_height: float = checked(
+        1.0, gt=0, help="capture-point controller's swing apex as a share of its tuned height (default 1)"
+    )
     seed: int = checked(0, help="seed of the first walk's initial joint noise")
 
     def __post_init__(self) -> None:  # checked when the flags are read, before any training or walking
@@ -56,11 +60,19 @@ def sweep(settings: Settings, nominal: float) -> list[float]:
 
 def baseline_walks(robot, speed: float, settings: Settings) -> list[dict]:
     from spotter.baseline.simulate import walk
+    from spotter.baseline.walker import CapturePointWalker
 
+    tuned = CapturePointWalker(robot).config
+    config = replace(tuned, step_height=tuned.step_height * settings.swing_height)
     walks = []
     for k in range(settings.seeds):
         r = walk(
-            robot, speed, settings.duration, initial_noise_deg=INITIAL_NOISE_DEG, seed=settings.seed + k, video=None
+            robot,
+            speed,
+            settings.duration,
+            config=config,
+            initial_noise_deg=INITIAL_NOISE_DEG,
+            seed=settings.seed + k,
         )
         walks.append({"fell": bool(r.falls), "distance_m": r.distance_m, "slip_m_per_s": r.gait["foot_slip_m_per_s"]})
     return walks
@@ -163,6 +175,7 @@ def run(settings: Settings, out: Path) -> ExperimentResult:
         f"{nominal:g} is what the capture-point controller assumes and the learned walk was trained on.",
         "distance: net forward metres per walk, up to its fall; slip: the feet's speed while on the floor, over "
         "the walks that did not fall (- where every walk fell).",
+        f"capture-point controller's swing apex {settings.swing_height:g} x its tuned height.",
         (
             "torsional and rolling friction scaled with the sliding one, acting (condim 6)"
             if settings.spin
