@@ -106,6 +106,7 @@ def plot_sweep(table: dict[str, dict[float, dict]], nominal: float, out: Path, t
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     from spotter.files import save_figure
 
@@ -127,6 +128,9 @@ def plot_sweep(table: dict[str, dict[float, dict]], nominal: float, out: Path, t
             ax.plot(mu, y, "o-", label=ctrl)
         ax.axvline(nominal, color="0.5", linestyle="--", linewidth=1, label=f"the model's {nominal:g}")
         ax.set_xscale("log")
+        ticks = [t for t in (0.1, 0.2, 0.5, 1.0, 2.0, 5.0) if min(nominal, *mu) <= t <= max(nominal, *mu)]
+        ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("sole friction (sliding)")
         ax.set_ylabel(label)
     axes[0].legend(fontsize=7)
