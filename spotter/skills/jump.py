@@ -152,7 +152,11 @@ class SpinJump(FlightSkill):
             "landed_yaw_error_deg": float(np.degrees(yaw_err[flew].mean())) if flew.any() else None,
             "yaw_in_air_mean_deg": float(np.degrees(ep["yaw_in_air"].mean())),
         }
-        if not self.continuous:
+        if self.continuous:
+            # whole commanded turns the episode's flights added up to (a 20-degree shortfall still counts)
+            turns = np.floor((np.sign(turn) * ep["yaw_in_air"] + YAW_TOLERANCE) / abs(turn))
+            figures["turns_completed_mean"] = float(np.maximum(turns, 0.0).mean())
+        else:
             # the turn summed over the flights counts five 36-degree hops as a 180-degree rotation jump; these say
             # whether one flight made the turn (the largest turn of a single flight, towards the command)
             one_flight = np.sign(turn) * ep["max_flight_yaw"]
