@@ -41,3 +41,11 @@ def test_own_robot_results_hold_their_evaluation_and_video():
         files = {p.name for p in folder.iterdir()}
         assert "eval.json" in files and any(f.endswith(".mp4") for f in files), folder.name
         assert json.loads((folder / "eval.json").read_text())["episodes"] == 32
+
+
+@pytest.mark.slow
+def test_a_zoo_policy_evaluates_to_its_eval_json():
+    # the full evaluation the README reports (32 episodes, as its eval.json records), not only the short pin
+    from check_zoo import main
+
+    assert main(["jump-kxr"]) == 0
