@@ -230,6 +230,8 @@ def test_friction_experiment_on_a_short_sweep(tmp_path, capsys):
     # a sweep the wrong way round: one line, exit 2, before anything is written
     assert main(["experiment", "friction", "--low", "2", "--high", "1", "--out", str(tmp_path / "bad")]) == 2
     assert "must be below" in capsys.readouterr().err and not (tmp_path / "bad").exists()
+    assert main(["experiment", "friction", "--robot", str(tmp_path / "nope.xml"), "--out", str(tmp_path / "bad")]) == 2
+    assert "robot file not found" in capsys.readouterr().err and not (tmp_path / "bad").exists()
 
 
 @pytest.mark.slow

@@ -27,6 +27,10 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     out = require_writable(root / args.experiment, "--out", folder=True)
     settings = settings_from_args(exp.module.Settings, args, policies=str(root / "policies"))
     require_policy_of_robot(settings)
+    if getattr(settings, "robot", None) is not None:  # a missing robot file: an error before the folder is made
+        from spotter.robots.source import RobotSource
+
+        RobotSource.of(settings.robot, getattr(settings, "robot_config", None))
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     try:
