@@ -214,3 +214,17 @@ def test_a_robustness_flag_switches_its_part_on_and_leaves_the_presets_others():
     )
     assert (kxr.noise.enabled, kxr.pushes.enabled, kxr.randomization.enabled) == (False, True, False)
     assert (jaxon.noise.enabled, jaxon.pushes.enabled, jaxon.randomization.enabled) == (True, True, True)
+
+
+def test_skill_slash_base_is_the_base_alone_on_a_built_in_robot():
+    from spotter.config import presets
+    from spotter.config.run import preset_task
+    from spotter.robots import load_robot
+
+    assert presets.pick("walk", "kxr") == "walk/kxr"
+    assert presets.pick("walk/base", "kxr") == "walk/_base"
+    kxr = load_robot("kxr")
+    base, own = preset_task("walk/base", kxr), preset_task("walk", kxr)
+    # the base's weights scaled to kxr's size, not kxr's measured ones
+    assert base.rewards["alive"].weight == 0.5 and own.rewards["alive"].weight == -2.0
+    assert base.rewards["contact_switch"].weight != own.rewards["contact_switch"].weight

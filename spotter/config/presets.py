@@ -34,14 +34,16 @@ def available() -> list[str]:
 
 
 def pick(preset: str, robot: str | None) -> str:
-    """The preset a command means: `SKILL/NAME` as given; `SKILL` with a built-in robot that has its own file of
-    that skill: that file; else the skill's base."""
+    """The preset a command means: `SKILL/NAME` as given; `SKILL/base`: the skill's base alone, whatever the
+    robot; `SKILL` with a built-in robot that has its own file of that skill: that file; else the skill's base."""
     from spotter.robots import BUILTIN
 
     robot = robot or DEFAULT_ROBOT
     skill, _, name = preset.partition("/")
     if skill not in skills():
         raise ConfigError(f"unknown preset {preset!r}; skills: {', '.join(skills())} (spotter presets lists all)")
+    if name == "base":
+        return f"{skill}/{BASE}"
     if name:
         if not _file(preset).is_file() and name not in BUILTIN:
             raise ConfigError(f"no preset {preset!r}; presets of {skill}: {', '.join(of_skill(skill))}")
