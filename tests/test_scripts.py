@@ -1,0 +1,54 @@
+"""The benchmark scripts under `scripts/` that a claim in docs/results.md names run end to end on tiny budgets (the
+claims themselves come from their full runs; these keep the scripts from rotting)."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from conftest import ROOT
+
+SCRIPTS = ROOT / "scripts"
+
+
+def run_script(name: str, *args: str, cwd=None) -> str:
+    out = subprocess.run(
+        [sys.executable, str(SCRIPTS / name), *args], capture_output=True, text=True, cwd=cwd or ROOT, timeout=600
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    return out.stdout
+
+
+def test_baseline_push_benchmark_tabulates_each_direction(tmp_path):
+    cells = tmp_path / "cells.json"
+    text = run_script(
+        "baseline_push_benchmark.py",
+        *("--robot", "kxr", "--speed", "0.1", "--force", "3", "--first", "1.0", "--times", "1", "--after", "0.5"),
+        *("--json", str(cells)),
+    )
+    data = json.loads(cells.read_text())
+    assert len(data["cells"]) == 3 and "kxr at 0.1 m/s" in text  # backward, swing side, support side
+
+
+@pytest.mark.slow
+def test_calibration_benchmark_compares_both_methods(tmp_path):
+    text = run_script(
+        "calibration_benchmark.py",
+        *("--robot", "kxr", "--speed", "0.1", "--duration", "1.0", "--budget", "4", "--out", str(tmp_path)),
+    )
+    assert "random" in text and "cma" in text
+    assert (tmp_path / "real.csv").is_file() and (tmp_path / "hidden.json").is_file()
+
+
+@pytest.mark.slow
+def test_learning_benchmark_trains_both_variants_and_reevaluate_reads_their_checkpoints(tmp_path):
+    text = run_script(
+        "learning_benchmark.py",
+        *("--iterations", "2", "--runs", str(tmp_path), "--episodes", "1", "--eval-every", "100"),
+        *("--", "--set", "env.num_envs=8", "--set", "checkpoint_every=1"),
+    )
+    runs = sorted(p for p in tmp_path.iterdir() if (p / "checkpoints").is_dir())
+    assert len(runs) == 2 and text.count("\n|") >= 3  # the curriculum run and plain PPO's, in one table
+    lines = run_script("reevaluate.py", str(runs[0]), "--every", "1", "--episodes", "1").strip().splitlines()
+    assert lines and all("success_rate" in json.loads(line) for line in lines)
