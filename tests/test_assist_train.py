@@ -228,13 +228,16 @@ def test_sigterm_stops_after_the_iteration_with_a_checkpoint(tmp_path, monkeypat
         return log_iteration(self, *args)
 
     monkeypatch.setattr(Trainer, "_log_iteration", log_and_signal)
-    code = main(["train", "--iterations", "50", "--num-envs", "4", "--set", "eval.every=0", "--runs", str(tmp_path)])
+    evals = ["--set", "eval.every=1", "--set", "eval.episodes=1", "--set", "eval.duration_s=0.2"]
+    code = main(["train", "--iterations", "50", "--num-envs", "4", *evals, "--runs", str(tmp_path)])
     assert code == 130
     run = next(tmp_path.iterdir())
     summary = json.loads((run / "summary.json").read_text())
     assert summary["stopped_early"] and summary["iterations"] == 2
     assert torch.load(run / "checkpoints" / "latest.pt", weights_only=False)["iter"] == 2
-    assert "spotter train --resume" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    # no final evaluation for a stopped run, but the last periodic one is reported
+    assert "spotter train --resume" in out and "last evaluation: iteration " in out
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the handlers are put back
 
 

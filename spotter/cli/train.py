@@ -202,6 +202,12 @@ def available_memory() -> int | None:
         return None
 
 
+def _eval_line(result: dict) -> str:
+    from spotter.evaluate import summary_line
+
+    return f"iteration {result['iteration']}: {summary_line(result)}" if "iteration" in result else summary_line(result)
+
+
 def finished_lines(summary: dict, run_dir: Path) -> str:
     """Two lines on what the run did, then the commands a user runs next."""
     from spotter.evaluate import summary_line
@@ -216,7 +222,7 @@ def finished_lines(summary: dict, run_dir: Path) -> str:
     lines = [
         f"{status}: {summary['iterations']} iterations, {summary['env_steps'] / 1e6:.2f} M samples in "
         f"{summary['wall_s'] / 60:.1f} min, stage {summary['stage']}; {met}",
-        "last evaluation: " + (summary_line(summary["final_eval"]) if summary.get("final_eval") else "none"),
+        "last evaluation: " + (_eval_line(summary["last_eval"]) if summary.get("last_eval") else "none"),
     ]
     if summary["stopped_early"]:
         lines.append(f"continue with: spotter train --resume {run_dir}")

@@ -85,6 +85,7 @@ class Trainer:
         self.env_steps = 0
         self.wall_s = 0.0
         self.first_success: dict | None = None
+        self.last_eval: dict | None = None  # the latest periodic evaluation (a stopped run reports it)
         self.smoother = StatsSmoother()
         if resume:
             self._load(self.ckpt_dir / "latest.pt")
@@ -252,6 +253,7 @@ class Trainer:
             "switches": self.curriculum.s.switches,
             "first_success": self.first_success,
             "final_eval": final,
+            "last_eval": final or self.last_eval,  # a stopped run: its last periodic one
         }
 
     def request_stop(self) -> None:
@@ -278,6 +280,7 @@ class Trainer:
         self.alg.train_mode()
         result["iteration"], result["env_steps"], result["wall_s"] = self.iteration, self.env_steps, self.wall_s
         result["eval_wall_s"] = time.perf_counter() - t0
+        self.last_eval = result
         met = skill_named(result["skill"]).meets_target(result)
         result["meets_target"] = met
         if met and self.first_success is None:
