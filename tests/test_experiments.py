@@ -134,7 +134,7 @@ def test_torque_and_push_experiments_and_the_report(tmp_path, capsys):
     assert len(res["data"]["trials"]) == 12 and any("(heading hold 0.5/s)" in note for note in res["notes"])
     assert main(["report", "--out", str(tmp_path)]) == 0
     report = (tmp_path / "report.md").read_text()
-    assert "## torque" in report and "## push" in report and "Not run yet: terrain, asymmetric, assist-trend" in report
+    assert "## torque" in report and "## push" in report and "Not run yet: terrain, friction, asymmetric, assist-trend" in report
 
 
 def test_experiment_errors(tmp_path, capsys):
