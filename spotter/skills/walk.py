@@ -29,8 +29,9 @@ GRAVITY = 9.81
 FROUDE_SPEED = 0.15
 # [1/s] eq. 5's contact switching costs this many times the pendulum time sqrt(L/g) per switch: a gait at the natural
 # cadence (about 0.47 sqrt(g/L) steps/s, two switches a step) then pays about 1.4 per second against the tracking
-# reward's 4, and a shuffle at five times that cadence more than it can earn. At a flat -0.05 per switch the heavy
-# robots shuffled at 9-12 steps/s (jaxon, atlas, G1); at 6 (jaxon's -2) H1 and G1 stood still in Stage 3
+# reward's 4, whatever the robot's size. Measured (seed 0): at a flat -0.05 per switch the heavy robots shuffled at
+# 9-12 steps/s (jaxon, atlas, G1); at 6 (jaxon's -2) H1 and G1 stood still; at 1.5 OP3 walks a gait, G1 steps in
+# place at a natural cadence, Apollo walks at 1.4 times its cadence band's top, H1 still shuffles (13.7 steps/s)
 SWITCH_COST = 1.5
 # eq. 6's slip in units of the walk's top speed (the speed scale of the tracking and of the slip criterion): kxr's
 # and jaxon's presets weight it 0.49 and 0.46 so
