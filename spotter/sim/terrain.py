@@ -99,7 +99,7 @@ def contact_friction(robot: Robot) -> float:
     of the two geoms' coefficients (kxr's soles say 0.8, the floor 1.0: its feet meet the floor at 1.0)."""
     m = robot.model
     floor = max(float(m.geom_friction[g, 0]) for g in range(m.ngeom) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE)
-    return max(floor, *(float(m.geom_friction[g, 0]) for g in _sole_geoms(robot)))
+    return max([floor, *(float(m.geom_friction[g, 0]) for g in _sole_geoms(robot))])
 
 
 def with_sole_friction(robot: Robot, sliding: float, spin: bool = False) -> Robot:
