@@ -69,10 +69,8 @@ def with_terrain(robot: Robot, field: PipeField | None = None, sole_friction: fl
     """A copy of `robot` with the pipes of `field` on the floor and/or its soles' sliding friction set."""
     spec = robot.spec.copy()
     if sole_friction is not None:
-        for foot in robot.config.feet:
-            for geom in spec.body(foot).geoms:
-                if geom.contype or geom.conaffinity:
-                    geom.friction = [sole_friction, *list(geom.friction)[1:]]
+        for geom in _sole_specs(spec, robot):
+            geom.friction = [sole_friction, *list(geom.friction)[1:]]
     poses = pipe_poses(field) if field is not None else np.zeros((0, 7))
     for i, pose in enumerate(poses):
         body = spec.worldbody.add_body(name=f"pipe_{i}", pos=list(pose[:3]), quat=list(pose[3:]))
@@ -109,15 +107,18 @@ def with_sole_friction(robot: Robot, sliding: float, spin: bool = False) -> Robo
     (condim 6): rubber dots resist a foot turning on the floor, which a point-contact model (condim 3) ignores."""
     ratio = sliding / contact_friction(robot)
     spec = robot.spec.copy()
-    for foot in robot.config.feet:
-        for geom in spec.body(foot).geoms:
-            if geom.contype or geom.conaffinity:
-                torsion, rolling = list(geom.friction)[1:]
-                geom.friction = [sliding, torsion * ratio, rolling * ratio] if spin else [sliding, torsion, rolling]
-                geom.priority = 1
-                if spin:
-                    geom.condim = 6
+    for geom in _sole_specs(spec, robot):
+        torsion, rolling = list(geom.friction)[1:]
+        geom.friction = [sliding, torsion * ratio, rolling * ratio] if spin else [sliding, torsion, rolling]
+        geom.priority = 1
+        if spin:
+            geom.condim = 6
     return replace(robot, spec=spec, model=spec.compile())
+
+
+def _sole_specs(spec: mujoco.MjSpec, robot: Robot) -> list[mujoco.MjsGeom]:
+    """The colliding geoms of the robot's feet in `spec` (a copy of its spec), to edit before it compiles."""
+    return [g for foot in robot.config.feet for g in spec.body(foot).geoms if g.contype or g.conaffinity]
 
 
 def _sole_geoms(robot: Robot) -> list[int]:

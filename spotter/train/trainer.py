@@ -253,7 +253,7 @@ class Trainer:
             "switches": self.curriculum.s.switches,
             "first_success": self.first_success,
             "final_eval": final,
-            "last_eval": final or self.last_eval,  # a stopped run: its last periodic one
+            "last_eval": self.last_eval,  # the final one, or a stopped run's last periodic one
         }
 
     def request_stop(self) -> None:
