@@ -57,25 +57,36 @@ def of_skill(skill: str) -> list[str]:
     return [n for n in available() if n.split("/")[0] == skill]
 
 
-def layers(preset: str, seen: tuple[str, ...] = ()) -> list[dict]:
-    """The partial trees of `preset`, lowest first (its extends chain, then itself)."""
+def layers(preset: str) -> list[dict]:
+    """The partial trees of `preset`, lowest first (its extends chain, then itself). A file reached twice is laid
+    once, where it is first reached (`walk_clock/kxr` extends `walk/kxr` and `walk_clock`, both over `walk`: the
+    walk's base must not be laid again over kxr's file)."""
+    laid: list[tuple[str, dict]] = []
+    for name, data in _chain(preset, ()):
+        if name is None or name not in (n for n, _ in laid):
+            laid.append((name, data))
+    return [data for _, data in laid]
+
+
+def _chain(preset: str, seen: tuple[str, ...]) -> list[tuple[str | None, dict]]:
+    """(file, partial tree) of `preset` and everything below it, lowest first, repeats included."""
     if preset in seen:
         raise ConfigError(f"preset {preset!r} extends itself ({' -> '.join(seen + (preset,))})")
     skill, _, name = preset.partition("/")
     name = name or BASE
     path = _file(f"{skill}/{name}")
     if not path.is_file():  # SKILL/ROBOT without its own file: the base on that robot
-        return layers(skill, seen + (preset,)) + [{"robot": {"name": name}}]
+        return _chain(skill, seen + (preset,)) + [(None, {"robot": {"name": name}})]
     data = read_toml(path)
     extends = data.pop("extends", None)
     if extends is None:
         extends = [] if name == BASE else [skill]
     if isinstance(extends, str):
         extends = [extends]
-    below: list[dict] = []
+    below: list[tuple[str | None, dict]] = []
     for other in extends:
-        below += layers(other, seen + (preset,))
-    return below + [data]
+        below += _chain(other, seen + (preset,))
+    return below + [(f"{skill}/{name}", data)]
 
 
 def describe(preset: str) -> str:
