@@ -140,6 +140,7 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
     gait = GaitRecorder(n, dt, env.robot.leg_mask, env.state.foot_pos[0, :, 2], env.robot.torque_limit)
     yaw = np.zeros(n)
     flights, apex, yaw_air, flight_yaw = np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n), np.zeros(n)
+    rounds = np.ones(n, dtype=np.int64)
     since_landing = np.full(n, np.inf)
     for k, done, extras in policy_steps(policy, env, steps):
         s = env.state  # note: for an env that just ended, this is already its reset state
@@ -154,10 +155,12 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
         gait.record(live, s.foot_contact, s.foot_pos, s.foot_linvel, s.torque, s.joint_vel, env.target)
         yaw[live] = s.euler[live, 2]
         f = env.flight
-        flights[live] = f.flights[live]
+        flights[live] = f.episode_flights[live]
         apex[live] = np.maximum(apex[live], np.where(f.airborne, f.rise, 0.0)[live])
-        yaw_air[live] = f.yaw_in_air[live]
-        flight_yaw[live] = f.max_flight_yaw[live]
+        yaw_air[live] = f.episode_yaw_in_air[live]
+        larger = live & (np.abs(f.max_flight_yaw) > np.abs(flight_yaw))  # the round's, over the episode's rounds
+        flight_yaw[larger] = f.max_flight_yaw[larger]
+        rounds[live] = f.rounds[live]
         since_landing[live] = f.since_landing[live]
         alive &= ~fell_or_diverged
         alive &= ~ended
@@ -175,5 +178,6 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
         "apex": apex,
         "yaw_in_air": yaw_air,
         "max_flight_yaw": flight_yaw,
+        "rounds": rounds,
         "since_landing": since_landing,
     }

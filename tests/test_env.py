@@ -178,6 +178,34 @@ def test_jump_critic_sees_the_flight_history_and_the_walk_critic_does_not(robots
     np.testing.assert_allclose(tail[1], [0.0, 0.0, 1.0, 0.0, 0.0])  # not jumped yet: no landing, capped time
 
 
+def test_continuous_rotation_jumping_starts_a_round_with_each_command(robots):
+    """Each round of `spin_jump_continuous` is a rotation jump of its own: at the round's first step the heading
+    the policy sees and the round's flight figures start again; the episode's stay."""
+    robot = robots["kxr"]
+    task = make_task("spin_jump_continuous", robot)
+    assert task.restart_each_command and task.episode_length_s == pytest.approx(4 * task.command_resample_s)
+    env = SpotterEnv(robot, task, EnvConfig(num_envs=2, seed=0))
+    every = round(task.command_resample_s / env.dt)
+    zero = torch.zeros(2, env.num_actions)
+    for _ in range(every - 1):
+        env.step(zero)
+    env.heading.turned[:] = np.pi  # as if the first round had turned 180 degrees in one flight
+    env.flight.yaw_in_air[:], env.flight.episode_yaw_in_air[:], env.flight.flights[:] = np.pi, np.pi, 1
+    env.flight.episode_flights[:] = 1
+    env.step(zero)  # the round's last step: a new command, a new round
+    assert env.flight.rounds.tolist() == [2, 2] and env.flight.flights.tolist() == [0, 0]
+    assert np.abs(env.heading.turned).max() < 0.05 and env.flight.yaw_in_air.tolist() == [0.0, 0.0]
+    assert env.flight.episode_flights.tolist() == [1, 1] and np.allclose(
+        env.flight.episode_yaw_in_air, np.pi, atol=0.05
+    )
+    # the walk keeps its heading over a new command
+    walk = make_env(robot, num_envs=2)
+    walk.heading.turned[:] = 1.0
+    walk.episode_step[:] = round(walk.task.command_resample_s / walk.dt) - 1
+    walk.step(torch.zeros(2, walk.num_actions))
+    assert np.allclose(walk.heading.turned, 1.0, atol=0.05)
+
+
 @pytest.mark.parametrize("name", ["kxr", "atlas"])
 def test_an_evaluation_shows_the_policy_its_command_as_training_did(robots, name):
     """A fixed evaluation command is scaled by the training range's width, not by its own zero span (atlas's

@@ -192,10 +192,16 @@ def test_spin_jump_metrics_tell_one_flight_from_a_turn_over_hops():
     assert out["one_flight_success_rate"] == 0.25
     assert out["largest_flight_turn_deg"] == pytest.approx((180 + 60 + 180) / 3)
     assert out["landed_yaw_error_deg"] == pytest.approx(10 / 3)
+    # continuous rotation jumping: rounds of their own; episodes 0-2 as above, the turn commanded in 1, 2, 1 and
+    # 4 rounds
+    ep["rounds"] = np.array([1, 2, 1, 4])
     continuous = SKILLS["spin_jump_continuous"].metrics(ep, (0.03, math.pi), leg_length=0.2)
     assert "one_flight_success_rate" not in continuous
     # whole half turns: 180 -> 1, 170 (within 20 degrees) -> 1, 180 -> 1, none -> 0
     assert continuous["turns_completed_mean"] == pytest.approx(3 / 4)
+    assert continuous["rounds_mean"] == pytest.approx(2.0)
+    # success: every round's turn made, no fall: only episode 0 (1 turned of 2 rounds; a fall; no flight)
+    assert continuous["success_rate"] == 0.25
 
 
 def test_each_skill_declares_its_evaluation():

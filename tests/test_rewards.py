@@ -221,9 +221,17 @@ def test_jump_and_spin_terms():
     flight.update(s)
     assert flight.flights.tolist() == [2, 2] and np.allclose(flight.jump_apex, [0.03, 0.015])
     np.testing.assert_allclose(R.jump_tracking(c, kernel=4.0), [1.0, math.exp(-4.0 * 0.25)])
-    # the continuous rotation jump pays each jump's turn: 2 jumps, 2 x 180 degrees commanded
-    flight.yaw_in_air[:] = [2 * math.pi, math.pi]
-    np.testing.assert_allclose(R.spin_tracking(c, continuous=True), [1.0, math.exp(-4.0 * 0.25)])
+    # a new round (continuous rotation jumping) starts the round's bookkeeping again, not the episode's
+    flight.yaw_in_air[:] = [math.pi, 0.0]
+    flight.episode_yaw_in_air[:] = [math.pi, 0.0]
+    flight.restart(np.array([0]))
+    assert flight.flights.tolist() == [0, 2] and flight.rounds.tolist() == [2, 1]
+    assert flight.yaw_in_air.tolist() == [0.0, 0.0] and flight.jump_apex[0] == 0.0
+    assert flight.episode_flights.tolist() == [2, 2] and flight.episode_yaw_in_air[0] == math.pi
+    # nothing is paid for the new round's turn until its own jump has landed
+    np.testing.assert_allclose(R.spin_tracking(c, kernel=4.0), [0.0, math.exp(-4.0)])
+    flight.reset(np.array([0]))
+    assert flight.rounds[0] == 1 and flight.episode_flights[0] == 0 and flight.episode_yaw_in_air[0] == 0.0
 
 
 def test_unknown_term_name_is_rejected():

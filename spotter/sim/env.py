@@ -339,6 +339,9 @@ class SpotterEnv(VecEnv):
         due = self.arrays.nonzero((self.episode_step > 0) & (self.episode_step % every == 0))
         if due.shape[0]:
             self._sample_commands(due)
+            if self.task.restart_each_command:
+                self.flight.restart(due)
+                self._reset_heading(due)
 
     def _observations(self) -> TensorDict:
         self._steer_command()  # what the policy sees now, and the next step's rewards track

@@ -62,6 +62,10 @@ class TaskConfig:
     # robot otherwise cannot tell standing before its turn from standing after it, so it hopped on after turning
     # and could not correct a short turn
     observe_heading: bool = False
+    # each new command (every `command_resample_s`) starts the skill again: the jumps' flight bookkeeping and the
+    # heading turned start from zero, so the robot sees and is paid for each round as for one jump (continuous
+    # rotation jumping: a new 180-degree turn every round)
+    restart_each_command: bool = False
     # a heading hold on the yaw-rate command (column "wz") [1/s]: the policy sees, and eq. 1 tracks, the commanded
     # yaw rate plus this gain times the heading the command has turned through less the heading turned, clipped to
     # `heading_max_rate` [rad/s] (legged_gym's heading command, kept a yaw-rate command). 0: none. It steers a

@@ -45,6 +45,10 @@ class FlightTracker:
         self.max_flight_yaw = a.zeros(num_envs)  # [rad] the completed flight that turned most (signed)
         self.since_landing = a.full(num_envs, math.inf)  # [s] since the last completed flight's landing
         self.just_landed = a.bools(num_envs)  # a completed flight landed this step
+        # the figures above from `flights` to `max_flight_yaw` are per round (`restart`); these per episode
+        self.rounds = a.ints(num_envs) + 1  # rounds begun, this one included
+        self.episode_flights = a.ints(num_envs)
+        self.episode_yaw_in_air = a.zeros(num_envs)  # [rad]
 
     def update(self, s: SimState) -> None:
         xp = self.xp
@@ -63,22 +67,34 @@ class FlightTracker:
         most = self.just_landed & (xp.abs(self.flight_yaw) > xp.abs(self.max_flight_yaw))
         self.max_flight_yaw = xp.where(most, self.flight_yaw, self.max_flight_yaw)
         self.flights += self.just_landed
+        self.episode_flights += self.just_landed
+        self.episode_yaw_in_air += turned
         self.jump_apex = xp.where(self.just_landed, xp.maximum(self.jump_apex, self.apex), self.jump_apex)
         self.since_landing = xp.where(self.just_landed, 0.0, self.since_landing + self.dt)
         self.airborne = airborne
 
     def reset(self, ids: Any) -> None:
+        """A new episode."""
+        self.restart(ids)
         self.airborne[ids] = False
-        self.flights[ids] = 0
         self.air_time[ids] = 0.0
         self.apex[ids] = 0.0
-        self.jump_apex[ids] = 0.0
         self.rise[ids] = 0.0
+        self.since_landing[ids] = math.inf
+        self.just_landed[ids] = False
+        self.rounds[ids] = 1
+        self.episode_flights[ids] = 0
+        self.episode_yaw_in_air[ids] = 0.0
+
+    def restart(self, ids: Any) -> None:
+        """A new round of the skill within the episode: the round's flights, best apex and turns start again (a
+        flight under way counts to the new round when it lands)."""
+        self.flights[ids] = 0
+        self.jump_apex[ids] = 0.0
         self.yaw_in_air[ids] = 0.0
         self.flight_yaw[ids] = 0.0
         self.max_flight_yaw[ids] = 0.0
-        self.since_landing[ids] = math.inf
-        self.just_landed[ids] = False
+        self.rounds[ids] += 1
 
 
 class FootTimer:

@@ -5,7 +5,8 @@ jump: command = (apex rise [m]); success = a flight phase whose apex rise is wit
       robot stands after a flight, so one good jump and standing is the best an episode can do.
 spin_jump: command = (apex rise [m], yaw turn [rad]); 180 and 360 degree variants; success = a flight phase,
       a landed yaw within 20 degrees of the command, standing at least 2 s after the landing. The continuous
-      variant (`spin_jump_continuous`) pays each jump's turn again, so the robot keeps jumping around.
+      variant (`spin_jump_continuous`) commands the turn again every round (`ROUNDS` rounds an episode), each
+      round a rotation jump of its own; success = every round's turn made, and no fall.
 Sizes scale with the robot: the commanded rise is a share of the leg length. Evaluated over one training episode
 at the middle of the command range.
 """
@@ -28,6 +29,11 @@ WHOLE_BODY = (r"hip|knee|ankle|_leg_", r"shoulder_pitch|shoulder_roll|arm_shx|ar
 HELD = (r"neck|head|wrist|gripper|shoulder_yaw|arm_shz|arm_uwy|arm_mwx|arm_lwy|collar",)
 STAND_AFTER_S = 2.0  # [s] a jump succeeds when the robot still stands this long after its landing
 YAW_TOLERANCE = np.radians(20.0)  # a rotation jump succeeds when it landed within this of the commanded turn
+# continuous rotation jumping: an episode of this many rounds, each `ROUND_PENDULUM_TIMES` sqrt(L/g) long (atlas
+# 2.9 s, kxr 1.5 s: a jump, its landing and a moment to stand still). Before, its episode paid the turn times the
+# flights so far, and atlas spun on in small hops (14 flights, 1566 degrees in 12 s) and fell in 97 % of them
+ROUNDS = 4
+ROUND_PENDULUM_TIMES = 10.0
 
 
 def _common_terms() -> dict[str, RewardTerm]:
@@ -72,10 +78,11 @@ def jump_task(robot: Robot) -> TaskConfig:
 def spin_jump_task(robot: Robot, turn: float = math.pi, continuous: bool = False) -> TaskConfig:
     leg = robot.base_height
     rise = 0.15 * leg
+    round_s = ROUND_PENDULUM_TIMES * math.sqrt(leg / 9.81)
     rewards = {
-        "spin_tracking": RewardTerm("spin_tracking", 3.0, {"kernel": 4.0, "continuous": continuous}),
-        "spin_rate": RewardTerm("spin_rate", 0.5, {"rate": turn / 0.3, "until_turned": not continuous}),
-        "jump_height": RewardTerm("jump_height", 1.0, {"kernel": 2.0, "until_turned": not continuous}),
+        "spin_tracking": RewardTerm("spin_tracking", 3.0, {"kernel": 4.0}),
+        "spin_rate": RewardTerm("spin_rate", 0.5, {"rate": turn / 0.3, "until_turned": True}),
+        "jump_height": RewardTerm("jump_height", 1.0, {"kernel": 2.0, "until_turned": True}),
         # eq. 7 without the yaw rate, which the turn needs
         "tilt_rate": RewardTerm("torso_angular_velocity", -0.05, {"exclude_yaw": True}),
         **_common_terms(),
@@ -88,8 +95,9 @@ def spin_jump_task(robot: Robot, turn: float = math.pi, continuous: bool = False
         command_low=(rise, turn),
         command_high=(rise, turn),
         rewards=rewards,
-        episode_length_s=12.0 if continuous else 6.0,
-        command_resample_s=1e9,
+        episode_length_s=ROUNDS * round_s if continuous else 6.0,
+        command_resample_s=round_s if continuous else 1e9,
+        restart_each_command=continuous,
         action_scale=0.6,
         critic_flight_state=True,
         observe_heading=True,
@@ -144,18 +152,21 @@ class SpinJump(FlightSkill):
     def judge(self, episodes: dict[str, np.ndarray], command: tuple[float, ...]) -> tuple[np.ndarray, dict]:
         ep, flew = episodes, _flew(episodes)
         turn = float(command[1])
-        target = turn * (np.maximum(ep["flights"], 1) if self.continuous else 1.0)
+        target = turn * (ep["rounds"] if self.continuous else 1.0)
         yaw_err = np.abs(ep["yaw_in_air"] - target)
-        success = flew & (yaw_err <= YAW_TOLERANCE) & _stood(ep)
+        stood = ep["survived"] if self.continuous else _stood(ep)  # the last round may leave under 2 s
+        success = flew & (yaw_err <= YAW_TOLERANCE * (ep["rounds"] if self.continuous else 1)) & stood
         figures = {
             "turn_cmd_rad": turn,
             "landed_yaw_error_deg": float(np.degrees(yaw_err[flew].mean())) if flew.any() else None,
             "yaw_in_air_mean_deg": float(np.degrees(ep["yaw_in_air"].mean())),
         }
         if self.continuous:
-            # whole commanded turns the episode's flights added up to (a 20-degree shortfall still counts)
+            # whole commanded turns the episode's flights added up to (a 20-degree shortfall still counts), of the
+            # rounds commanded
             turns = np.floor((np.sign(turn) * ep["yaw_in_air"] + YAW_TOLERANCE) / abs(turn))
             figures["turns_completed_mean"] = float(np.maximum(turns, 0.0).mean())
+            figures["rounds_mean"] = float(ep["rounds"].mean())
         else:
             # the turn summed over the flights counts five 36-degree hops as a 180-degree rotation jump; these say
             # whether one flight made the turn (the largest turn of a single flight, towards the command)

@@ -252,10 +252,9 @@ def jump_tracking(ctx: RewardContext, kernel: float = 4.0) -> Any:
 
 # eq. 1 for the rotation jump: the command is the yaw turn in the air; paid on the ground after a flight,
 # for as long as the robot stays up (so landing and standing count), error relative to the command
-def spin_tracking(ctx: RewardContext, kernel: float = 4.0, continuous: bool = False) -> Any:
-    f, xp = ctx.flight, ctx.xp
-    target = ctx.command[:, 1] * (xp.clip(f.flights, 1, None) if continuous else 1)
-    return _landed_kernel(ctx, (f.yaw_in_air - target) / xp.clip(xp.abs(target), 1e-3, None), kernel)
+def spin_tracking(ctx: RewardContext, kernel: float = 4.0) -> Any:
+    target = ctx.command[:, 1]
+    return _landed_kernel(ctx, (ctx.flight.yaw_in_air - target) / ctx.xp.clip(ctx.xp.abs(target), 1e-3, None), kernel)
 
 
 # not in the seed: eq. 1 on the turn of the single flight that turned most. Reason: `spin_tracking` pays the turn
