@@ -8,14 +8,13 @@ import mujoco
 import numpy as np
 
 from spotter.baseline.footsteps import LEFT, RIGHT
+from spotter.robots.geometry import colliding_geoms
 
 
 def sole_rect(model: mujoco.MjModel, foot_body: int) -> tuple[np.ndarray, np.ndarray]:
     """Centre (2,) and half size (2,) of the foot's collision geoms in the foot frame (x forward)."""
     lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
-    for g in range(model.ngeom):
-        if model.geom_bodyid[g] != foot_body or model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0:
-            continue
+    for g in colliding_geoms(model, [foot_body]):
         center, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
         rot = np.zeros(9)
         mujoco.mju_quat2Mat(rot, model.geom_quat[g])

@@ -13,7 +13,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from spotter.robots.geometry import aabb_corners
+from spotter.robots.geometry import aabb_corners, colliding_geoms
 from spotter.robots.infer import Parts
 from spotter.robots.robot_file import home_qpos
 
@@ -24,10 +24,10 @@ MAX_LEAN = 0.35  # [rad] the largest lean tried
 
 def _sole_points(model: mujoco.MjModel, data: mujoco.MjData, bodies: list[int]) -> np.ndarray:
     """World points bounding the colliding geoms of `bodies` (their bounding boxes' corners)."""
-    out = []
-    for g in range(model.ngeom):
-        if int(model.geom_bodyid[g]) in bodies and (model.geom_contype[g] or model.geom_conaffinity[g]):
-            out.append(data.geom_xpos[g] + aabb_corners(model, g) @ data.geom_xmat[g].reshape(3, 3).T)
+    out = [
+        data.geom_xpos[g] + aabb_corners(model, g) @ data.geom_xmat[g].reshape(3, 3).T
+        for g in colliding_geoms(model, bodies)
+    ]
     return np.concatenate(out) if out else np.zeros((0, 3))
 
 

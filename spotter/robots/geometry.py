@@ -13,6 +13,16 @@ def geom_id(model: mujoco.MjModel, name: str) -> int:
 _CORNERS = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
 
 
+def colliding_geoms(model: mujoco.MjModel, bodies) -> list[int]:
+    """The geoms of `bodies` (body ids) that collide (visual geoms have contype = conaffinity = 0)."""
+    wanted = {int(b) for b in bodies}
+    return [
+        g
+        for g in range(model.ngeom)
+        if int(model.geom_bodyid[g]) in wanted and (model.geom_contype[g] or model.geom_conaffinity[g])
+    ]
+
+
 def aabb_corners(model: mujoco.MjModel, g: int) -> np.ndarray:
     """(8, 3) corners of geom g's bounding box, in the geom's own frame."""
     return model.geom_aabb[g, :3] + _CORNERS * model.geom_aabb[g, 3:]

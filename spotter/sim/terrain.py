@@ -12,6 +12,7 @@ import mujoco
 import numpy as np
 
 from spotter.robots import Robot
+from spotter.robots.geometry import colliding_geoms
 from spotter.robots.robot import ours
 
 PIPE_CONTYPE = PIPE_CONAFFINITY = 3  # collides with the floor (1/2) and the robot (2/1)
@@ -123,5 +124,4 @@ def _sole_specs(spec: mujoco.MjSpec, robot: Robot) -> list[mujoco.MjsGeom]:
 
 def _sole_geoms(robot: Robot) -> list[int]:
     m = robot.model
-    feet = {m.body(foot).id for foot in robot.config.feet}
-    return [g for g in range(m.ngeom) if m.geom_bodyid[g] in feet and (m.geom_contype[g] or m.geom_conaffinity[g])]
+    return colliding_geoms(m, [m.body(foot).id for foot in robot.config.feet])
