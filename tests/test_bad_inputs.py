@@ -206,6 +206,10 @@ SETTINGS = {
     "ppo.num_mini_batches past the batch": (["--num-envs", "4", "--set", "ppo.num_mini_batches=1000"], "at most the"),
     "--device cuda on the mujoco backend": (["--device", "cuda"], "mujoco backend simulates on the CPU"),
     "--num-envs that cannot be allocated": (["--num-envs", str(10**9)], "GiB of memory"),
+    "a reward term's param it does not take": (
+        ["--set", "skill.rewards.foot_slip.params.scale=2"],
+        "reward term 'foot_slip' takes no param 'scale'",
+    ),
 }
 
 

@@ -228,3 +228,16 @@ def test_skill_slash_base_is_the_base_alone_on_a_built_in_robot():
     # the base's weights scaled to kxr's size, not kxr's measured ones
     assert base.rewards["alive"].weight == 0.5 and own.rewards["alive"].weight == -2.0
     assert base.rewards["contact_switch"].weight != own.rewards["contact_switch"].weight
+
+
+def test_a_recorded_run_with_a_reward_param_removed_since_still_loads(tmp_path):
+    """A run recorded before a reward term lost a param (the rotation jump's `continuous`) evaluates as before:
+    the param is dropped on load (a new run that sets it is refused: test_bad_inputs)."""
+    from spotter.config.run import load_run_config
+    from spotter.config.tree import read_toml, toml_text
+
+    record = read_toml(Path(__file__).resolve().parents[1] / "zoo" / "spin-jump-kxr" / "config.toml")
+    record["skill"]["rewards"]["spin_tracking"]["params"]["continuous"] = False
+    (tmp_path / "config.toml").write_text(toml_text(record))
+    cfg = load_run_config(tmp_path)
+    assert cfg.skill.rewards["spin_tracking"].params == {"kernel": 4.0}

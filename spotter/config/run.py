@@ -93,10 +93,28 @@ class RunConfig:
     @staticmethod
     def from_record(data: dict) -> "RunConfig":
         """A resolved tree as recorded (config.toml, a checkpoint): the task is taken as written, not rebuilt."""
-        cfg = from_dict(RunConfig, data)
+        cfg = from_dict(RunConfig, _without_removed_params(data))
         if cfg.skill is None:
             raise ConfigError("skill: a recorded run needs its resolved task")
         return cfg
+
+
+def _without_removed_params(data: dict) -> dict:
+    """A recorded tree without the reward-term params that their functions no longer take (a run recorded before
+    a param was removed still evaluates, exports and plays: evaluation pays no reward)."""
+    from spotter.skills.base import term_params
+    from spotter.skills.rewards import TERMS
+
+    rewards = (data.get("skill") or {}).get("rewards") or {}
+    if not isinstance(rewards, dict):
+        return data
+    kept = {}
+    for name, term in rewards.items():
+        if isinstance(term, dict) and term.get("func") in TERMS and isinstance(term.get("params"), dict):
+            accepted = term_params(term["func"])
+            term = {**term, "params": {k: v for k, v in term["params"].items() if k in accepted}}
+        kept[name] = term
+    return {**data, "skill": {**data["skill"], "rewards": kept}}
 
 
 def build_task(name: str, robot, params: dict) -> TaskConfig:

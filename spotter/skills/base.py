@@ -18,6 +18,11 @@ if TYPE_CHECKING:
     from spotter.robots import Robot
 
 
+def term_params(func: str) -> list[str]:
+    """The parameters a reward term's function takes besides its context."""
+    return list(inspect.signature(TERMS[func]).parameters)[1:]
+
+
 @dataclass
 class RewardTerm:
     func: str  # a name in `spotter.skills.rewards.TERMS`
@@ -27,6 +32,12 @@ class RewardTerm:
     def __post_init__(self) -> None:
         if self.func not in TERMS:
             raise ValueError(f"unknown reward term {self.func!r}; terms: {', '.join(TERMS)}")
+        accepted = term_params(self.func)
+        for key in self.params:
+            if key not in accepted:
+                raise ValueError(
+                    f"reward term {self.func!r} takes no param {key!r}; its params: {', '.join(accepted) or 'none'}"
+                )
         # lists (as TOML reads them) as tuples, so a recorded task equals the one it was built as
         self.params = {k: tuple(v) if isinstance(v, list) else v for k, v in self.params.items()}
 
