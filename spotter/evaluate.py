@@ -42,7 +42,8 @@ def fixed_command_task(task: TaskConfig, command: tuple[float, ...]) -> TaskConf
         command_low=tuple(command),
         command_high=tuple(command),
         standing_fraction=0.0,
-        command_resample_s=1e9,
+        # the command stays; a skill in rounds (`restart_each_command`) still starts its rounds
+        command_resample_s=task.command_resample_s if task.restart_each_command else 1e9,
         tracking_widths=tuple(float(w) for w in task.command_scale()),
     )
 
@@ -160,7 +161,8 @@ def _rollout(policy: Policy, env: SpotterEnv, duration_s: float) -> dict[str, np
         yaw_air[live] = f.episode_yaw_in_air[live]
         larger = live & (np.abs(f.max_flight_yaw) > np.abs(flight_yaw))  # the round's, over the episode's rounds
         flight_yaw[larger] = f.max_flight_yaw[larger]
-        rounds[live] = f.rounds[live]
+        if k + 1 < steps:  # a round begun at the rollout's last step has had no time (4 rounds in 4 rounds' time)
+            rounds[live] = f.rounds[live]
         since_landing[live] = f.since_landing[live]
         alive &= ~fell_or_diverged
         alive &= ~ended

@@ -318,3 +318,21 @@ def test_rotation_jump_policy_sees_the_heading_it_turned(robots):
     assert (turned > 0.02).all()
     np.testing.assert_allclose(env.heading.turned, turned, atol=1e-9)
     np.testing.assert_allclose(obs[:, -1].numpy(), turned / np.pi, atol=1e-6)
+
+
+def test_an_evaluation_of_continuous_rotation_jumping_counts_its_rounds(robots):
+    """The evaluation's fixed command still starts the rounds: a policy that holds still over one episode was
+    commanded the turn in each of the four rounds, and made none."""
+    from spotter.evaluate import evaluate
+
+    robot = robots["kxr"]
+    task = make_task("spin_jump_continuous", robot)
+    command = (task.command_low[0], task.command_low[1])
+
+    outputs = SpotterEnv(robot, task, EnvConfig(num_envs=1)).num_joint_actions
+
+    def hold(obs):
+        return torch.zeros(obs["policy"].shape[0], outputs)
+
+    result = evaluate(hold, robot, task, command, episodes=2)
+    assert result["rounds_mean"] == 4.0 and result["turns_completed_mean"] == 0.0 and result["success_rate"] == 0.0

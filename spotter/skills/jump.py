@@ -78,7 +78,8 @@ def jump_task(robot: Robot) -> TaskConfig:
 def spin_jump_task(robot: Robot, turn: float = math.pi, continuous: bool = False) -> TaskConfig:
     leg = robot.base_height
     rise = 0.15 * leg
-    round_s = ROUND_PENDULUM_TIMES * math.sqrt(leg / 9.81)
+    # whole control steps, so that an episode is exactly `ROUNDS` rounds
+    round_s = round(ROUND_PENDULUM_TIMES * math.sqrt(leg / 9.81) / robot.control_dt) * robot.control_dt
     rewards = {
         "spin_tracking": RewardTerm("spin_tracking", 3.0, {"kernel": 4.0}),
         "spin_rate": RewardTerm("spin_rate", 0.5, {"rate": turn / 0.3, "until_turned": True}),
