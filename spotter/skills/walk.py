@@ -31,12 +31,13 @@ GRAVITY = 9.81
 # H1 0.32 and it walked 0.26 m/s for 0.2
 FROUDE_SPEED = 0.15
 # eq. 5's contact switching costs this many pendulum times sqrt(L/g) per switch (times the control period, as every
-# term): jaxon's measured -2 is 6.0 (atlas's -1: 3.4). A gait at the natural cadence (about 0.47 sqrt(g/L) steps/s)
-# then pays 0.05-0.1 per second against the tracking reward's 4, and tapping at 10 steps/s ten times that. Measured
-# (seed 0): at a flat -0.05 per switch the heavy robots shuffled at 9-12 steps/s (jaxon, atlas, G1); at 6 without
-# the training disturbances H1 and G1 stood still (jaxon with them walks on 3 seeds of 3); at 1.5 OP3 walked a gait,
-# G1 stepped in place, Apollo walked at 1.4 times its cadence band's top and H1 shuffled (13.7 steps/s)
-SWITCH_COST = 6.0
+# term): jaxon's measured -2 is 6.0, atlas's -1 3.4. A gait at the natural cadence (about 0.47 sqrt(g/L) steps/s)
+# then pays 0.03-0.1 per second against the tracking reward's 4, and tapping at 10 steps/s ten times that.
+# Measured on the public humanoids (seed 0): at a flat -0.05 per switch the heavy robots shuffled at 9-12 steps/s
+# (jaxon, atlas, G1); at 1.5 without training disturbances OP3 walked a gait, G1 stepped in place, Apollo walked at
+# 1.4 times its cadence band's top and H1 shuffled (13.7 steps/s); at 6, with or without the disturbances, H1, G1,
+# T1 and Apollo stood still (OP3 walked). Between the two: atlas's 3.4
+SWITCH_COST = 3.0
 # eq. 6's slip in units of the walk's top speed (the speed scale of the tracking and of the slip criterion): kxr's
 # and jaxon's presets weight it 0.49 and 0.46 so
 SLIP_WEIGHT = 0.5
