@@ -23,21 +23,19 @@ HELD_JOINTS = (r"neck|head|wrist|gripper|shoulder_yaw|arm_shz|arm_uwy|arm_mwx|ar
 GRAVITY = 9.81
 # The walk's size scaling (one rule for every robot, so that an unseen robot gets sensible settings): times by the
 # leg's pendulum time sqrt(L/g), speeds by sqrt(g L) (a Froude number), lengths by L, forces by m g.
-# [1] top commanded forward speed over sqrt(g L), unless a preset says, and at most `SEED_EVAL_SPEED` /
-# `EVAL_SHARE_OF_MAX` (so that the seed's 0.2 m/s evaluation lies in the upper part of the commanded range, where
-# the robot trained most, as for jaxon's and atlas's measured 0.3 m/s): kxr's 0.2 m/s is 0.14, the public 3 kg OP3
-# walked a gait at 0.15 (0.232 m/s); 0.15 uncapped gave the 30-80 kg public humanoids 0.38-0.49 m/s and an
-# evaluation speed at the bottom of their range. A top speed of one leg length per second instead gave the 51 kg
-# H1 0.32 and it walked 0.26 m/s for 0.2
+# [1] top commanded forward speed over sqrt(g L), unless a preset says: kxr's 0.2 m/s is 0.14, the public 3 kg
+# OP3 walked a gait at 0.15 (0.232 m/s). A top speed of one leg length per second instead gave the 51 kg H1 0.32
+# and a command range above the 0.2 m/s evaluation speed (it walked 0.26 m/s for 0.2)
 FROUDE_SPEED = 0.15
 # eq. 5's contact switching costs this many pendulum times sqrt(L/g) per switch (times the control period, as every
-# term): jaxon's measured -2 is 6.0, atlas's -1 3.4. A gait at the natural cadence (about 0.47 sqrt(g/L) steps/s)
-# then pays 0.03-0.1 per second against the tracking reward's 4, and tapping at 10 steps/s ten times that.
-# Measured on the public humanoids (seed 0): at a flat -0.05 per switch the heavy robots shuffled at 9-12 steps/s
-# (jaxon, atlas, G1); at 1.5 without training disturbances OP3 walked a gait, G1 stepped in place, Apollo walked at
-# 1.4 times its cadence band's top and H1 shuffled (13.7 steps/s); at 6, with or without the disturbances, H1, G1,
-# T1 and Apollo stood still (OP3 walked). Between the two: atlas's 3.4
-SWITCH_COST = 3.0
+# term: jaxon's measured -2 is 6.0, atlas's -1 3.4); a gait at the natural cadence (about 0.47 sqrt(g/L) steps/s)
+# then pays 0.03 per second against the tracking reward's 4, a 10 steps/s shuffle ten times that. Measured on the
+# public humanoids (seed 0): at a flat -0.05 per switch the heavy robots shuffled at 9-12 steps/s (jaxon, atlas,
+# G1); at 1.5 OP3 walked a gait, G1 stepped in place, Apollo walked at 1.4 times its cadence band's top, H1
+# shuffled (13.7 steps/s) and T1 stood still; at 6 without training disturbances H1 and G1 stood still; at 6 and at
+# 3 with the seed's disturbances (jaxon's recipe) and a top speed of at most 0.267 m/s, OP3 walked a gait and H1,
+# G1, T1 and Apollo stood still
+SWITCH_COST = 1.5
 # eq. 6's slip in units of the walk's top speed (the speed scale of the tracking and of the slip criterion): kxr's
 # and jaxon's presets weight it 0.49 and 0.46 so
 SLIP_WEIGHT = 0.5
@@ -140,9 +138,8 @@ def leg_length(robot: Robot) -> float:
 
 
 def default_top_speed(robot: Robot) -> float:
-    """[m/s] the top commanded forward speed of a robot's walk without a preset: `FROUDE_SPEED` sqrt(g L), at most
-    `SEED_EVAL_SPEED` / `EVAL_SHARE_OF_MAX`."""
-    return min(FROUDE_SPEED * math.sqrt(GRAVITY * leg_length(robot)), SEED_EVAL_SPEED / EVAL_SHARE_OF_MAX)
+    """[m/s] the top commanded forward speed of a robot's walk without a preset: `FROUDE_SPEED` sqrt(g L)."""
+    return FROUDE_SPEED * math.sqrt(GRAVITY * leg_length(robot))
 
 
 def eval_speed(top_speed: float) -> float:
