@@ -6,7 +6,8 @@ jump: command = (apex rise [m]); success = a flight phase whose apex rise is wit
 spin_jump: command = (apex rise [m], yaw turn [rad]); 180 and 360 degree variants; success = a flight phase,
       a landed yaw within 20 degrees of the command, standing at least 2 s after the landing. The continuous
       variant (`spin_jump_continuous`) commands the turn again every round (`ROUNDS` rounds an episode), each
-      round a rotation jump of its own; success = every round's turn made, and no fall.
+      round a rotation jump of its own; success = turns adding up to every round's (within 20 degrees a
+      round), and no fall.
 Sizes scale with the robot: the commanded rise is a share of the leg length. Evaluated over one training episode
 at the middle of the command range.
 """
