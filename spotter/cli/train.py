@@ -210,8 +210,6 @@ def _eval_line(result: dict) -> str:
 
 def finished_lines(summary: dict, run_dir: Path) -> str:
     """Two lines on what the run did, then the commands a user runs next."""
-    from spotter.evaluate import summary_line
-
     first = summary.get("first_success")
     met = (
         f"target first met at iteration {first['iteration']} ({first['env_steps'] / 1e6:.2f} M samples)"

@@ -154,10 +154,10 @@ class SpinJump(FlightSkill):
     def judge(self, episodes: dict[str, np.ndarray], command: tuple[float, ...]) -> tuple[np.ndarray, dict]:
         ep, flew = episodes, _flew(episodes)
         turn = float(command[1])
-        target = turn * (ep["rounds"] if self.continuous else 1.0)
-        yaw_err = np.abs(ep["yaw_in_air"] - target)
+        rounds = ep["rounds"] if self.continuous else 1
+        yaw_err = np.abs(ep["yaw_in_air"] - turn * rounds)
         stood = ep["survived"] if self.continuous else _stood(ep)  # the last round may leave under 2 s
-        success = flew & (yaw_err <= YAW_TOLERANCE * (ep["rounds"] if self.continuous else 1)) & stood
+        success = flew & (yaw_err <= YAW_TOLERANCE * rounds) & stood
         figures = {
             "turn_cmd_rad": turn,
             "landed_yaw_error_deg": float(np.degrees(yaw_err[flew].mean())) if flew.any() else None,
