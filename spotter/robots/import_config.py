@@ -27,9 +27,11 @@ GRAVITY = 9.81  # [m/s^2]
 SERVO_FREQUENCY_SCALE = 15.0  # w / sqrt(g / L)
 SERVO_DAMPING_RATIO = 1.0  # zeta
 # A standing robot pivots about its ankles (and its legs' other pitch and roll joints) like an inverted pendulum
-# of its mass m at its centre-of-mass height h: each of the two legs' joints needs a stiffness above m g h / 2, or
-# the home pose under PD falls over. Files tuned for a policy that balances (feet-only scenes, motor actuators)
-# often have less; a leg joint's kp is raised to this share of that bound.
+# of its mass m at its centre-of-mass height h. In single support, which every step has, one leg carries it all:
+# each joint of that leg needs a stiffness above m g h, or the stance leg under PD folds over its ankle. Files tuned
+# for a policy that balances (feet-only scenes, motor actuators) often have less; a leg joint's kp is raised to this
+# share of that bound. Raised to 1.5 x the two-foot bound m g h / 2 only, G1, T1 and Apollo stood, but on the walk's
+# base they stood still or stepped in place (docs/results.md)
 STANCE_STIFFNESS_SHARE = 1.5
 CONFIG_KEYS = {
     "name": str,
@@ -137,7 +139,7 @@ def _actuator_params(
     fallback = _default_torque(fm)
     inertia, mass, leg, com = _home_inertia(fm)
     omega = SERVO_FREQUENCY_SCALE * np.sqrt(GRAVITY / leg)
-    stance_kp = STANCE_STIFFNESS_SHARE * mass * GRAVITY * com / 2
+    stance_kp = STANCE_STIFFNESS_SHARE * mass * GRAVITY * com
     defaulted, clamped, derived, raised = [], [], [], []
     out = {}
     for j in actuated:
@@ -193,8 +195,8 @@ def _actuator_params(
         )
     if raised:
         notes.append(
-            f"leg joints' kp raised to {STANCE_STIFFNESS_SHARE:g} x m g h / 2 = {stance_kp:.4g} N m/rad (softer, the "
-            f"{mass:.3g} kg robot falls over its ankles; 'kp' in the config overrides): {few_names(raised)}"
+            f"leg joints' kp raised to {STANCE_STIFFNESS_SHARE:g} x m g h = {stance_kp:.4g} N m/rad (softer, the "
+            f"{mass:.3g} kg robot folds over a stance ankle; 'kp' in the config overrides): {few_names(raised)}"
         )
     if defaulted:
         notes.append(f"no torque limit in the file for {few_names(defaulted)}: m g h / 4 = {fallback:.3g} N m")
