@@ -17,17 +17,19 @@ PLAYGROUND = ASSETS / "mujoco_playground" / "_src" / "locomotion"
 
 pytestmark = pytest.mark.skipif(not MENAGERIE.is_dir(), reason="no humanoid files: bash scripts/fetch_humanoids.sh")
 
-# the files that stand today with no config (and the two that do not yet: unitree_h1's and berkeley_humanoid's
-# Menagerie files, and berkeley's feet-only scene, which tip backwards)
+# every file of the development set stands with no config
 STANDING = {
     "g1": MENAGERIE / "unitree_g1" / "scene.xml",
+    "h1": MENAGERIE / "unitree_h1" / "scene.xml",
     "t1": MENAGERIE / "booster_t1" / "scene.xml",
     "op3": MENAGERIE / "robotis_op3" / "scene.xml",
+    "berkeley": MENAGERIE / "berkeley_humanoid" / "scene.xml",
     "apollo": MENAGERIE / "apptronik_apollo" / "scene.xml",
     "g1-feet": PLAYGROUND / "g1" / "xmls" / "scene_mjx_feetonly_flat_terrain.xml",
     "h1-feet": PLAYGROUND / "h1" / "xmls" / "scene_mjx_feetonly.xml",
     "t1-feet": PLAYGROUND / "t1" / "xmls" / "scene_mjx_feetonly_flat_terrain.xml",
     "op3-feet": PLAYGROUND / "op3" / "xmls" / "scene_mjx_feetonly.xml",
+    "berkeley-feet": PLAYGROUND / "berkeley_humanoid" / "xmls" / "scene_mjx_feetonly_flat_terrain.xml",
     "apollo-feet": PLAYGROUND / "apollo" / "xmls" / "scene_mjx_feetonly_flat_terrain.xml",
 }
 

@@ -2,6 +2,7 @@ import json
 from pathlib import Path
 
 import mujoco
+import numpy as np
 import pytest
 
 from spotter.cli import main
@@ -135,3 +136,22 @@ def test_an_unnamed_hinge_gets_a_name_instead_of_crashing(tmp_path):
     robot = load_robot(str(path))
     assert "lthigh_hinge0" in robot.joint_names
     assert any("unnamed hinge" in note for note in robot.notes)
+
+
+def test_soft_leg_servos_are_raised_to_the_single_support_stiffness(tmp_path):
+    # position servos of kp 1 cannot hold the 5 kg tiny biped on one leg: each leg joint is raised to 1.5 m g h, h
+    # the centre of mass (0.41 m: the body at 0.5, the legs lower) above the lowest point, which the import takes
+    # from the geoms' bounding spheres (the sole box's centre 0.05 m minus its half-diagonal)
+    soft = "".join(
+        f'<position joint="{j}" kp="1" ctrlrange="-1 1"/>' for j in ("left_hip", "left_knee", "right_hip", "right_knee")
+    )
+    path = tmp_path / "soft.xml"
+    path.write_text(TINY_BIPED.replace('<motor joint="left_hip" gear="10" ctrlrange="-1 1" ctrllimited="true"/>', soft))
+    r = load_robot(str(path))
+    m = mujoco.MjModel.from_xml_path(str(path))
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    com_above_soles = d.subtree_com[1][2] - (0.05 - np.sqrt(0.05**2 + 0.03**2 + 0.01**2))
+    assert com_above_soles == pytest.approx(0.419, abs=0.001)
+    np.testing.assert_allclose(r.kp, 1.5 * 5.0 * 9.81 * com_above_soles, rtol=1e-6)
+    assert any("raised" in n for n in r.notes)
