@@ -36,9 +36,11 @@ FROUDE_SPEED = 0.15
 # 3 with the seed's disturbances (jaxon's recipe) and a top speed of at most 0.267 m/s, OP3 walked a gait and H1,
 # G1, T1 and Apollo stood still
 SWITCH_COST = 1.5
-# eq. 6's slip in units of the walk's top speed (the speed scale of the tracking and of the slip criterion): kxr's
-# and jaxon's presets weight it 0.49 and 0.46 so
-SLIP_WEIGHT = 0.5
+# eq. 6's slip in units of the walk's top speed (the speed scale of the tracking and of the slip criterion). With
+# the public robots' leg servos at the single-support stiffness, G1, T1, Apollo and Berkeley all walked at 0.5 (the
+# weight kxr's and jaxon's presets give it in these units) but shuffled at 5-8 steps/s with 0.05-0.24 m/s of slip
+# (seed 0, iterations 750-1100); H1 at four times that stopped shuffling (13.7 -> 2.8 steps/s)
+SLIP_WEIGHT = 2.0
 MAX_YAW_RATE = 0.25  # [rad/s] the commanded turning range, also the heading hold's limit
 # [1/s] the heading hold on a trained walk's yaw-rate command (`TaskConfig.heading_gain`; not in training): the
 # committed walks turned 0.24 (kxr), 0.37 (jaxon) and 0.45 rad (atlas) in 20 s without it, 0.04 / 0.17 / 0.29
