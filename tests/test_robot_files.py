@@ -401,3 +401,21 @@ def test_bench_and_baseline_take_a_robot_file(capsys):
     assert main(argv + ["--json"]) == 0
     walk = json.loads(capsys.readouterr().out)
     assert walk["falls"] == 0 and walk["distance_m"] > 0.1
+
+
+def test_a_light_ankle_is_raised_only_as_far_as_the_timestep_integrates():
+    # the fixture's ankle links weigh grams: raised to the stance stiffness, their servos would oscillate faster
+    # than a 5 ms step integrates (w dt > 2) and the stand check diverged
+    from spotter.robots.import_config import MAX_SERVO_W_DT
+    from spotter.robots.robot import home_data
+
+    r = load_robot(str(FIXTURES / "mimic_fixed.urdf"))
+    m = r.model
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, home_data(m), full)
+    free = np.linalg.inv(full)[r.dof_adr, r.dof_adr]  # 1 / each joint's effective inertia, the others free
+    w_dt = np.sqrt(r.kp * free) * m.opt.timestep
+    ankles = [i for i, j in enumerate(r.joint_names) if "ankle" in j]
+    assert w_dt[ankles].max() == pytest.approx(MAX_SERVO_W_DT, rel=0.05)
+    assert w_dt.max() < 2.0 and any("timestep integrates" in n for n in r.notes)
+    assert stand_test(r).stands

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 
 from spotter.errors import SpotterError
-from spotter.robots.geometry import highest_point, lowest_point, sole_of_geoms
+from spotter.robots.geometry import highest_point, lowest_point, sole_of_geoms, spec_geom_collides
 from spotter.robots.robot import Robot, RobotConfig, ours, root_id
 
 # collision bits: robot geoms touch the floor, not each other (the two feet get an explicit pair)
@@ -135,7 +135,7 @@ def _name_foot_geoms(spec: mujoco.MjSpec, config: RobotConfig) -> None:
     """Every colliding geom of the feet named (`spotter_sole_<side>[_<i>]` where the file gave none), before the
     spec is compiled: the soles and the foot sites are then found by name in the compiled model."""
     for side, foot in zip(("left", "right"), config.feet):
-        geoms = [g for g in _body(spec, foot, "foot").geoms if _collides(g)]
+        geoms = [g for g in _body(spec, foot, "foot").geoms if spec_geom_collides(g)]
         if not geoms:
             raise SpotterError(
                 f"foot body {foot!r} has no collision geometry; give the config a sole box, "
@@ -146,11 +146,6 @@ def _name_foot_geoms(spec: mujoco.MjSpec, config: RobotConfig) -> None:
                 g.name = ours(f"sole_{side}" if i == 0 else f"sole_{side}_{i}")
 
 
-def _collides(geom: mujoco.MjsGeom) -> bool:
-    """Whether the file meant the geom to collide (visual geoms have contype = conaffinity = 0)."""
-    return bool(geom.contype or geom.conaffinity)
-
-
 def _set_collision(
     spec: mujoco.MjSpec, model: mujoco.MjModel, config: RobotConfig
 ) -> tuple[tuple[str, str], list[str]]:
@@ -158,7 +153,7 @@ def _set_collision(
     (each foot's largest colliding geom) also collide with each other. Returns the soles and every colliding geom
     of the feet."""
     for geom in spec.geoms:
-        if geom.parent == spec.worldbody or not _collides(geom):
+        if geom.parent == spec.worldbody or not spec_geom_collides(geom):
             continue
         geom.contype, geom.conaffinity = _ROBOT_CONTYPE, _ROBOT_CONAFFINITY
         geom.condim = 3
@@ -166,7 +161,7 @@ def _set_collision(
     soles: list[str] = []
     foot_geoms: list[str] = []
     for side, foot in zip(("left", "right"), config.feet):
-        geoms = [g for g in _body(spec, foot, "foot").geoms if _collides(g)]
+        geoms = [g for g in _body(spec, foot, "foot").geoms if spec_geom_collides(g)]
         # the sole is the geom with the largest bounding box (any type, meshes included)
         sole = max(geoms, key=lambda g: float(np.prod(np.maximum(model.geom_aabb[g.id, 3:], 1e-3))))
         soles.append(sole.name)
@@ -198,7 +193,7 @@ def _add_sites_and_sensors(
         site(_body(spec, hand, "hand"), f"hand_{side}", (0, 0, 0))
     for foot, side, sole in zip(config.feet, ("left", "right"), soles):
         body = _body(spec, foot, "foot")
-        geoms = [g.name for g in body.geoms if _collides(g)] or [sole]
+        geoms = [g.name for g in body.geoms if spec_geom_collides(g)] or [sole]
         site(body, f"foot_{side}", sole_of_geoms(spec, model, geoms, home, qpos_adr.astype(np.int64)))
 
     def sensor(name: str, kind, objtype, objname: str, **extra) -> None:

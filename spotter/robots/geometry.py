@@ -13,6 +13,11 @@ def geom_id(model: mujoco.MjModel, name: str) -> int:
 _CORNERS = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
 
 
+def spec_geom_collides(geom: mujoco.MjsGeom) -> bool:
+    """Whether a geom of a spec (before it compiles) collides: visual geoms have contype = conaffinity = 0."""
+    return bool(geom.contype or geom.conaffinity)
+
+
 def colliding_geoms(model: mujoco.MjModel, bodies) -> list[int]:
     """The geoms of `bodies` (body ids) that collide (visual geoms have contype = conaffinity = 0)."""
     wanted = {int(b) for b in bodies}

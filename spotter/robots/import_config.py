@@ -32,6 +32,11 @@ SERVO_DAMPING_RATIO = 1.0  # zeta
 # share of that bound. Raised to 1.5 x the two-foot bound m g h / 2 only, G1, T1 and Apollo stood, but on the walk's
 # base they stood still or stepped in place (docs/results.md)
 STANCE_STIFFNESS_SHARE = 1.5
+# The raise stops where the timestep can no longer integrate the servo: a stiffness kp on a joint of effective
+# inertia I (the other joints free) oscillates at w = sqrt(kp / I), and MuJoCo's explicit position feedback is
+# stable only for w dt < 2; a light ankle link raised to the stance stiffness went past it (the stand check
+# diverged). The raise keeps w dt at most this, 90 % of that bound
+MAX_SERVO_W_DT = 1.8
 CONFIG_KEYS = {
     "name": str,
     "torso": str,
@@ -105,26 +110,31 @@ def _default_torque(fm: FileModel) -> float:
     return DEFAULT_TORQUE_SHARE * mass * 9.81 * max(float(top - bottom), 0.05)
 
 
-def _home_inertia(fm: FileModel) -> tuple[dict[str, float], float, float, float]:
-    """Each hinge's reflected inertia at home [kg m^2] (armature included), and the robot's mass [kg], leg length
-    [m] (root above the lowest point) and centre-of-mass height [m] above that point, in the home pose."""
+def _home_inertia(fm: FileModel) -> tuple[dict[str, float], dict[str, float], float, float, float]:
+    """Each hinge's reflected inertia at home [kg m^2] (armature included, the mass matrix's diagonal) and its
+    effective inertia with the other joints free (1 / the inverse mass matrix's diagonal, which sets how fast a
+    servo on it oscillates), and the robot's mass [kg], leg length [m] (root above the lowest point) and
+    centre-of-mass height [m] above that point, in the home pose."""
     m = fm.model
     d = mujoco.MjData(m)
     d.qpos[:] = home_qpos(m, fm.home)
     mujoco.mj_forward(m, d)
     full = np.zeros((m.nv, m.nv))
     mujoco.mj_fullM(m, d, full)
-    inertia = {
-        mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j): float(full[m.jnt_dofadr[j], m.jnt_dofadr[j]])
+    free = np.linalg.inv(full)
+    hinges = {
+        mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j): int(m.jnt_dofadr[j])
         for j in range(m.njnt)
         if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
     }
+    inertia = {name: float(full[a, a]) for name, a in hinges.items()}
+    effective = {name: 1.0 / float(free[a, a]) for name, a in hinges.items()}
     geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] > 0 and (m.geom_contype[g] or m.geom_conaffinity[g])]
     geoms = geoms or [g for g in range(m.ngeom) if m.geom_bodyid[g] > 0]
     bottom = min(float(d.geom_xpos[g][2] - m.geom_rbound[g]) for g in geoms)
     leg = max(float(d.xpos[fm.root][2]) - bottom, 0.05)
     com = max(float(d.subtree_com[fm.root][2]) - bottom, 0.05)
-    return inertia, float(m.body_subtreemass[fm.root]), leg, com
+    return inertia, effective, float(m.body_subtreemass[fm.root]), leg, com
 
 
 def _actuator_params(
@@ -136,10 +146,11 @@ def _actuator_params(
         raise SpotterError(f"{fm.path}: the model has no hinge joints to actuate")
     rules = [(re.compile(k), v) for k, v in user.get("actuators", {}).items()]
     fallback = _default_torque(fm)
-    inertia, mass, leg, com = _home_inertia(fm)
+    inertia, effective, mass, leg, com = _home_inertia(fm)
     omega = SERVO_FREQUENCY_SCALE * np.sqrt(GRAVITY / leg)
     stance_kp = STANCE_STIFFNESS_SHARE * mass * GRAVITY * com
-    defaulted, clamped, derived, raised = [], [], [], []
+    timestep = float(user.get("timestep", 0.005))
+    defaulted, clamped, derived, raised, capped = [], [], [], [], []
     out = {}
     for j in actuated:
         params: dict = {}
@@ -165,12 +176,21 @@ def _actuator_params(
             kd = kp / 50.0
             fm.gain_sources[j] = "torque limit"
         if j in leg_joints and "kp" not in params and kp < stance_kp:
-            # keep the damping ratio the file's gains had (or critical damping if they had none)
-            ratio = kd / (2 * np.sqrt(kp * inert)) if kp > 0 and inert > 0 and kd > 0 else SERVO_DAMPING_RATIO
-            kp = stance_kp
-            kd = max(kd, 2 * ratio * np.sqrt(kp * inert))
-            raised.append(j)
-            fm.gain_sources[j] = "raised to the stance stiffness"
+            # the joint's effective inertia as it will be simulated: a config's armature replaces the file's
+            dof = fm.model.jnt_dofadr[mujoco.mj_name2id(fm.model, mujoco.mjtObj.mjOBJ_JOINT, j)]
+            armature = float(fm.model.dof_armature[dof])
+            inert_sim = effective.get(j, 0.0) - armature + float(params.get("armature", armature))
+            stable_kp = inert_sim * (MAX_SERVO_W_DT / timestep) ** 2 if inert_sim > 0 else stance_kp
+            if stable_kp < stance_kp:
+                capped.append(j)
+            new_kp = min(stance_kp, stable_kp)
+            if new_kp > kp:
+                # keep the damping ratio the file's gains had (or critical damping if they had none)
+                ratio = kd / (2 * np.sqrt(kp * inert)) if kp > 0 and inert > 0 and kd > 0 else SERVO_DAMPING_RATIO
+                kp = new_kp
+                kd = max(kd, 2 * ratio * np.sqrt(kp * inert))
+                raised.append(j)
+                fm.gain_sources[j] = "raised to the stance stiffness"
         if "kp" in params or "kd" in params:
             fm.gain_sources[j] = "config"
         kp, kd = params.get("kp", kp), params.get("kd", kd)
@@ -196,6 +216,11 @@ def _actuator_params(
         notes.append(
             f"leg joints' kp raised to {STANCE_STIFFNESS_SHARE:g} x m g h = {stance_kp:.4g} N m/rad (softer, the "
             f"{mass:.3g} kg robot folds over a stance ankle; 'kp' in the config overrides): {few_names(raised)}"
+        )
+    if capped:
+        notes.append(
+            f"leg joints' kp raised only as far as the {timestep:g} s timestep integrates (sqrt(kp / I) dt <= "
+            f"{MAX_SERVO_W_DT:g}; add 'armature' or a smaller 'timestep' in the config for more): {few_names(capped)}"
         )
     if defaulted:
         notes.append(f"no torque limit in the file for {few_names(defaulted)}: m g h / 4 = {fallback:.3g} N m")

@@ -34,6 +34,7 @@ import numpy as np
 
 from spotter.errors import SpotterError
 from spotter.robots.assembly import assemble
+from spotter.robots.geometry import spec_geom_collides
 from spotter.robots.import_config import JOINT_KEYS, load_user_config, resolve_config
 from spotter.robots.infer import Parts, infer_parts
 from spotter.robots.robot import Robot
@@ -50,7 +51,7 @@ def add_soles(spec: mujoco.MjSpec, feet: tuple[str, str], sole: list[float] | No
     drop = float(sole[2]) if len(sole) > 2 else 0.0
     for foot in feet:
         body = spec.body(foot)
-        if body is None or any(g.contype or g.conaffinity for g in body.geoms):
+        if body is None or any(spec_geom_collides(g) for g in body.geoms):
             continue
         body.add_geom(
             type=mujoco.mjtGeom.mjGEOM_BOX,

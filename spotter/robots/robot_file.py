@@ -10,6 +10,7 @@ import mujoco
 import numpy as np
 
 from spotter.errors import SpotterError
+from spotter.robots.geometry import spec_geom_collides
 from spotter.robots.infer import word_rank
 from spotter.robots.urdf import clean_urdf, mimic_joints, urdf_limits
 
@@ -230,7 +231,7 @@ def _floor_pairs(spec: mujoco.MjSpec, notes: list[str]) -> None:
             continue
         for name in names - floors:
             geom = spec.geom(name)
-            if geom is not None and not (geom.contype or geom.conaffinity):
+            if geom is not None and not spec_geom_collides(geom):
                 geom.contype, geom.conaffinity = 1, 1
                 enabled.append(name)
         spec.delete(pair)

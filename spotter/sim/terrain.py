@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 
 from spotter.robots import Robot
-from spotter.robots.geometry import colliding_geoms
+from spotter.robots.geometry import colliding_geoms, spec_geom_collides
 from spotter.robots.robot import ours
 
 PIPE_CONTYPE = PIPE_CONAFFINITY = 3  # collides with the floor (1/2) and the robot (2/1)
@@ -119,7 +119,7 @@ def with_sole_friction(robot: Robot, sliding: float, spin: bool = False) -> Robo
 
 def _sole_specs(spec: mujoco.MjSpec, robot: Robot) -> list[mujoco.MjsGeom]:
     """The colliding geoms of the robot's feet in `spec` (a copy of its spec), to edit before it compiles."""
-    return [g for foot in robot.config.feet for g in spec.body(foot).geoms if g.contype or g.conaffinity]
+    return [g for foot in robot.config.feet for g in spec.body(foot).geoms if spec_geom_collides(g)]
 
 
 def _sole_geoms(robot: Robot) -> list[int]:
