@@ -200,7 +200,8 @@ def test_a_budget_from_flags_replaces_the_presets_whole_budget():
     assert resolve_run("walk/kxr").budget == BudgetConfig(iterations=3000)
     assert resolve_run("walk/kxr", budget={"minutes": 5}).budget == BudgetConfig(minutes=5)
     assert resolve_run("walk/kxr", sets=("budget.minutes=5",)).budget == BudgetConfig(iterations=3000, minutes=5)
-    assert resolve_run("jump", robot="jaxon").budget == BudgetConfig(minutes=30.0)  # none in its files: 30 minutes
+    assert resolve_run("jump", robot="jaxon").budget == BudgetConfig(iterations=2300)  # the jump's base
+    assert resolve_run("spin_jump", robot="jaxon").budget == BudgetConfig(minutes=30.0)  # none in its files: 30 min
 
 
 def test_a_robustness_flag_switches_its_part_on_and_leaves_the_presets_others():
