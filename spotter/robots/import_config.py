@@ -10,6 +10,7 @@ import numpy as np
 from spotter.errors import SpotterError
 from spotter.files import read_json
 from spotter.robots.balance import balance_home
+from spotter.robots.geometry import colliding_geoms
 from spotter.robots.infer import BodyTree, Parts
 from spotter.robots.robot import ActuatorParams, RobotConfig
 from spotter.robots.robot_file import FileModel, few_names, hinge_ranges, home_qpos
@@ -99,6 +100,11 @@ def load_user_config(config_path: str | None) -> dict:
     return data
 
 
+def _timestep(user: dict) -> float:
+    """[s] the physics timestep: the config's, else RobotConfig's default."""
+    return float(user.get("timestep", RobotConfig.timestep))
+
+
 def _default_torque(fm: FileModel) -> float:
     """m g h / 4: a torque scale for joints the file gives no limit (h: the model's height in its zero pose)."""
     tree = BodyTree(fm.model, fm.root)
@@ -129,8 +135,7 @@ def _home_inertia(fm: FileModel) -> tuple[dict[str, float], dict[str, float], fl
     }
     inertia = {name: float(full[a, a]) for name, a in hinges.items()}
     effective = {name: 1.0 / float(free[a, a]) for name, a in hinges.items()}
-    geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] > 0 and (m.geom_contype[g] or m.geom_conaffinity[g])]
-    geoms = geoms or [g for g in range(m.ngeom) if m.geom_bodyid[g] > 0]
+    geoms = colliding_geoms(m, range(1, m.nbody)) or [g for g in range(m.ngeom) if m.geom_bodyid[g] > 0]
     bottom = min(float(d.geom_xpos[g][2] - m.geom_rbound[g]) for g in geoms)
     leg = max(float(d.xpos[fm.root][2]) - bottom, 0.05)
     com = max(float(d.subtree_com[fm.root][2]) - bottom, 0.05)
@@ -149,7 +154,7 @@ def _actuator_params(
     inertia, effective, mass, leg, com = _home_inertia(fm)
     omega = SERVO_FREQUENCY_SCALE * np.sqrt(GRAVITY / leg)
     stance_kp = STANCE_STIFFNESS_SHARE * mass * GRAVITY * com
-    timestep = float(user.get("timestep", 0.005))
+    timestep = _timestep(user)
     defaulted, clamped, derived, raised, capped = [], [], [], [], []
     out = {}
     for j in actuated:
@@ -181,10 +186,10 @@ def _actuator_params(
             armature = float(fm.model.dof_armature[dof])
             inert_sim = effective.get(j, 0.0) - armature + float(params.get("armature", armature))
             stable_kp = inert_sim * (MAX_SERVO_W_DT / timestep) ** 2 if inert_sim > 0 else stance_kp
-            if stable_kp < stance_kp:
-                capped.append(j)
             new_kp = min(stance_kp, stable_kp)
             if new_kp > kp:
+                if stable_kp < stance_kp:
+                    capped.append(j)
                 # keep the damping ratio the file's gains had (or critical damping if they had none)
                 ratio = kd / (2 * np.sqrt(kp * inert)) if kp > 0 and inert > 0 and kd > 0 else SERVO_DAMPING_RATIO
                 kp = new_kp
@@ -288,7 +293,7 @@ def resolve_config(fm: FileModel, parts: Parts, user: dict, notes: list[str]) ->
         assist_points=_assist_points(fm, parts, user, notes),
         actuators=actuators,
         leg_joints=tuple(j for j in parts.leg_joints if j in actuators),
-        timestep=float(user.get("timestep", 0.005)),
+        timestep=_timestep(user),
         substeps=int(user.get("substeps", 4)),
         foot_friction=float(user.get("foot_friction", 0.8)),
     )
