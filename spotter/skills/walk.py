@@ -38,8 +38,8 @@ FROUDE_SPEED = 0.15
 SWITCH_COST = 1.5
 # eq. 6's slip in units of the walk's top speed (the speed scale of the tracking and of the slip criterion). With
 # the public robots' leg servos at the single-support stiffness, G1, T1, Apollo and Berkeley all walked at 0.5 (the
-# weight kxr's and jaxon's presets give it in these units) but shuffled at 5-8 steps/s with 0.05-0.24 m/s of slip
-# (seed 0, iterations 750-1100); H1 at four times that stopped shuffling (13.7 -> 2.8 steps/s)
+# weight kxr's and jaxon's presets give it in these units) but shuffled at 5-9 steps/s with 0.05-0.24 m/s of slip
+# (seed 0, iterations 700-1100); H1 at four times that stopped shuffling (13.7 -> 2.8 steps/s)
 SLIP_WEIGHT = 2.0
 MAX_YAW_RATE = 0.25  # [rad/s] the commanded turning range, also the heading hold's limit
 # [1/s] the heading hold on a trained walk's yaw-rate command (`TaskConfig.heading_gain`; not in training): the
