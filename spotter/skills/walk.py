@@ -41,6 +41,9 @@ SWITCH_COST = 1.5
 # weight kxr's and jaxon's presets give it in these units) but shuffled at 5-9 steps/s with 0.05-0.24 m/s of slip
 # (seed 0, iterations 700-1100); H1 at four times that stopped shuffling (13.7 -> 2.8 steps/s)
 SLIP_WEIGHT = 2.0
+# single stances paid up to this many pendulum times, with this weight (VARIANT under measurement)
+STANCE_PENDULUMS = 1.8
+STANCE_WEIGHT = 4.0
 MAX_YAW_RATE = 0.25  # [rad/s] the commanded turning range, also the heading hold's limit
 # [1/s] the heading hold on a trained walk's yaw-rate command (`TaskConfig.heading_gain`; not in training): the
 # committed walks turned 0.24 (kxr), 0.37 (jaxon) and 0.45 rad (atlas) in 20 s without it, 0.04 / 0.17 / 0.29
@@ -52,7 +55,12 @@ SEED_EVAL_SPEED = 0.2  # [m/s] the seed's walk evaluation command
 EVAL_SHARE_OF_MAX = 0.75  # a robot too small for it walks at this share of its top commanded speed
 
 
-def walk_task(robot: Robot, max_forward_speed: float | None = None, heading_gain: float = HEADING_GAIN) -> TaskConfig:
+def walk_task(
+    robot: Robot,
+    max_forward_speed: float | None = None,
+    heading_gain: float = HEADING_GAIN,
+    stance_pendulums: float = STANCE_PENDULUMS,
+) -> TaskConfig:
     """The walk on `robot`; `max_forward_speed` [m/s] tops the commanded range (the built-in robots' presets set
     theirs), by default `FROUDE_SPEED` sqrt(g L); `heading_gain` [1/s]: the heading hold on the yaw-rate command
     (`TaskConfig.heading_gain`; 0: none)."""
@@ -94,7 +102,9 @@ def walk_task(robot: Robot, max_forward_speed: float | None = None, heading_gain
             # not in the seed (reasons at the function): single stances of a pendulum's length, paid while they
             # last; a step reward paid per touchdown instead paid any swing past its minimum, and the walks tapped
             # at 12-19 steps/s
-            "single_stance": RewardTerm("single_stance", 2.0, {"max_s": 1.3 * pendulum_s, "until_s": max_swing_s}),
+            "single_stance": RewardTerm(
+                "single_stance", STANCE_WEIGHT, {"max_s": stance_pendulums * pendulum_s, "until_s": max_swing_s}
+            ),
             "assistance": RewardTerm("assistance", 0.0),  # k_T: set by the assist curriculum
             "assist_allowance": RewardTerm("assist_allowance", 0.0),  # k_T x allowance: set by the curriculum
             # so that falling is never the cheapest policy (kxr's preset: a cost of living instead)
@@ -122,11 +132,12 @@ def walk_clock_task(
     max_forward_speed: float | None = None,
     gait_period_s: float | None = None,
     heading_gain: float = HEADING_GAIN,
+    stance_pendulums: float = STANCE_PENDULUMS,
 ) -> TaskConfig:
     """`walk` plus a gait clock in the observation and a contact-schedule reward: NOT reference-free (a periodic
     prior), a labelled comparison variant (METHOD.md section 8), never a default. `gait_period_s`: a full
     left-right cycle, by default 3.5 sqrt(L/g) (larger robots step slower)."""
-    task = walk_task(robot, max_forward_speed, heading_gain)
+    task = walk_task(robot, max_forward_speed, heading_gain, stance_pendulums)
     period = 3.5 * math.sqrt(leg_length(robot) / GRAVITY) if gait_period_s is None else float(gait_period_s)
     task.name = "walk_clock"
     task.gait_period_s = period
