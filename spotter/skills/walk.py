@@ -41,7 +41,13 @@ SWITCH_COST = 1.5
 # weight kxr's and jaxon's presets give it in these units) but shuffled at 5-9 steps/s with 0.05-0.24 m/s of slip
 # (seed 0, iterations 700-1100); H1 at four times that stopped shuffling (13.7 -> 2.8 steps/s)
 SLIP_WEIGHT = 2.0
-# single stances paid up to this many pendulum times, with this weight (VARIANT under measurement)
+# single stances (`single_stance`, not in the seed) paid up to this many pendulum times sqrt(L/g), with this
+# weight. A gait whose single stances last 1.8 sqrt(L/g) steps at about 0.5 sqrt(g/L) steps/s, inside the cadence
+# band (0.27-0.68 sqrt(g/L)); at 1.3 the pay stopped growing at the band's top and the robots settled there or above
+# (Berkeley 2.88 of its 2.96 steps/s; G1, T1 and H1 at 1.2-1.4 times the top). The weight keeps a stance shorter
+# than that paying more per second of it than before (4 / 1.8 against 2 / 1.3). Measured on the public humanoids
+# (seed 0, 3000 iterations): G1 and T1 became gaits (1.66 and 1.88 steps/s), OP3 and Berkeley stayed gaits (2.72
+# and 2.64); Apollo, a gait before, stepped in place, and H1 still stepped at 2.7 steps/s (its band's top: 2.16)
 STANCE_PENDULUMS = 1.8
 STANCE_WEIGHT = 4.0
 MAX_YAW_RATE = 0.25  # [rad/s] the commanded turning range, also the heading hold's limit
