@@ -134,6 +134,7 @@ def test_a_plain_ppo_preset_differs_from_its_walk_only_by_the_spotter(robot):
         (("skill.params=1",), "skill.params: must be a table"),
         (("skill.params.max_forward_speed=-1",), "skill.params: max_forward_speed must be positive"),
         (("skill.params.heading_gain=-1",), "skill.params: heading_gain must be at least 0"),
+        (("skill.params.stance_pendulums=0",), "skill.params: stance_pendulums must be positive"),
         (("skill.rewards.nosuch.weight=1",), "skill.rewards.nosuch: walk has no such term"),
         (("ppo.actor_hidden=[]",), "ppo.actor_hidden: needs at least one layer"),
         (("skill.command_low=[1, 2]",), "skill.command_low: walk takes 3 values"),
@@ -242,3 +243,18 @@ def test_a_recorded_run_with_a_reward_param_removed_since_still_loads(tmp_path):
     (tmp_path / "config.toml").write_text(toml_text(record))
     cfg = load_run_config(tmp_path)
     assert cfg.skill.rewards["spin_tracking"].params == {"kernel": 4.0}
+
+
+def test_the_walks_single_stance_pay_scales_with_the_leg_pendulum():
+    """One rule for every robot: single stances are paid up to `stance_pendulums` sqrt(L/g), whatever the size."""
+    import math
+
+    from spotter.robots import load_robot
+    from spotter.skills import make_task
+
+    for name in ("kxr", "atlas"):
+        robot = load_robot(name)
+        pendulum = math.sqrt(robot.base_height / 9.81)
+        for pendulums in (1.3, 2.0):
+            term = make_task("walk", robot, stance_pendulums=pendulums).rewards["single_stance"]
+            assert term.params["max_s"] == pytest.approx(pendulums * pendulum)

@@ -69,13 +69,15 @@ def walk_task(
 ) -> TaskConfig:
     """The walk on `robot`; `max_forward_speed` [m/s] tops the commanded range (the built-in robots' presets set
     theirs), by default `FROUDE_SPEED` sqrt(g L); `heading_gain` [1/s]: the heading hold on the yaw-rate command
-    (`TaskConfig.heading_gain`; 0: none)."""
+    (`TaskConfig.heading_gain`; 0: none); `stance_pendulums`: single stances are paid up to this many sqrt(L/g)."""
     leg = leg_length(robot)
     vmax = default_top_speed(robot) if max_forward_speed is None else float(max_forward_speed)
     if not vmax > 0:
         raise ValueError(f"max_forward_speed must be positive, got {max_forward_speed}")
     if not heading_gain >= 0:
         raise ValueError(f"heading_gain must be at least 0, got {heading_gain}")
+    if not stance_pendulums > 0:
+        raise ValueError(f"stance_pendulums must be positive, got {stance_pendulums}")
     pendulum_s = math.sqrt(leg / GRAVITY)  # time scale of a leg as an inverted pendulum (kxr 0.14 s, atlas 0.29 s)
     max_swing_s = 2.5 * pendulum_s  # the longest swing a step of that pendulum takes
     return TaskConfig(
