@@ -147,6 +147,31 @@ def test_single_stance_pays_the_shorter_of_stance_and_swing_time():
     np.testing.assert_allclose(got, [0.5, 1.0, 0.0, 0.0, 0.0])  # over max_s: 1 is the most per second
 
 
+def test_single_stance_progress_gate_pays_by_the_share_of_the_command_made():
+    # all four envs in the same 0.2 s single stance (full pay); they move at 0.1, 0.05, 0 and -0.05 m/s along a
+    # 0.1 m/s command: paid 1, 1/2, 0 (stepping in place) and 0 (backwards)
+    feet, s = FootTimer(4, 0.02), FakeState(n=4)
+    s.foot_contact[:] = [False, True]
+    feet.contact_time[:, 1] = 0.2
+    feet.air_time[:, 0] = 0.2
+    s.base_linvel_heading[:, 0] = [0.1, 0.05, 0.0, -0.05]
+    command = np.tile([0.1, 0.0, 0.0], (4, 1))
+    c = ctx(s, n=4, command=command, feet=feet)
+    np.testing.assert_allclose(R.single_stance(c, max_s=0.2, until_s=0.5), [1.0, 1.0, 1.0, 1.0])
+    np.testing.assert_allclose(R.single_stance(c, max_s=0.2, until_s=0.5, progress=True), [1.0, 0.5, 0.0, 0.0])
+    # sideways motion under a forward command is no progress; the filtered velocity is read where there is one
+    s.base_linvel_heading[:] = 0.0
+    filtered = np.array([[0.0, 0.1, 0.0], [0.2, 0.0, 0.0], [0.08, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    c = ctx(s, n=4, command=command, feet=feet, filtered_velocity=filtered)
+    np.testing.assert_allclose(R.single_stance(c, max_s=0.2, until_s=0.5, progress=True), [0.0, 1.0, 0.8, 0.0])
+
+
+def test_single_support_counts_one_foot_down():
+    s = FakeState(n=4)
+    s.foot_contact[:] = [[True, True], [True, False], [False, True], [False, False]]
+    np.testing.assert_allclose(R.single_support(ctx(s, n=4)), [0.0, 1.0, 1.0, 0.0])
+
+
 def test_gait_schedule_matches_contacts_to_the_clock():
     s = FakeState(n=3)
     s.foot_contact[:] = [[True, False], [True, False], [True, True]]

@@ -34,6 +34,10 @@ YAW_TOLERANCE = np.radians(20.0)  # a rotation jump succeeds when it landed with
 # 2.9 s, kxr 1.5 s: a jump, its landing and a moment to stand still). Before, its episode paid the turn times the
 # flights so far, and atlas spun on in small hops (14 flights, 1566 degrees in 12 s) and fell in 97 % of them
 ROUNDS = 4
+# the jump's cost per second of single support (`single_support`). Without it the base jump on the heavier public
+# humanoids settled on stepping or skipping in place with brief flights (G1, Apollo: 6-21 flights of 3-4 cm for
+# commands of 14-19 cm, flat for 300-600 iterations); a jump pays single support only at take-off and landing
+FEET_TOGETHER = 1.0
 ROUND_PENDULUM_TIMES = 10.0
 
 
@@ -56,6 +60,8 @@ def jump_task(robot: Robot) -> TaskConfig:
         "jump_tracking": RewardTerm("jump_tracking", 4.0, {"kernel": 4.0}),
         "jump_height": RewardTerm("jump_height", 1.0, {"kernel": 4.0}),
         "torso_angular_velocity": RewardTerm("torso_angular_velocity", -0.05),
+        # a jump leaves and lands on both feet: a second on one foot costs two seconds of the alive bonus
+        "feet_together": RewardTerm("single_support", -FEET_TOGETHER),
         **_common_terms(),
     }
     return TaskConfig(

@@ -159,14 +159,37 @@ def foot_clearance(
 # tapping (stances and swings of a few control steps) earns almost nothing and a pendulum-length stance the most.
 # Nothing once the swing foot has been up `until_s`: paid for as long as it lasts, a robot learnt to stand on one
 # leg for whole episodes (as eq. 8 taught without its `max_swing_s`).
-def single_stance(ctx: RewardContext, max_s: float = 0.2, until_s: float = 0.5) -> Any:
+# `progress`: paid in proportion to the commanded forward progress made (the base velocity along the command, over
+# the command, 0 to 1), so that stepping in place earns none of it: a robot that steps in place then gains on both
+# this term and the tracking by moving on.
+def single_stance(ctx: RewardContext, max_s: float = 0.2, until_s: float = 0.5, progress: bool = False) -> Any:
     f, xp = ctx.feet, ctx.xp
     if f is None:
         return ctx.per_env(0.0)
     contact = ctx.state.foot_contact
     in_mode = xp.where(contact, f.contact_time, f.air_time)
     single = (xp.sum(contact, axis=1) == 1) & (xp.max(f.air_time, axis=1) <= until_s)
-    return xp.clip(xp.min(in_mode, axis=1), None, max_s) * single * _commanded_motion(ctx) / max_s
+    pay = xp.clip(xp.min(in_mode, axis=1), None, max_s) * single * _commanded_motion(ctx) / max_s
+    return pay * _progress(ctx) if progress else pay
+
+
+def _progress(ctx: RewardContext) -> Any:
+    """(N,) the share of the commanded linear velocity made along it, clipped to 0..1 (0 without a command)."""
+    xp, cmd = ctx.xp, ctx.command[:, :2]
+    v = (
+        ctx.filtered_velocity[:, :2]
+        if ctx.filtered_velocity is not None
+        else ctx.state.base_linvel_heading[:, :2]
+    )
+    along = xp.sum(v * cmd, axis=1) / xp.clip(xp.sum(cmd * cmd, axis=1), 1e-6, None)
+    return xp.clip(along, 0.0, 1.0)
+
+
+# the jump: one foot on the floor and the other in the air. A jump leaves and lands on both feet, so it pays this
+# for a control step or two; stepping or skipping in place, the local optimum the heavier public humanoids found
+# (G1 and Apollo hopped from one foot to the other, 6-21 flights of 3-4 cm in 6 s), pays it half the time
+def single_support(ctx: RewardContext) -> Any:
+    return ctx.xp.astype(ctx.xp.sum(ctx.state.foot_contact, axis=1) == 1, ctx.command.dtype)
 
 
 # not in the seed, and not reference-free: the labelled gait-clock variant (`walk_clock`) only. The share of
@@ -291,6 +314,7 @@ TERMS = {
         torso_angular_velocity,
         foot_clearance,
         single_stance,
+        single_support,
         gait_schedule,
         assistance,
         assist_allowance,
