@@ -172,6 +172,28 @@ def test_single_support_counts_one_foot_down():
     np.testing.assert_allclose(R.single_support(ctx(s, n=4)), [0.0, 1.0, 1.0, 0.0])
 
 
+def test_jump_tracking_settles_in_over_the_time_stood_since_the_landing():
+    # both envs jumped exactly the command; env 0 landed 0.5 s ago, env 1 2.5 s ago: with settle_s 2 they are paid
+    # a quarter and all of eq. 1; a new hop (airborne) is paid nothing, and its landing starts the ramp again
+    flight = FlightTracker(2, home_com_z=0.2, dt=0.02)
+    s = FakeState()
+    c = ctx(s, command=np.array([[0.03, 0.0], [0.03, 0.0]]), flight=flight)
+    flight.flights[:] = 1
+    flight.jump_apex[:] = 0.03
+    flight.since_landing[:] = [0.5, 2.5]
+    np.testing.assert_allclose(R.jump_tracking(c), [1.0, 1.0])
+    np.testing.assert_allclose(R.jump_tracking(c, settle_s=2.0), [0.25, 1.0])
+    s.foot_contact[:] = False
+    for _ in range(3):
+        flight.update(s)
+    np.testing.assert_allclose(R.jump_tracking(c, settle_s=2.0), [0.0, 0.0])
+    s.foot_contact[:] = True
+    flight.update(s)
+    np.testing.assert_allclose(R.jump_tracking(c, settle_s=2.0), [0.0, 0.0])
+    flight.update(s)
+    np.testing.assert_allclose(R.jump_tracking(c, settle_s=2.0), [0.01, 0.01])
+
+
 def test_gait_schedule_matches_contacts_to_the_clock():
     s = FakeState(n=3)
     s.foot_contact[:] = [[True, False], [True, False], [True, True]]

@@ -233,9 +233,9 @@ def alive(ctx: RewardContext) -> Any:
 # eq. 1, `jump_tracking`, pays only after the landing). Paid in every flight: paid only until the first flight was
 # complete, the rotation jump never found jumping. `until_turned` (the rotation jumps): only until the commanded
 # turn is done; paid in every flight, the robot hopped on after turning and seldom stood the 2 s that success asks
-# for. `until_jumped` (`jump/atlas`): only until a
-# completed flight rose high enough to count as the jump; there the hint paid every hop, and with eq. 2 counted
-# on the ground after a landing, atlas's seed 2 hopped on instead of standing
+# for. `until_jumped` (the base jump, `jump/atlas`): only until a completed flight rose high enough to count as
+# the jump; there the hint paid every hop, and with eq. 2 counted on the ground after a landing, atlas's seed 2
+# hopped on instead of standing
 def jump_height(ctx: RewardContext, kernel: float = 4.0, until_turned: bool = False, until_jumped: bool = False) -> Any:
     f, xp = ctx.flight, ctx.xp
     target = xp.clip(ctx.command[:, 0], 1e-3, None)
@@ -267,10 +267,14 @@ def _landed_kernel(ctx: RewardContext, relative_error: Any, kernel: float) -> An
 # assistance went; paid for the last flight's apex, it hopped 4-8 times an episode and seldom stood the 2 s that
 # success asks for; paid for the first jump only, it never found jumping. With the best apex another hop can only
 # cost (no pay in the air, the risk of a fall) once a good jump is done, and trying again higher still pays while
-# learning
-def jump_tracking(ctx: RewardContext, kernel: float = 4.0) -> Any:
-    target = ctx.xp.clip(ctx.command[:, 0], 1e-3, None)
-    return _landed_kernel(ctx, (ctx.flight.jump_apex - target) / target, kernel)
+# learning. `settle_s` (the base jump): paid in proportion to the time stood since the last landing, in full from
+# `settle_s` on, as success asks the robot to stand 2 s after its landing: without it H1 rose to 0.15 m of its
+# 0.17 m command and hopped on (14 flights in 6 s, no success), the airborne steps of a hop costing it too little
+def jump_tracking(ctx: RewardContext, kernel: float = 4.0, settle_s: float = 0.0) -> Any:
+    f, xp = ctx.flight, ctx.xp
+    target = xp.clip(ctx.command[:, 0], 1e-3, None)
+    pay = _landed_kernel(ctx, (f.jump_apex - target) / target, kernel)
+    return pay * xp.clip(f.since_landing / settle_s, 0.0, 1.0) if settle_s > 0 else pay
 
 
 # eq. 1 for the rotation jump: the command is the yaw turn in the air; paid on the ground after a flight,
