@@ -147,51 +147,23 @@ def test_single_stance_pays_the_shorter_of_stance_and_swing_time():
     np.testing.assert_allclose(got, [0.5, 1.0, 0.0, 0.0, 0.0])  # over max_s: 1 is the most per second
 
 
-def test_single_stance_progress_gate_pays_by_the_share_of_the_command_made():
-    # all four envs in the same 0.2 s single stance (full pay); they move at 0.1, 0.05, 0 and -0.05 m/s along a
-    # 0.1 m/s command: paid 1, 1/2, 0 (stepping in place) and 0 (backwards)
-    feet, s = FootTimer(4, 0.02), FakeState(n=4)
-    s.foot_contact[:] = [False, True]
-    feet.contact_time[:, 1] = 0.2
-    feet.air_time[:, 0] = 0.2
-    s.base_linvel_heading[:, 0] = [0.1, 0.05, 0.0, -0.05]
-    command = np.tile([0.1, 0.0, 0.0], (4, 1))
-    c = ctx(s, n=4, command=command, feet=feet)
-    np.testing.assert_allclose(R.single_stance(c, max_s=0.2, until_s=0.5), [1.0, 1.0, 1.0, 1.0])
-    np.testing.assert_allclose(R.single_stance(c, max_s=0.2, until_s=0.5, progress=True), [1.0, 0.5, 0.0, 0.0])
-    # sideways motion under a forward command is no progress; the filtered velocity is read where there is one
-    s.base_linvel_heading[:] = 0.0
-    filtered = np.array([[0.0, 0.1, 0.0], [0.2, 0.0, 0.0], [0.08, 0.0, 0.0], [0.0, 0.0, 0.0]])
-    c = ctx(s, n=4, command=command, feet=feet, filtered_velocity=filtered)
-    np.testing.assert_allclose(R.single_stance(c, max_s=0.2, until_s=0.5, progress=True), [0.0, 1.0, 0.8, 0.0])
-
-
 def test_single_support_counts_one_foot_down():
     s = FakeState(n=4)
     s.foot_contact[:] = [[True, True], [True, False], [False, True], [False, False]]
     np.testing.assert_allclose(R.single_support(ctx(s, n=4)), [0.0, 1.0, 1.0, 0.0])
 
 
-def test_jump_tracking_settles_in_over_the_time_stood_since_the_landing():
-    # both envs jumped exactly the command; env 0 landed 0.5 s ago, env 1 2.5 s ago: with settle_s 2 they are paid
-    # a quarter and all of eq. 1; a new hop (airborne) is paid nothing, and its landing starts the ramp again
-    flight = FlightTracker(2, home_com_z=0.2, dt=0.02)
-    s = FakeState()
-    c = ctx(s, command=np.array([[0.03, 0.0], [0.03, 0.0]]), flight=flight)
-    flight.flights[:] = 1
-    flight.jump_apex[:] = 0.03
-    flight.since_landing[:] = [0.5, 2.5]
-    np.testing.assert_allclose(R.jump_tracking(c), [1.0, 1.0])
-    np.testing.assert_allclose(R.jump_tracking(c, settle_s=2.0), [0.25, 1.0])
-    s.foot_contact[:] = False
-    for _ in range(3):
-        flight.update(s)
-    np.testing.assert_allclose(R.jump_tracking(c, settle_s=2.0), [0.0, 0.0])
-    s.foot_contact[:] = True
-    flight.update(s)
-    np.testing.assert_allclose(R.jump_tracking(c, settle_s=2.0), [0.0, 0.0])
-    flight.update(s)
-    np.testing.assert_allclose(R.jump_tracking(c, settle_s=2.0), [0.01, 0.01])
+def test_airborne_after_jump_counts_the_air_time_once_a_flight_counted_as_the_jump():
+    # env 0 jumped 0.02 for a 0.03 command (within half of it: the jump counts), env 1 only 0.01, env 2 nothing yet;
+    # all three in the air now: only env 0 pays the cost; on the ground nobody does
+    flight = FlightTracker(3, home_com_z=0.2, dt=0.02)
+    s = FakeState(n=3)
+    c = ctx(s, n=3, command=np.tile([0.03, 0.0], (3, 1)), flight=flight)
+    flight.jump_apex[:] = [0.02, 0.01, 0.0]
+    flight.airborne[:] = True
+    np.testing.assert_allclose(R.airborne_after_jump(c), [1.0, 0.0, 0.0])
+    flight.airborne[:] = False
+    np.testing.assert_allclose(R.airborne_after_jump(c), [0.0, 0.0, 0.0])
 
 
 def test_gait_schedule_matches_contacts_to_the_clock():

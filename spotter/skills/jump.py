@@ -57,8 +57,9 @@ def _common_terms() -> dict[str, RewardTerm]:
 def jump_task(robot: Robot) -> TaskConfig:
     leg = robot.base_height
     rewards = {
-        # paid in full once the robot has stood `STAND_AFTER_S` after its landing, as success asks
-        "jump_tracking": RewardTerm("jump_tracking", 4.0, {"kernel": 4.0, "settle_s": STAND_AFTER_S}),
+        "jump_tracking": RewardTerm("jump_tracking", 4.0, {"kernel": 4.0}),
+        # a second in the air after the jump counted costs what a second of standing after it earns
+        "hop_after_jump": RewardTerm("airborne_after_jump", -4.0),
         # the height hint only until a flight rose high enough to count: hopping on after it earns nothing
         "jump_height": RewardTerm("jump_height", 1.0, {"kernel": 4.0, "until_jumped": True}),
         "torso_angular_velocity": RewardTerm("torso_angular_velocity", -0.05),

@@ -159,30 +159,14 @@ def foot_clearance(
 # tapping (stances and swings of a few control steps) earns almost nothing and a pendulum-length stance the most.
 # Nothing once the swing foot has been up `until_s`: paid for as long as it lasts, a robot learnt to stand on one
 # leg for whole episodes (as eq. 8 taught without its `max_swing_s`).
-# `progress`: paid in proportion to the commanded forward progress made (the base velocity along the command, over
-# the command, 0 to 1), so that stepping in place earns none of it: a robot that steps in place then gains on both
-# this term and the tracking by moving on.
-def single_stance(ctx: RewardContext, max_s: float = 0.2, until_s: float = 0.5, progress: bool = False) -> Any:
+def single_stance(ctx: RewardContext, max_s: float = 0.2, until_s: float = 0.5) -> Any:
     f, xp = ctx.feet, ctx.xp
     if f is None:
         return ctx.per_env(0.0)
     contact = ctx.state.foot_contact
     in_mode = xp.where(contact, f.contact_time, f.air_time)
     single = (xp.sum(contact, axis=1) == 1) & (xp.max(f.air_time, axis=1) <= until_s)
-    pay = xp.clip(xp.min(in_mode, axis=1), None, max_s) * single * _commanded_motion(ctx) / max_s
-    return pay * _progress(ctx) if progress else pay
-
-
-def _progress(ctx: RewardContext) -> Any:
-    """(N,) the share of the commanded linear velocity made along it, clipped to 0..1 (0 without a command)."""
-    xp, cmd = ctx.xp, ctx.command[:, :2]
-    v = (
-        ctx.filtered_velocity[:, :2]
-        if ctx.filtered_velocity is not None
-        else ctx.state.base_linvel_heading[:, :2]
-    )
-    along = xp.sum(v * cmd, axis=1) / xp.clip(xp.sum(cmd * cmd, axis=1), 1e-6, None)
-    return xp.clip(along, 0.0, 1.0)
+    return xp.clip(xp.min(in_mode, axis=1), None, max_s) * single * _commanded_motion(ctx) / max_s
 
 
 # the jump: one foot on the floor and the other in the air. A jump leaves and lands on both feet, so it pays this
@@ -241,7 +225,7 @@ def jump_height(ctx: RewardContext, kernel: float = 4.0, until_turned: bool = Fa
     target = xp.clip(ctx.command[:, 0], 1e-3, None)
     short = _turn_short(ctx) if until_turned else True
     if until_jumped:
-        short = short & (f.jump_apex < (1.0 - APEX_TOLERANCE) * target)
+        short = short & ~_jumped(ctx)
     return xp.exp(-kernel * ((f.rise - target) / target) ** 2) * f.airborne * short
 
 
@@ -267,14 +251,25 @@ def _landed_kernel(ctx: RewardContext, relative_error: Any, kernel: float) -> An
 # assistance went; paid for the last flight's apex, it hopped 4-8 times an episode and seldom stood the 2 s that
 # success asks for; paid for the first jump only, it never found jumping. With the best apex another hop can only
 # cost (no pay in the air, the risk of a fall) once a good jump is done, and trying again higher still pays while
-# learning. `settle_s` (the base jump): paid in proportion to the time stood since the last landing, in full from
-# `settle_s` on, as success asks the robot to stand 2 s after its landing: without it H1 rose to 0.15 m of its
-# 0.17 m command and hopped on (14 flights in 6 s, no success), the airborne steps of a hop costing it too little
-def jump_tracking(ctx: RewardContext, kernel: float = 4.0, settle_s: float = 0.0) -> Any:
-    f, xp = ctx.flight, ctx.xp
-    target = xp.clip(ctx.command[:, 0], 1e-3, None)
-    pay = _landed_kernel(ctx, (f.jump_apex - target) / target, kernel)
-    return pay * xp.clip(f.since_landing / settle_s, 0.0, 1.0) if settle_s > 0 else pay
+# learning
+def jump_tracking(ctx: RewardContext, kernel: float = 4.0) -> Any:
+    target = ctx.xp.clip(ctx.command[:, 0], 1e-3, None)
+    return _landed_kernel(ctx, (ctx.flight.jump_apex - target) / target, kernel)
+
+
+# not in the seed: airborne after a completed flight rose high enough to count as the jump (the base jump's
+# `hop_after_jump`, a cost). Success asks the robot to stand 2 s after its landing; without this H1 rose to 0.15 m of
+# its 0.17 m command and hopped on (14 flights in 6 s, no success), the airborne steps of a hop costing it only the
+# tracking they do not earn. It changes nothing before the jump, so leaving the ground is explored as before (paid
+# in proportion to the time stood since the landing instead, the heavy robots never left the ground)
+def airborne_after_jump(ctx: RewardContext) -> Any:
+    return ctx.xp.astype(ctx.flight.airborne & _jumped(ctx), ctx.command.dtype)
+
+
+def _jumped(ctx: RewardContext) -> Any:
+    """(N,) a completed flight of the episode rose within `APEX_TOLERANCE` of the commanded rise: the jump counts."""
+    target = ctx.xp.clip(ctx.command[:, 0], 1e-3, None)
+    return ctx.flight.jump_apex >= (1.0 - APEX_TOLERANCE) * target
 
 
 # eq. 1 for the rotation jump: the command is the yaw turn in the air; paid on the ground after a flight,
@@ -325,6 +320,7 @@ TERMS = {
         alive,
         jump_height,
         jump_tracking,
+        airborne_after_jump,
         spin_tracking,
         flight_turn,
         spin_rate,
