@@ -60,8 +60,7 @@ def jump_task(robot: Robot) -> TaskConfig:
         "jump_tracking": RewardTerm("jump_tracking", 4.0, {"kernel": 4.0}),
         # a second in the air after the jump counted costs what a second of standing after it earns
         "hop_after_jump": RewardTerm("airborne_after_jump", -4.0),
-        # the height hint only until a flight rose high enough to count: hopping on after it earns nothing
-        "jump_height": RewardTerm("jump_height", 1.0, {"kernel": 4.0, "until_jumped": True}),
+        "jump_height": RewardTerm("jump_height", 1.0, {"kernel": 4.0}),
         "torso_angular_velocity": RewardTerm("torso_angular_velocity", -0.05),
         # a jump leaves and lands on both feet: a second on one foot costs two seconds of the alive bonus
         "feet_together": RewardTerm("single_support", -FEET_TOGETHER),

@@ -217,9 +217,9 @@ def alive(ctx: RewardContext) -> Any:
 # eq. 1, `jump_tracking`, pays only after the landing). Paid in every flight: paid only until the first flight was
 # complete, the rotation jump never found jumping. `until_turned` (the rotation jumps): only until the commanded
 # turn is done; paid in every flight, the robot hopped on after turning and seldom stood the 2 s that success asks
-# for. `until_jumped` (the base jump, `jump/atlas`): only until a completed flight rose high enough to count as
-# the jump; there the hint paid every hop, and with eq. 2 counted on the ground after a landing, atlas's seed 2
-# hopped on instead of standing
+# for. `until_jumped` (`jump/atlas`): only until a completed flight rose high enough to count as the jump; there
+# the hint paid every hop, and with eq. 2 counted on the ground after a landing, atlas's seed 2 hopped on instead
+# of standing (in the base jump with the cost of hopping on, Berkeley no longer jumped by iteration 850 with it)
 def jump_height(ctx: RewardContext, kernel: float = 4.0, until_turned: bool = False, until_jumped: bool = False) -> Any:
     f, xp = ctx.flight, ctx.xp
     target = xp.clip(ctx.command[:, 0], 1e-3, None)
