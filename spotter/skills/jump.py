@@ -34,11 +34,11 @@ YAW_TOLERANCE = np.radians(20.0)  # a rotation jump succeeds when it landed with
 # 2.9 s, kxr 1.5 s: a jump, its landing and a moment to stand still). Before, its episode paid the turn times the
 # flights so far, and atlas spun on in small hops (14 flights, 1566 degrees in 12 s) and fell in 97 % of them
 ROUNDS = 4
+ROUND_PENDULUM_TIMES = 10.0
 # the jump's cost per second of single support (`single_support`). Without it the base jump on the heavier public
 # humanoids settled on stepping or skipping in place with brief flights (G1, Apollo: 6-21 flights of 3-4 cm for
 # commands of 14-19 cm, flat for 300-600 iterations); a jump pays single support only at take-off and landing
 FEET_TOGETHER = 1.0
-ROUND_PENDULUM_TIMES = 10.0
 
 
 def _common_terms() -> dict[str, RewardTerm]:
@@ -58,7 +58,8 @@ def jump_task(robot: Robot) -> TaskConfig:
     leg = robot.base_height
     rewards = {
         "jump_tracking": RewardTerm("jump_tracking", 4.0, {"kernel": 4.0}),
-        # a second in the air after the jump counted costs what a second of standing after it earns
+        # a second in the air after the jump counted costs what a second of standing after it earns: with it H1
+        # jumps once and stands (100 % of 32 episodes); without it, it hopped on at its commanded height
         "hop_after_jump": RewardTerm("airborne_after_jump", -4.0),
         "jump_height": RewardTerm("jump_height", 1.0, {"kernel": 4.0}),
         "torso_angular_velocity": RewardTerm("torso_angular_velocity", -0.05),

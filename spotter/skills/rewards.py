@@ -258,10 +258,11 @@ def jump_tracking(ctx: RewardContext, kernel: float = 4.0) -> Any:
 
 
 # not in the seed: airborne after a completed flight rose high enough to count as the jump (the base jump's
-# `hop_after_jump`, a cost). Success asks the robot to stand 2 s after its landing; without this H1 rose to 0.15 m of
-# its 0.17 m command and hopped on (14 flights in 6 s, no success), the airborne steps of a hop costing it only the
-# tracking they do not earn. It changes nothing before the jump, so leaving the ground is explored as before (paid
-# in proportion to the time stood since the landing instead, the heavy robots never left the ground)
+# `hop_after_jump`, a cost). Success asks the robot to stand 2 s after its landing; without this H1 rose to 0.14 m
+# of its 0.17 m command and hopped on (10 flights in 6 s after 2300 iterations, no success), the airborne steps of
+# a hop costing it only the tracking they do not earn. It changes nothing before the jump, so leaving the ground
+# is explored as before (eq. 1 paid in proportion to the time stood since the landing instead: G1, H1 and
+# Berkeley never left the ground)
 def airborne_after_jump(ctx: RewardContext) -> Any:
     return ctx.xp.astype(ctx.flight.airborne & _jumped(ctx), ctx.command.dtype)
 
