@@ -222,10 +222,10 @@ def alive(ctx: RewardContext) -> Any:
 # of standing (in the base jump with the cost of hopping on, Berkeley no longer jumped by iteration 850 with it)
 def jump_height(ctx: RewardContext, kernel: float = 4.0, until_turned: bool = False, until_jumped: bool = False) -> Any:
     f, xp = ctx.flight, ctx.xp
-    target = xp.clip(ctx.command[:, 0], 1e-3, None)
+    target = _commanded_rise(ctx)
     short = _turn_short(ctx) if until_turned else True
     if until_jumped:
-        short = short & ~_jumped(ctx)
+        short = short & ~_jumped(ctx, target)
     return xp.exp(-kernel * ((f.rise - target) / target) ** 2) * f.airborne * short
 
 
@@ -253,7 +253,7 @@ def _landed_kernel(ctx: RewardContext, relative_error: Any, kernel: float) -> An
 # cost (no pay in the air, the risk of a fall) once a good jump is done, and trying again higher still pays while
 # learning
 def jump_tracking(ctx: RewardContext, kernel: float = 4.0) -> Any:
-    target = ctx.xp.clip(ctx.command[:, 0], 1e-3, None)
+    target = _commanded_rise(ctx)
     return _landed_kernel(ctx, (ctx.flight.jump_apex - target) / target, kernel)
 
 
@@ -264,12 +264,17 @@ def jump_tracking(ctx: RewardContext, kernel: float = 4.0) -> Any:
 # is explored as before (eq. 1 paid in proportion to the time stood since the landing instead: G1, H1 and
 # Berkeley never left the ground)
 def airborne_after_jump(ctx: RewardContext) -> Any:
-    return ctx.xp.astype(ctx.flight.airborne & _jumped(ctx), ctx.command.dtype)
+    return ctx.xp.astype(ctx.flight.airborne & _jumped(ctx, _commanded_rise(ctx)), ctx.command.dtype)
 
 
-def _jumped(ctx: RewardContext) -> Any:
-    """(N,) a completed flight of the episode rose within `APEX_TOLERANCE` of the commanded rise: the jump counts."""
-    target = ctx.xp.clip(ctx.command[:, 0], 1e-3, None)
+def _commanded_rise(ctx: RewardContext) -> Any:
+    """(N,) the commanded apex rise [m] (command column 0), floored at 1 mm for the relative errors."""
+    return ctx.xp.clip(ctx.command[:, 0], 1e-3, None)
+
+
+def _jumped(ctx: RewardContext, target: Any) -> Any:
+    """(N,) a completed flight of the episode rose within `APEX_TOLERANCE` of the commanded rise `target`: the
+    jump counts."""
     return ctx.flight.jump_apex >= (1.0 - APEX_TOLERANCE) * target
 
 
