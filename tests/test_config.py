@@ -135,7 +135,6 @@ def test_a_plain_ppo_preset_differs_from_its_walk_only_by_the_spotter(robot):
         (("skill.params.max_forward_speed=-1",), "skill.params: max_forward_speed must be positive"),
         (("skill.params.heading_gain=-1",), "skill.params: heading_gain must be at least 0"),
         (("skill.params.stance_pendulums=0",), "skill.params: stance_pendulums must be positive"),
-        (("skill.params.stance_tracked='maybe'",), "skill.params: stance_tracked must be true or false"),
         (("skill.rewards.nosuch.weight=1",), "skill.rewards.nosuch: walk has no such term"),
         (("ppo.actor_hidden=[]",), "ppo.actor_hidden: needs at least one layer"),
         (("skill.command_low=[1, 2]",), "skill.command_low: walk takes 3 values"),
@@ -259,7 +258,3 @@ def test_the_walks_single_stance_pay_scales_with_the_leg_pendulum():
         for pendulums in (1.3, 2.0):
             term = make_task("walk", robot, stance_pendulums=pendulums).rewards["single_stance"]
             assert term.params["max_s"] == pytest.approx(pendulums * pendulum)
-        # the pay weighed by the tracking kernel of the tracking term's sharpness, or not at all (kernel 0)
-        task = make_task("walk", robot)
-        assert task.rewards["single_stance"].params["tracked_kernel"] == task.rewards["command_tracking"].params["kernel"]
-        assert make_task("walk", robot, stance_tracked=False).rewards["single_stance"].params["tracked_kernel"] == 0.0

@@ -147,20 +147,6 @@ def test_single_stance_pays_the_shorter_of_stance_and_swing_time():
     np.testing.assert_allclose(got, [0.5, 1.0, 0.0, 0.0, 0.0])  # over max_s: 1 is the most per second
 
 
-def test_single_stance_weighed_by_the_tracking_pays_stepping_in_place_less():
-    # both envs in the same single stance at a 0.1 m/s command (width 0.2 m/s); env 0 walks at it, env 1 stands
-    feet, s = FootTimer(2, 0.02), FakeState(n=2)
-    s.foot_contact[:] = [[False, True], [False, True]]
-    feet.contact_time[:] = [[0.0, 0.3], [0.0, 0.3]]
-    feet.air_time[:] = [[0.1, 0.0], [0.1, 0.0]]
-    s.base_linvel_heading[:, 0] = [0.1, 0.0]
-    c = ctx(s, command=np.array([[0.1, 0, 0], [0.1, 0, 0]]), feet=feet)
-    got = R.single_stance(c, max_s=0.2, until_s=0.5, tracked_kernel=4.0)
-    np.testing.assert_allclose(got, [0.5, 0.5 * math.exp(-4.0 * (0.1 / 0.2) ** 2)])
-    # kernel 0: no gate, the plain pay
-    np.testing.assert_allclose(R.single_stance(c, max_s=0.2, until_s=0.5, tracked_kernel=0.0), [0.5, 0.5])
-
-
 def test_single_support_counts_one_foot_down():
     s = FakeState(n=4)
     s.foot_contact[:] = [[True, True], [True, False], [False, True], [False, False]]

@@ -50,11 +50,10 @@ SLIP_WEIGHT = 2.0
 # and 2.64); Apollo, a gait before, stepped in place, and H1 still stepped at 2.7 steps/s (its band's top: 2.16)
 STANCE_PENDULUMS = 1.8
 STANCE_WEIGHT = 4.0
-# eq. 1's kernel sharpness on the velocity errors (each over its command width). The single-stance pay is weighed
-# by the same linear kernel (`stance_tracked`): on the base without it Apollo stepped in place (0.004 m/s for 0.2
-# at 1.8 steps/s, seed 0, 3000 iterations), its stances worth more to it than walking on; gated by the forward
-# progress itself (no pay at all when not moving) G1 shuffled
-TRACKING_KERNEL = 4.0
+# the single-stance pay times the linear tracking kernel (the tracking term's sharpness, 4): on the base without
+# it Apollo stepped in place (0.004 m/s for 0.2 at 1.8 steps/s, seed 0, 3000 iterations), the pay of its stances
+# worth more to it than walking on; gated by the forward progress itself (none at all when not moving) G1 shuffled
+STANCE_TRACKED_KERNEL = 4.0
 MAX_YAW_RATE = 0.25  # [rad/s] the commanded turning range, also the heading hold's limit
 # [1/s] the heading hold on a trained walk's yaw-rate command (`TaskConfig.heading_gain`; not in training): the
 # committed walks turned 0.24 (kxr), 0.37 (jaxon) and 0.45 rad (atlas) in 20 s without it, 0.04 / 0.17 / 0.29
@@ -76,7 +75,7 @@ def walk_task(
     """The walk on `robot`; `max_forward_speed` [m/s] tops the commanded range (the built-in robots' presets set
     theirs), by default `FROUDE_SPEED` sqrt(g L); `heading_gain` [1/s]: the heading hold on the yaw-rate command
     (`TaskConfig.heading_gain`; 0: none); `stance_pendulums`: single stances are paid up to this many sqrt(L/g);
-    `stance_tracked`: that pay weighed by how well the walk tracks its command (`TRACKING_KERNEL`)."""
+    `stance_tracked`: that pay weighed by how well the walk tracks its command (`STANCE_TRACKED_KERNEL`)."""
     leg = leg_length(robot)
     vmax = default_top_speed(robot) if max_forward_speed is None else float(max_forward_speed)
     if not vmax > 0:
@@ -85,8 +84,6 @@ def walk_task(
         raise ValueError(f"heading_gain must be at least 0, got {heading_gain}")
     if not stance_pendulums > 0:
         raise ValueError(f"stance_pendulums must be positive, got {stance_pendulums}")
-    if not isinstance(stance_tracked, bool):
-        raise ValueError(f"stance_tracked must be true or false, got {stance_tracked!r}")
     pendulum_s = math.sqrt(leg / GRAVITY)  # time scale of a leg as an inverted pendulum (kxr 0.14 s, atlas 0.29 s)
     max_swing_s = 2.5 * pendulum_s  # the longest swing a step of that pendulum takes
     return TaskConfig(
@@ -102,8 +99,8 @@ def walk_task(
             # small robot also turns on command, walking forward paid almost nothing, and the walks trained with it
             # stood or stepped in place, even assisted). Linear velocity, kernel 4: standing at the mean command
             # pays 0.2, half its speed 0.68, so there is a slope towards walking from standing.
-            "command_tracking": RewardTerm("command_tracking", 4.0, {"kernel": TRACKING_KERNEL, "axes": (0, 1)}),
-            "yaw_tracking": RewardTerm("command_tracking", 1.0, {"kernel": TRACKING_KERNEL, "axes": (2,)}),
+            "command_tracking": RewardTerm("command_tracking", 4.0, {"kernel": 4.0, "axes": (0, 1)}),
+            "yaw_tracking": RewardTerm("command_tracking", 1.0, {"kernel": 4.0, "axes": (2,)}),
             "action_smoothness": RewardTerm("action_smoothness", -0.05),
             "energy": RewardTerm("energy", -0.02),
             "foot_parallel": RewardTerm("foot_parallel", 0.1),
@@ -125,7 +122,7 @@ def walk_task(
                 {
                     "max_s": stance_pendulums * pendulum_s,
                     "until_s": max_swing_s,
-                    "tracked_kernel": TRACKING_KERNEL if stance_tracked else 0.0,
+                    "tracked_kernel": STANCE_TRACKED_KERNEL if stance_tracked else 0.0,
                 },
             ),
             "assistance": RewardTerm("assistance", 0.0),  # k_T: set by the assist curriculum
