@@ -159,19 +159,14 @@ def foot_clearance(
 # tapping (stances and swings of a few control steps) earns almost nothing and a pendulum-length stance the most.
 # Nothing once the swing foot has been up `until_s`: paid for as long as it lasts, a robot learnt to stand on one
 # leg for whole episodes (as eq. 8 taught without its `max_swing_s`).
-# `tracked_kernel`: the pay is multiplied by eq. 1's linear-velocity kernel of this sharpness (the walk's tracking
-# term uses 4), so a stance is worth as much as the walk around it follows the command: stepping in place at a
-# forward command keeps only the share of the tracking that standing earns, walking at it all of the pay. At 0 the
-# kernel is 1 whatever the speed: no gate.
-def single_stance(ctx: RewardContext, max_s: float = 0.2, until_s: float = 0.5, tracked_kernel: float = 0.0) -> Any:
+def single_stance(ctx: RewardContext, max_s: float = 0.2, until_s: float = 0.5) -> Any:
     f, xp = ctx.feet, ctx.xp
     if f is None:
         return ctx.per_env(0.0)
     contact = ctx.state.foot_contact
     in_mode = xp.where(contact, f.contact_time, f.air_time)
     single = (xp.sum(contact, axis=1) == 1) & (xp.max(f.air_time, axis=1) <= until_s)
-    pay = xp.clip(xp.min(in_mode, axis=1), None, max_s) * single * _commanded_motion(ctx) / max_s
-    return pay * command_tracking(ctx, kernel=tracked_kernel, axes=(0, 1)) if tracked_kernel else pay
+    return xp.clip(xp.min(in_mode, axis=1), None, max_s) * single * _commanded_motion(ctx) / max_s
 
 
 # the jump: one foot on the floor and the other in the air. A jump leaves and lands on both feet, so it pays this

@@ -50,10 +50,6 @@ SLIP_WEIGHT = 2.0
 # and 2.64); Apollo, a gait before, stepped in place, and H1 still stepped at 2.7 steps/s (its band's top: 2.16)
 STANCE_PENDULUMS = 1.8
 STANCE_WEIGHT = 4.0
-# the single-stance pay times the linear tracking kernel (the tracking term's sharpness, 4): on the base without
-# it Apollo stepped in place (0.004 m/s for 0.2 at 1.8 steps/s, seed 0, 3000 iterations), the pay of its stances
-# worth more to it than walking on; gated by the forward progress itself (none at all when not moving) G1 shuffled
-STANCE_TRACKED_KERNEL = 4.0
 MAX_YAW_RATE = 0.25  # [rad/s] the commanded turning range, also the heading hold's limit
 # [1/s] the heading hold on a trained walk's yaw-rate command (`TaskConfig.heading_gain`; not in training): the
 # committed walks turned 0.24 (kxr), 0.37 (jaxon) and 0.45 rad (atlas) in 20 s without it, 0.04 / 0.17 / 0.29
@@ -70,12 +66,10 @@ def walk_task(
     max_forward_speed: float | None = None,
     heading_gain: float = HEADING_GAIN,
     stance_pendulums: float = STANCE_PENDULUMS,
-    stance_tracked: bool = True,
 ) -> TaskConfig:
     """The walk on `robot`; `max_forward_speed` [m/s] tops the commanded range (the built-in robots' presets set
     theirs), by default `FROUDE_SPEED` sqrt(g L); `heading_gain` [1/s]: the heading hold on the yaw-rate command
-    (`TaskConfig.heading_gain`; 0: none); `stance_pendulums`: single stances are paid up to this many sqrt(L/g);
-    `stance_tracked`: that pay weighed by how well the walk tracks its command (`STANCE_TRACKED_KERNEL`)."""
+    (`TaskConfig.heading_gain`; 0: none); `stance_pendulums`: single stances are paid up to this many sqrt(L/g)."""
     leg = leg_length(robot)
     vmax = default_top_speed(robot) if max_forward_speed is None else float(max_forward_speed)
     if not vmax > 0:
@@ -117,13 +111,7 @@ def walk_task(
             # last; a step reward paid per touchdown instead paid any swing past its minimum, and the walks tapped
             # at 12-19 steps/s
             "single_stance": RewardTerm(
-                "single_stance",
-                STANCE_WEIGHT,
-                {
-                    "max_s": stance_pendulums * pendulum_s,
-                    "until_s": max_swing_s,
-                    "tracked_kernel": STANCE_TRACKED_KERNEL if stance_tracked else 0.0,
-                },
+                "single_stance", STANCE_WEIGHT, {"max_s": stance_pendulums * pendulum_s, "until_s": max_swing_s}
             ),
             "assistance": RewardTerm("assistance", 0.0),  # k_T: set by the assist curriculum
             "assist_allowance": RewardTerm("assist_allowance", 0.0),  # k_T x allowance: set by the curriculum
@@ -153,12 +141,11 @@ def walk_clock_task(
     gait_period_s: float | None = None,
     heading_gain: float = HEADING_GAIN,
     stance_pendulums: float = STANCE_PENDULUMS,
-    stance_tracked: bool = True,
 ) -> TaskConfig:
     """`walk` plus a gait clock in the observation and a contact-schedule reward: NOT reference-free (a periodic
     prior), a labelled comparison variant (METHOD.md section 8), never a default. `gait_period_s`: a full
     left-right cycle, by default 3.5 sqrt(L/g) (larger robots step slower)."""
-    task = walk_task(robot, max_forward_speed, heading_gain, stance_pendulums, stance_tracked)
+    task = walk_task(robot, max_forward_speed, heading_gain, stance_pendulums)
     period = 3.5 * math.sqrt(leg_length(robot) / GRAVITY) if gait_period_s is None else float(gait_period_s)
     task.name = "walk_clock"
     task.gait_period_s = period
