@@ -115,6 +115,14 @@ def test_energy_eq3_is_abs_of_power_over_weight_leg():
     np.testing.assert_allclose(R.energy(ctx(s)), [2.0 / (20.0 * 0.2), 0.0])
 
 
+def test_leg_torque_is_the_legs_torques_over_their_limits_squared():
+    s = FakeState()
+    s.torque[0] = [10.0, -30.0, 5.0]  # the third joint is an arm's: not counted
+    scale = np.array([1 / 20.0, 1 / 60.0, 0.0])
+    np.testing.assert_allclose(R.leg_torque(ctx(s, leg_torque_scale=scale)), [0.25 + 0.25, 0.0])
+    np.testing.assert_allclose(R.leg_torque(ctx(s)), [0.0, 0.0])  # no limits given: nothing
+
+
 def test_foot_parallel_eq4_only_in_contact():
     s = FakeState()
     s.foot_tilt[0] = [0.1, 0.2]

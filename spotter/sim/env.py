@@ -136,6 +136,8 @@ class SpotterEnv(VecEnv):
         self.filtered_velocity = a.zeros((n, 3))  # heading-frame vx, vy, yaw rate, low-pass filtered
         self._filter_alpha = min(1.0, self.dt / max(self.env_cfg.velocity_filter_s, 1e-9))
         leg = self.scale.leg_length
+        limit = np.where(robot.torque_limit > 0, robot.torque_limit, robot.weight * leg)
+        self._leg_torque_scale = a.constant(np.where(np.asarray(robot.leg_mask, dtype=bool), 1.0 / limit, 0.0))
         self._filtered_velocity_scale = a.constant(np.array([leg, leg, 1.0]))
         self.robust = Robustness(self.env_cfg.robustness, self)
         self.state: SimState
@@ -254,6 +256,7 @@ class SpotterEnv(VecEnv):
             episode_time=self._episode_time(),
             filtered_velocity=self.filtered_velocity,
             assist_cap=self.assistant.largest_force(),
+            leg_torque_scale=self._leg_torque_scale,
         )
         total = self.arrays.zeros(self.num_envs)
         terms = {}

@@ -49,6 +49,8 @@ class RewardContext:
     # (N, nu) the policy's own targets this step and the last, before the joint-target filter and the servo's slew
     policy_target: Any | None = None
     prev_policy_target: Any | None = None
+    # (nu,) 1 / each leg joint's torque limit [1/(N m)] (1 / (m g L) where the file gives none), 0 off the legs
+    leg_torque_scale: Any | None = None
 
     @functools.cached_property
     def xp(self) -> Any:
@@ -114,6 +116,17 @@ def energy(ctx: RewardContext) -> Any:
     s, xp = ctx.state, ctx.xp
     power = xp.abs(xp.sum(s.torque * s.joint_vel, axis=1))
     return power / (ctx.scale.weight * ctx.scale.leg_length)
+
+
+# not in the seed: the leg joints' torques, each over its own limit, squared and summed. Reason: eq. 3 prices
+# power, and holding the robot up at a standstill costs no power, so nothing in the seed's rewards asks for low
+# torque; the seed compares its learned legs' torque with the model-based controller's. Over the limits, one weight
+# reads the same on a 1.7 kg and a 174 kg robot
+def leg_torque(ctx: RewardContext) -> Any:
+    if ctx.leg_torque_scale is None:
+        return ctx.per_env(0.0)
+    scaled = ctx.state.torque * ctx.leg_torque_scale
+    return ctx.xp.sum(scaled * scaled, axis=1)
 
 
 # eq. 4: foot parallel to the ground during contact, exp(-k |zeta_f|^2) summed over feet in contact
@@ -329,6 +342,7 @@ TERMS = {
         command_tracking,
         action_smoothness,
         energy,
+        leg_torque,
         foot_parallel,
         contact_switch,
         foot_slip,
