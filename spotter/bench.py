@@ -4,7 +4,8 @@ env_sps: `SpotterEnv.step` with random actions (falls and resets included), cont
 over environments. ceiling_sps: the same model stepped by `mujoco.batch` alone on all cores, at the same
 substeps, from the very states and joint targets the environment produced (recorded in an untimed pass and
 replayed), with no observation, reward or reset logic: the difference is the environment's own cost.
-standing_sps: the same N robots stepped alone in their home pose, for reference.
+standing_sps: the same N robots stepped alone in their home pose, for reference. On the mujoco backend the
+environment and the ceiling are timed in `rounds` alternating rounds of `seconds / rounds` each (medians).
 
 backend="warp" (MuJoCo Warp, on `device`): the environment runs on `WarpSim`, and the ceiling is `WarpSim.step`
 alone (its divergence checks included) replaying the recorded state rows, since
@@ -85,6 +86,7 @@ def bench_robot(
     warmup_steps: int = 250,
     backend: str = "mujoco",
     device: str = "auto",
+    rounds: int = 3,
 ) -> BenchResult:
     if isinstance(robot, str):
         robot = load_robot(robot)
@@ -118,9 +120,9 @@ def bench_robot(
     for _ in range(replay_steps):
         env_step()
     env.sim.step = physics_step  # type: ignore[method-assign]
-    env_rate = _timed_loop(env_step, seconds) * num_envs
 
     if warp:
+        env_rate = _timed_loop(env_step, seconds) * num_envs
         return _bench_warp_ceiling(env, recorded, env_rate, seconds)
     replay = BatchSim(robot, num_envs, nthread=nthread)
     dr = env.robust.dr
@@ -134,7 +136,13 @@ def bench_robot(
         replay.batch.state[:] = recorded[next(rows) % len(recorded)]
         replay.batch.step(nstep=substeps, stage=mujoco.mjtStage.mjSTAGE_VEL)
 
-    ceiling = _timed_loop(replay_step, seconds) * num_envs
+    # the two timed in alternating rounds, so that a slow spell of the machine (another process, the clock)
+    # weighs on both alike; the medians of the rounds
+    env_rates, ceilings = [], []
+    for _ in range(rounds):
+        env_rates.append(_timed_loop(env_step, seconds / rounds) * num_envs)
+        ceilings.append(_timed_loop(replay_step, seconds / rounds) * num_envs)
+    env_rate, ceiling = float(np.median(env_rates)), float(np.median(ceilings))
     replay.reset_home()
     replay.ctrl[:] = robot.home_joint_pos
     standing = _timed_loop(lambda: replay.batch.step(nstep=substeps), seconds) * num_envs
