@@ -79,35 +79,6 @@ def test_action_smoothness_after_landing_counts_only_on_the_ground_after_a_fligh
     np.testing.assert_allclose(R.action_smoothness(c, after_landing=True), [0.0, 0.0, 0.5, 0.0])
 
 
-def _turning(n_turned):
-    """Four environments of a 360: 0 on the ground short of the turn, 1 in the air short of it, 2 on the ground
-    and 3 in the air after it."""
-    flight = FlightTracker(4, home_com_z=0.2, dt=0.02)
-    flight.airborne[:] = [False, True, False, True]
-    flight.flights[:] = [1, 1, 3, 3]
-    flight.yaw_in_air[:] = [1.0, 1.0, n_turned, n_turned]
-    command = np.tile([0.1, 2 * math.pi, 0.0], (4, 1))
-    return flight, command
-
-
-def test_action_smoothness_after_turned_counts_only_on_the_ground_once_the_turn_is_done():
-    flight, command = _turning(2 * math.pi + 0.1)
-    target = np.tile([0.3, 0.4, 0.0], (4, 1))
-    c = ctx(FakeState(n=4), n=4, target=target, flight=flight, command=command)
-    np.testing.assert_allclose(R.action_smoothness(c, after_turned=True), [0.0, 0.0, 0.5, 0.0])
-    # turned the other way: the turn counts along the command's sign
-    c = ctx(FakeState(n=4), n=4, target=target, flight=flight, command=command * [1, -1, 1])
-    np.testing.assert_allclose(R.action_smoothness(c, after_turned=True), [0.0] * 4)
-
-
-def test_airborne_after_turn_costs_only_flight_after_the_commanded_turn():
-    flight, command = _turning(2 * math.pi)
-    c = ctx(FakeState(n=4), n=4, flight=flight, command=command)
-    np.testing.assert_allclose(R.airborne_after_turn(c), [0.0, 0.0, 0.0, 1.0])
-    flight.yaw_in_air[:] = 2 * math.pi - 0.01  # just short: nothing yet
-    np.testing.assert_allclose(R.airborne_after_turn(c), [0.0] * 4)
-
-
 def test_energy_eq3_is_abs_of_power_over_weight_leg():
     s = FakeState()
     s.torque[0] = [1.0, -2.0, 0.5]

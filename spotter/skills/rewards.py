@@ -94,21 +94,13 @@ def command_tracking(ctx: RewardContext, kernel: float = 4.0, axes: tuple[int, .
 # joint-target filter passes a step-to-step alternation at a fifth of its size, so the sent targets hide it.
 # `after_landing` (the jumps, `jump/atlas`): counted only on the ground after a flight, where the jumps'
 # targets chattered while standing, so that a weight large enough to still them does not also slow the take-off;
-# counted in the air too after the first landing, it made atlas give up jumping on one seed of three.
-# `after_turned` (the 360): only on the ground once the commanded turn is done; the 360 turns in several hops, so
-# counted after the first landing it would tax the hops that make up the turn
-def action_smoothness(
-    ctx: RewardContext, before_filter: bool = False, after_landing: bool = False, after_turned: bool = False
-) -> Any:
+# counted in the air too after the first landing, it made atlas give up jumping on one seed of three
+def action_smoothness(ctx: RewardContext, before_filter: bool = False, after_landing: bool = False) -> Any:
     if before_filter:
         change = vector_norm(ctx.policy_target - ctx.prev_policy_target, axis=1)
     else:
         change = vector_norm(ctx.target - ctx.prev_target, axis=1)
-    if after_landing:
-        change = change * _landed(ctx)
-    if after_turned:
-        change = change * (~ctx.flight.airborne & ~_turn_short(ctx))
-    return change
+    return change * _landed(ctx) if after_landing else change
 
 
 # eq. 3: energy |tau . qdot| [W], per unit of m g times leg length per second (dimensionless)
@@ -288,14 +280,6 @@ def airborne_after_jump(ctx: RewardContext) -> Any:
     return ctx.xp.astype(ctx.flight.airborne & _jumped(ctx, _commanded_rise(ctx)), ctx.command.dtype)
 
 
-# not in the seed: airborne once the yaw turned in the air has reached the commanded turn (the rotation jump's
-# `hop_after_jump`, a cost). Success asks the robot to stand 2 s after the turn, and a hop after it adds to the
-# turn and risks the landing. Before the turn is done it changes nothing, so the hops that make up the turn are
-# explored as before
-def airborne_after_turn(ctx: RewardContext) -> Any:
-    return ctx.xp.astype(ctx.flight.airborne & ~_turn_short(ctx), ctx.command.dtype)
-
-
 def _commanded_rise(ctx: RewardContext) -> Any:
     """(N,) the commanded apex rise [m] (command column 0), floored at 1 mm for the relative errors."""
     return ctx.xp.clip(ctx.command[:, 0], 1e-3, None)
@@ -357,7 +341,6 @@ TERMS = {
         jump_height,
         jump_tracking,
         airborne_after_jump,
-        airborne_after_turn,
         spin_tracking,
         flight_turn,
         spin_rate,
