@@ -10,6 +10,7 @@ from spotter.errors import SpotterError
 from spotter.sim.env import EnvConfig, SpotterEnv
 from spotter.sim.policy_io import HeadingTracker, steered_yaw_rate
 from spotter.skills import make_task
+from spotter.skills.base import RewardTerm
 from spotter.skills import rewards as R
 
 
@@ -129,6 +130,23 @@ def test_smoothness_before_the_filter_sees_the_policys_alternation(robots):
     np.testing.assert_allclose(raw, 0.1 * env.task.action_scale * np.sqrt(n), rtol=1e-6)
     alpha = env.dt / (env.task.target_filter_s + env.dt)
     np.testing.assert_allclose(R.action_smoothness(ctx), raw * alpha / (2 - alpha), rtol=1e-3)
+
+
+@pytest.mark.parametrize("name", ["kxr", "jaxon"])
+def test_leg_torque_term_reads_the_legs_torques_over_the_robots_own_limits(robots, name):
+    # the environment hands the term each leg joint's limit and nothing for the arms: the logged term equals
+    # weight x dt x sum over the leg joints of (torque / limit)^2, computed here from the robot's facts
+    robot = robots[name]
+    task = make_task("walk", robot)
+    task = replace(task, rewards={**task.rewards, "leg_torque": RewardTerm("leg_torque", -2.0)})
+    env = SpotterEnv(robot, task, EnvConfig(num_envs=3))
+    for _ in range(5):
+        env.step(0.5 * torch.randn(3, env.num_actions))
+    legs = np.asarray(robot.leg_mask, dtype=bool)
+    assert legs.any() and not legs.all() and (robot.torque_limit[legs] > 0).all()
+    by_hand = ((env.state.torque[:, legs] / robot.torque_limit[legs]) ** 2).sum(axis=1)
+    assert (by_hand > 0).all()
+    np.testing.assert_allclose(env.last_terms["leg_torque"], -2.0 * env.dt * by_hand, rtol=1e-12)
 
 
 def test_gymnasium_registration():
