@@ -20,6 +20,7 @@ import sys
 import time
 import tomllib
 from pathlib import Path
+from typing import IO
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -45,7 +46,8 @@ def run_summary(run: Path) -> dict:
     evals = [json.loads(line) for line in evals_file.read_text().splitlines() if line.strip()]
     config = run / "config.toml"
     seed = tomllib.loads(config.read_text()).get("seed") if config.is_file() else None
-    met = [e for e in evals if e.get("meets_target")]
+    # runs from before the key's rename recorded it as meets_walk_target (as `best_checkpoint` reads them)
+    met = [e for e in evals if e.get("meets_target", e.get("meets_walk_target"))]
     first = met[0] if met else None
     last = evals[-1] if evals else {}
     return {
@@ -96,7 +98,7 @@ def train(args: argparse.Namespace, seeds: list[int], extra: list[str]) -> list[
     runs.mkdir(parents=True, exist_ok=True)
     label = args.preset.replace("/", "-") + (f"-{Path(args.robot).stem}" if args.robot else "")
     queue = [(seed, runs / f"{label}-s{seed}") for seed in seeds]
-    running: list[tuple[subprocess.Popen, Path]] = []
+    running: list[tuple[subprocess.Popen, Path, IO]] = []
     done: list[Path] = []
     while queue or running:
         while queue and len(running) < args.parallel:
@@ -104,11 +106,13 @@ def train(args: argparse.Namespace, seeds: list[int], extra: list[str]) -> list[
             cmd = [sys.executable, "-m", "spotter.cli", "train", args.preset, "--seed", str(seed), "--threads", "1"]
             cmd += (["--robot", args.robot] if args.robot else []) + ["--runs", str(runs), "--name", folder.name]
             log = open(runs / f"{folder.name}.log", "w")
-            running.append((subprocess.Popen(cmd + extra, stdout=log, stderr=subprocess.STDOUT), folder))
+            running.append((subprocess.Popen(cmd + extra, stdout=log, stderr=subprocess.STDOUT), folder, log))
         time.sleep(1.0)
-        for proc, folder in list(running):
+        for entry in list(running):
+            proc, folder, log = entry
             if proc.poll() is not None:
-                running.remove((proc, folder))
+                running.remove(entry)
+                log.close()
                 if proc.returncode != 0:
                     raise SystemExit(f"seed_sweep: the training of {folder.name} failed; see {folder}.log")
                 done.append(folder)

@@ -9,8 +9,7 @@ import torch
 from spotter.errors import SpotterError
 from spotter.sim.env import EnvConfig, SpotterEnv
 from spotter.sim.policy_io import HeadingTracker, steered_yaw_rate
-from spotter.skills import make_task
-from spotter.skills.base import RewardTerm
+from spotter.skills import RewardTerm, make_task
 from spotter.skills import rewards as R
 
 

@@ -92,3 +92,14 @@ def test_seed_sweep_trains_each_seed_and_tabulates_them(tmp_path):
     data = json.loads((tmp_path / "sweep.json").read_text())
     assert [r["seed"] for r in data["rows"]] == [3, 5] and data["summary"]["seeds"] == 2
     assert all(r["evaluations"] >= 1 and r["last_iteration"] == 2 for r in data["rows"]) and "walk-kxr-s3" in text
+
+
+def test_seed_sweep_reads_runs_that_recorded_the_target_under_its_old_key(tmp_path):
+    folder = tmp_path / "old"
+    folder.mkdir()
+    (folder / "config.toml").write_text("seed = 4\n")
+    rows = [{"iteration": 50, "env_steps": 153600, "meets_walk_target": False}, {"iteration": 100, "env_steps": 307200, "meets_walk_target": True}]
+    (folder / "evals.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    out = tmp_path / "sweep.json"
+    run_script("seed_sweep.py", "--collect", str(folder), "--json", str(out))
+    assert json.loads(out.read_text())["rows"][0]["first_env_steps"] == 307200
